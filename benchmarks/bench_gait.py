@@ -10,7 +10,8 @@ from dataclasses import replace
 import numpy as np
 from _timing import per_call_us, save, seconds
 
-from naodyn import gait, ik
+from naodyn.gait import cycloid as gait
+from naodyn.kinematics import ik
 
 
 

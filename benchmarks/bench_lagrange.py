@@ -1,4 +1,4 @@
-"""Benchmark the symbolic Euler–Lagrange model (naodyn.lagrange) on the 12-joint thesis chain.
+"""Benchmark the symbolic Euler–Lagrange model (naodyn.dynamics.symbolic.lagrange) on the 12-joint thesis chain.
 
     python benchmarks/bench_lagrange.py
 
@@ -19,7 +19,8 @@ import pinocchio as pin
 from _timing import paired_us, per_call_us, save
 
 import naodyn
-from naodyn import lagrange, lagrange_cache
+from naodyn.dynamics.symbolic import lagrange
+from naodyn.dynamics.symbolic import cache as lagrange_cache
 
 
 def main() -> None:

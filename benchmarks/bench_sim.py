@@ -1,4 +1,4 @@
-"""Benchmark the closed loop (naodyn.sim) and the whole default ``naodyn walk``.
+"""Benchmark the closed loop (naodyn.sim.chain) and the whole default ``naodyn walk``.
 
     python benchmarks/bench_sim.py
 
@@ -21,7 +21,10 @@ import pinocchio as pin
 from _timing import per_call_us, save
 
 import naodyn
-from naodyn import control, gait, sim, walk
+from naodyn.control import joint_space as control
+from naodyn.gait import cycloid as gait
+from naodyn.sim import chain as sim
+from naodyn.studies import walk
 
 
 def loop_us_per_step(refs: gait.References, controller: object, integrator: str, repeat: int = 5) -> float:

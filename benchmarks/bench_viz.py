@@ -16,8 +16,10 @@ from pathlib import Path
 import numpy as np
 from _timing import save, seconds
 
-from naodyn import gait, nao_h25, viz
-from naodyn.result import Result
+from naodyn.gait import cycloid as gait
+from naodyn.models import nao_h25
+from naodyn.viz import meshcat_view as viz
+from naodyn.io.result import Result
 
 
 

@@ -1,8 +1,8 @@
 """naodyn — rigid-body dynamics of the NAO humanoid's legs, on Pinocchio.
 
 The 2015 thesis "Control de marcha del robot humanoide NAO" (G. M. Ruiz López) made checkable: its leg chain
-(:mod:`naodyn.dh`), its masses (:mod:`naodyn.params`), URDF models of it and of the real NAO H25
-(:mod:`naodyn.urdfgen`, :func:`naodyn.load`), and their dynamics (:mod:`naodyn.dynamics`).
+(:mod:`naodyn.models.dh`), its masses (:mod:`naodyn.models.params`), URDF models of it and of the real NAO H25
+(:mod:`naodyn.models.urdfgen`, :func:`naodyn.load`), and their dynamics (:mod:`naodyn.dynamics`).
 
 >>> import naodyn
 >>> robot = naodyn.load("thesis-legs", support="right")
@@ -12,7 +12,7 @@ The 2015 thesis "Control de marcha del robot humanoide NAO" (G. M. Ruiz López) 
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .model import MODELS, joint_map, load
+from naodyn.models.robots import MODELS, joint_map, load
 
 try:
     __version__ = version("naodyn")

@@ -114,7 +114,7 @@ class NotConverged(NaodynError, RuntimeError):
 
 
 class JointLimitViolation(NaodynError, ValueError):
-    """A joint angle outside NAO's position range (nao-facts §3.2, :data:`naodyn.nao_h25.JOINTS`).
+    """A joint angle outside NAO's position range (nao-facts §3.2, :data:`naodyn.models.nao_h25.JOINTS`).
 
     ``joint`` is the NAOqi name, ``time`` the time (s) of the first offending sample, ``value`` its angle (rad),
     ``limit`` the bound it crosses and ``valid`` the joint's range (lower, upper), rad.
@@ -174,7 +174,7 @@ class InvalidExportFile(NaodynError, ValueError):
 
 
 class MeshcatError(NaodynError, RuntimeError):
-    """The meshcat server (started by :mod:`naodyn.viz`) did not start or did not answer in time."""
+    """The meshcat server (started by :mod:`naodyn.viz.meshcat_view`) did not start or did not answer in time."""
 
 
 class OutputNotWritable(NaodynError, OSError):

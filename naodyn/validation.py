@@ -6,7 +6,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from .errors import InvalidChoice, InvalidShape, NonFiniteValue
+from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue
 
 #: The two support sides of the thesis chain: the foot that stands on the ground and carries frame 0.
 SUPPORTS = ("right", "left")

@@ -8,7 +8,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from naodyn import balance, gait, nao_h25, preview, sim, wholebody
+from naodyn.studies import balance
+from naodyn.gait import cycloid as gait
+from naodyn.models import nao_h25
+from naodyn.gait import preview
+from naodyn.sim import chain as sim
+from naodyn.sim import wholebody
 from naodyn.errors import InvalidChoice, NaodynError, OutOfRange
 
 

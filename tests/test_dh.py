@@ -1,4 +1,4 @@
-"""naodyn.dh: the modified-DH transform of eq. 3.1 and the thesis leg chain (digest §1–3)."""
+"""naodyn.models.dh: the modified-DH transform of eq. 3.1 and the thesis leg chain (digest §1–3)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ from math import cos, sin, sqrt
 import numpy as np
 import pytest
 
-from naodyn import dh, params
+from naodyn.models import dh
+from naodyn.models import params
 from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue
 
 

@@ -4,7 +4,7 @@ Tolerances (absolute, on arrays whose entries are O(1e-4 … 10) in SI units):
   rnea = M a + C v + G                      1e-9 N·m
   aba(q, v, rnea(q, v, a)) = a              1e-9 (1 + |a|) rad/s²
   Ṁ − 2C skew, Ṁ by central differences     1e-8 kg·m²/s  (step 1e-6: truncation and round-off both ~1e-12)
-  G = ∂V/∂q, V from naodyn.dh + params       1e-8 N·m      (central differences, step 1e-6)
+  G = ∂V/∂q, V from naodyn.models.dh + params       1e-8 N·m      (central differences, step 1e-6)
 """
 
 from __future__ import annotations
@@ -14,7 +14,9 @@ import pinocchio as pin
 import pytest
 from conftest import MODEL_CASES, random_configuration, robot
 
-from naodyn import dh, dynamics, params
+from naodyn.models import dh
+from naodyn import dynamics
+from naodyn.models import params
 from naodyn.errors import InvalidShape, NonFiniteValue
 
 CASES = [(n, s, None) for n, s in MODEL_CASES] + [("thesis-legs", "right", True), ("nao-h25", "right", False)]
@@ -44,7 +46,7 @@ def test_equation_3_54_holds(name, support, coupled, rng):
 
 
 def potential_energy(support: str, q: np.ndarray) -> float:
-    """V = Σ m_c g z_M(p_c) (eq. 3.51 with the world vertical, E-7), from naodyn.dh and params — no URDF."""
+    """V = Σ m_c g z_M(p_c) (eq. 3.51 with the world vertical, E-7), from naodyn.models.dh and params — no URDF."""
     chain = dh.leg_chain(support)
     frames = chain.forward_kinematics(q)
     total = 0.0

@@ -1,4 +1,4 @@
-"""naodyn.export: NAOqi / Webots / CSV / NPZ round trips, key thinning, NAO's limits, sign map, the NAO script, CLI.
+"""naodyn.io.export: NAOqi / Webots / CSV / NPZ round trips, key thinning, NAO's limits, sign map, the NAO script, CLI.
 
 Tolerances: NAOqi JSON stores floats exactly (round trip to 0); Webots and CSV write angles to 1e-9 rad and
 times to 1 ms / 1 µs; thinned keys must reproduce the dense motion within the export tolerance (0.5 mrad) under
@@ -19,8 +19,10 @@ import numpy as np
 import pytest
 from conftest import REPO
 
-from naodyn import errors, export, gait
-from naodyn.result import Result
+from naodyn import errors
+from naodyn.io import export
+from naodyn.gait import cycloid as gait
+from naodyn.io.result import Result
 
 TOL = export.DEFAULT_TOLERANCE
 

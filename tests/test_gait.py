@@ -1,4 +1,4 @@
-"""naodyn.gait: the cycloidal laws, the walk, the parameter sets and the joint references along both walks."""
+"""naodyn.gait.cycloid: the cycloidal laws, the walk, the parameter sets and the joint references along both walks."""
 
 from __future__ import annotations
 
@@ -8,9 +8,11 @@ from functools import lru_cache
 import numpy as np
 import pytest
 
-from naodyn import gait, ik, params
+from naodyn.gait import cycloid as gait
+from naodyn.kinematics import ik
+from naodyn.models import params
 from naodyn.errors import InvalidChoice, OutOfRange
-from naodyn.model import joint_map
+from naodyn.models.robots import joint_map
 
 TABLES = {"6.1": gait.TABLE_6_1, "7.1": gait.TABLE_7_1}
 #: Sampling of the walks in the tests: Table 6.1 at 1 kHz (5 s), Table 7.1 (100 s) at 50 Hz.

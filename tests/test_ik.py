@@ -1,4 +1,4 @@
-"""naodyn.ik: closed-form + Newton IK, the velocity model (eqs. 3.11–3.14), limits, coupling, support change."""
+"""naodyn.kinematics.ik: closed-form + Newton IK, the velocity model (eqs. 3.11–3.14), limits, coupling, support change."""
 
 from __future__ import annotations
 
@@ -6,7 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from naodyn import dh, ik, params
+from naodyn.models import dh
+from naodyn.kinematics import ik
+from naodyn.models import params
 from naodyn.errors import InvalidShape, NearSingular, NonFiniteValue, UnreachablePose
 
 SIDES = ("right", "left")
@@ -253,7 +255,7 @@ def test_limit_report_refuses_bad_labels_shapes_and_nan():
 def test_ik_solves_a_yawed_pose_that_one_hip_motor_can_make(side):
     """theta7 = -theta6 = 0.2 (the one-motor relation, E-11): IK of the FK targets returns it, defect < 1e-10, and
     the NAOqi map gives LHipYawPitch == RHipYawPitch."""
-    from naodyn.model import joint_map
+    from naodyn.models.robots import joint_map
 
     rob = ik.robot("thesis-legs", side)
     theta = np.array([0.05, -0.3, 0.6, -0.3, 0.05, -0.2, 0.2, -0.05, -0.3, 0.6, -0.3, 0.05])

@@ -1,7 +1,7 @@
-"""naodyn.lagrange: the thesis' Euler–Lagrange model, derived symbolically, against Pinocchio.
+"""naodyn.dynamics.symbolic.lagrange: the thesis' Euler–Lagrange model, derived symbolically, against Pinocchio.
 
 Relative errors are max |symbolic − Pinocchio| over the states, divided by the largest |Pinocchio value| of that
-quantity over all joints and states (infinity norms over the batch; naodyn.crosscheck).
+quantity over all joints and states (infinity norms over the batch; naodyn.dynamics.symbolic.crosscheck).
 """
 
 from __future__ import annotations
@@ -15,7 +15,11 @@ import pinocchio as pin
 import pytest
 from conftest import robot
 
-from naodyn import crosscheck, dh, dynamics, lagrange, lagrange_cache
+from naodyn.dynamics.symbolic import crosscheck
+from naodyn.models import dh
+from naodyn import dynamics
+from naodyn.dynamics.symbolic import lagrange
+from naodyn.dynamics.symbolic import cache as lagrange_cache
 from naodyn.errors import InvalidShape, NaodynError, NonFiniteValue
 
 

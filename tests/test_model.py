@@ -8,8 +8,11 @@ import pytest
 from conftest import MODEL_CASES, random_configuration, robot
 
 import naodyn
-from naodyn import dh, dynamics, nao_h25, params
-from naodyn import model as models
+from naodyn.models import dh
+from naodyn import dynamics
+from naodyn.models import nao_h25
+from naodyn.models import params
+from naodyn.models import robots as models
 from naodyn.errors import InvalidChoice, InvalidShape
 
 

@@ -1,4 +1,4 @@
-"""naodyn.plots: figures of the pattern and of the joint references (figs. 6.3–6.8), headless."""
+"""naodyn.viz.plots: figures of the pattern and of the joint references (figs. 6.3–6.8), headless."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ from functools import lru_cache
 import pytest
 from matplotlib.figure import Figure
 
-from naodyn import gait, plots
+from naodyn.gait import cycloid as gait
+from naodyn.viz import plots
 from naodyn.errors import InvalidChoice
 
 

@@ -1,4 +1,4 @@
-"""naodyn.sim and naodyn.control: the closed loop of fig. 5.1 on the Table 6.1 walk.
+"""naodyn.sim.chain and naodyn.control.joint_space: the closed loop of fig. 5.1 on the Table 6.1 walk.
 
 Tolerances are stated per test; "first step" runs use the walk's first single-support phase only (0 ≤ t < 1 s).
 """
@@ -13,7 +13,10 @@ import pinocchio as pin
 import pytest
 from conftest import robot
 
-from naodyn import control, dh, gait, sim
+from naodyn.control import joint_space as control
+from naodyn.models import dh
+from naodyn.gait import cycloid as gait
+from naodyn.sim import chain as sim
 from naodyn.errors import InvalidChoice, OutOfRange, SimulationDiverged
 
 

@@ -1,4 +1,4 @@
-"""naodyn.urdfgen and the committed URDFs: regeneration, DH frames in Pinocchio, visuals, limits."""
+"""naodyn.models.urdfgen and the committed URDFs: regeneration, DH frames in Pinocchio, visuals, limits."""
 
 from __future__ import annotations
 
@@ -10,13 +10,15 @@ import pinocchio as pin
 import pytest
 from conftest import REPO, robot
 
-from naodyn import dh, nao_h25, urdfgen
+from naodyn.models import dh
+from naodyn.models import nao_h25
+from naodyn.models import urdfgen
 
 
 def test_committed_urdfs_equal_the_generator_output():
     for name, text in urdfgen.generated_files().items():
         committed = (REPO / "urdf" / name).read_text(encoding="utf-8")
-        assert committed == text, f"urdf/{name} is stale: run `python -m naodyn.urdfgen`"
+        assert committed == text, f"urdf/{name} is stale: run `python -m naodyn.models.urdfgen`"
 
 
 def test_check_reports_a_stale_file(tmp_path):
@@ -30,7 +32,7 @@ def test_check_reports_a_stale_file(tmp_path):
 @pytest.mark.parametrize("name", ["thesis-legs", "nao-h25-legs"])
 @pytest.mark.parametrize("support", ["right", "left"])
 def test_pinocchio_joint_frames_are_the_dh_frames(name, support, rng):
-    """data.oMi[j] = T_j^M of naodyn.dh to <= 1e-12 at 200 random configurations; the pelvis frame is P."""
+    """data.oMi[j] = T_j^M of naodyn.models.dh to <= 1e-12 at 200 random configurations; the pelvis frame is P."""
     r = robot(name, support)
     m, d = r.model, r.data
     chain = dh.leg_chain(support)

@@ -1,4 +1,4 @@
-"""naodyn.viz: world placement of the displayed robot, the offline HTML recording (its bytes, and rendered by a real
+"""naodyn.viz.meshcat_view: world placement of the displayed robot, the offline HTML recording (its bytes, and rendered by a real
 headless Chromium with the network blocked), the meshcat server's lifecycle and ``naodyn view``.
 
 Every test checks afterwards that no meshcat server or Chromium process it started is still running.
@@ -27,9 +27,12 @@ import umsgpack
 from PIL import Image
 
 import naodyn
-from naodyn import gait, nao_h25, urdfgen, viz
+from naodyn.gait import cycloid as gait
+from naodyn.models import nao_h25
+from naodyn.models import urdfgen
+from naodyn.viz import meshcat_view as viz
 from naodyn.errors import InvalidChoice, NaodynError, NonFiniteValue, OutOfRange, OutputNotWritable
-from naodyn.result import InvalidResultFile, Result
+from naodyn.io.result import InvalidResultFile, Result
 
 CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
 if CHROMIUM is None and os.environ.get("CI"):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from naodyn import cli
-from naodyn.result import Result
+from naodyn.io.result import Result
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,7 @@ def test_bad_options_exit_2_with_one_line(argv, message, tmp_path, capsys):
 def test_compare_adds_the_balance_table_to_the_summary(tmp_path, capsys, monkeypatch):
     """The comparison itself runs end to end in test_balance; here only its way into summary.json and the output
     (balance.compare replaced by two real rows of a one-step run, to keep this test fast)."""
-    from naodyn import balance
+    from naodyn.studies import balance
 
     rows = [balance.evaluate("table6.1", "cycloidal", "thesis-legs", steps=1),
             balance.evaluate("table6.1", "preview", "thesis-legs", steps=1)]  # fmt: skip

@@ -1,1 +1,1 @@
-"""naodyn's generated URDF models, shipped as package data (``naodyn.urdf``); written by ``naodyn.urdfgen``."""
+"""naodyn's generated URDF models, shipped as package data (``naodyn.urdf``); written by ``naodyn.models.urdfgen``."""

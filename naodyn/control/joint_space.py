@@ -1,0 +1,146 @@
+"""Joint-space tracking controllers of chapter 5, one interface: (time, state, reference) → τ.
+
+Every controller has ``torque(t, q, v, ref)`` with ``ref`` = (θ_d, θ̇_d, θ̈_d) at time t, and three hooks the
+simulator (:mod:`naodyn.sim.chain`) uses:
+
+* ``implicit_gain(dt)`` — the diagonal D = ∂τ/∂a along one semi-implicit step (q⁺ = q + dt·v⁺, v⁺ = v + dt·a):
+  dt·K_v + dt²·K_p for the PD terms. The simulator folds it into the mass matrix, so stiff gains stay stable (see
+  :mod:`naodyn.sim.chain`); 0 for controllers it must integrate explicitly. The PID's integral term stays explicit: its
+  time constant (K_v/K_i ≈ 1 s) is a thousand steps long.
+* ``advance(dt, q, ref)`` — update internal state after a step (the PID's integral of the error);
+* ``reset()`` — clear it (at each support switch, see :mod:`naodyn.sim.chain`).
+
+Gains are diagonal, one entry per joint of the chain (thesis order θ1 … θ12); tracking errors are
+θ̃ = θ_d − θ and θ̃̇ = θ̇_d − θ̇ (eq. 5.1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from naodyn import validation
+from naodyn.errors import OutOfRange
+
+#: The thesis' PID gains (chapter 5, eq. 5.1; digest §6.1), θ1 … θ12; units N·m/rad, N·m·s/rad, N·m/(rad·s).
+THESIS_KP = (3000, 1700, 750, 300, 600, 500, 200, 40, 200, 30, 100, 50)
+THESIS_KV = (3000, 1700, 750, 300, 600, 500, 200, 40, 200, 30, 50, 20)
+THESIS_KI = (3000, 1700, 750, 300, 600, 500, 200, 40, 200, 30, 30, 10)
+
+
+def _gains(what: str, values: object, n: int) -> np.ndarray:
+    g = validation.vector(what, values, n)
+    bad = np.flatnonzero(g < 0)
+    if bad.size:
+        raise OutOfRange(f"{what}[{bad[0]}]", float(g[bad[0]]), ">= 0")
+    return g
+
+
+@dataclass(eq=False)
+class PID:
+    """The thesis' PID, eq. (5.1): τ = K_p θ̃ + K_v θ̃̇ + K_i ∫₀ᵗ θ̃ ds (no gravity compensation, no feedforward).
+
+    The thesis prints −K_i ∫θ̃ (erratum E-16); ``integral_sign=+1`` (default) is the standard PID of Kelly &
+    Santibáñez (ref. [45]) that E-16 restores, −1 the printed sign.
+    """
+
+    kp: np.ndarray = field(default_factory=lambda: np.array(THESIS_KP, dtype=float))
+    kv: np.ndarray = field(default_factory=lambda: np.array(THESIS_KV, dtype=float))
+    ki: np.ndarray = field(default_factory=lambda: np.array(THESIS_KI, dtype=float))
+    integral_sign: float = 1.0
+    name: str = "pid"
+
+    def __post_init__(self) -> None:
+        n = len(np.atleast_1d(self.kp))
+        self.kp, self.kv, self.ki = _gains("Kp", self.kp, n), _gains("Kv", self.kv, n), _gains("Ki", self.ki, n)
+        validation.choice("integral sign", self.integral_sign, (1.0, -1.0))
+        self._ki_signed = self.integral_sign * self.ki
+        self.integral = np.zeros(n)
+
+    def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+        """τ of eq. 5.1 at state (q, v), with the error integral accumulated so far (see :meth:`advance`)."""
+        tau = self.kp * (ref[0] - q)
+        tau += self.kv * (ref[1] - v)
+        tau += self._ki_signed * self.integral
+        return tau
+
+    def implicit_gain(self, dt: float) -> np.ndarray:
+        return dt * self.kv + dt**2 * self.kp
+
+    def advance(self, dt: float, q: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        """∫θ̃ ← ∫θ̃ + dt·θ̃(t⁺) (backward-Euler quadrature of the error integral)."""
+        self.integral += dt * (ref[0] - q)
+
+    def reset(self) -> None:
+        self.integral[:] = 0.0
+
+
+@dataclass(eq=False)
+class PDGravity:
+    """PD with gravity compensation: τ = G(q) + K_p θ̃ + K_v θ̃̇, G from Pinocchio on ``model``."""
+
+    model: pin.Model
+    kp: np.ndarray = field(default_factory=lambda: np.array(THESIS_KP, dtype=float))
+    kv: np.ndarray = field(default_factory=lambda: np.array(THESIS_KV, dtype=float))
+    name: str = "pd-gravity"
+
+    def __post_init__(self) -> None:
+        n = self.model.nv
+        self.kp, self.kv = _gains("Kp", self.kp, n), _gains("Kv", self.kv, n)
+        self.data = self.model.createData()
+
+    def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+        return pin.computeGeneralizedGravity(self.model, self.data, q) + self.kp * (ref[0] - q) + self.kv * (ref[1] - v)
+
+    def implicit_gain(self, dt: float) -> np.ndarray:
+        return dt * self.kv + dt**2 * self.kp
+
+    def advance(self, dt: float, q: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        return None
+
+    def reset(self) -> None:
+        return None
+
+
+#: Computed-torque default gains: a critically damped error dynamics with a 10 rad/s bandwidth.
+CT_KP, CT_KV = 100.0, 20.0
+
+
+@dataclass(eq=False)
+class ComputedTorque:
+    """Computed torque: τ = M(q)(θ̈_d + K_v θ̃̇ + K_p θ̃) + C(q, q̇)q̇ + G(q) (``pin.rnea`` on ``model``).
+
+    With the exact model the closed loop is θ̃̈ + K_v θ̃̇ + K_p θ̃ = 0. Explicit (``implicit_gain`` = 0): the gains act
+    on accelerations, so ordinary values (defaults K_p = 100 s⁻², K_v = 20 s⁻¹) are not stiff.
+    """
+
+    model: pin.Model
+    kp: object = CT_KP
+    kv: object = CT_KV
+    name: str = "computed-torque"
+
+    def __post_init__(self) -> None:
+        n = self.model.nv
+        self.kp = _gains("Kp", np.broadcast_to(np.asarray(self.kp, dtype=float), (n,)), n)
+        self.kv = _gains("Kv", np.broadcast_to(np.asarray(self.kv, dtype=float), (n,)), n)
+        self.data = self.model.createData()
+
+    def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+        a = self.kv * (ref[1] - v)
+        a += ref[2]
+        a += self.kp * (ref[0] - q)
+        return pin.rnea(self.model, self.data, q, v, a)
+
+    def implicit_gain(self, dt: float) -> np.ndarray:
+        return np.zeros(self.model.nv)
+
+    def advance(self, dt: float, q: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        return None
+
+    def reset(self) -> None:
+        return None
+
+
+CONTROLLERS = ("pid", "pd-gravity", "computed-torque")

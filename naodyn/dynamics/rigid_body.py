@@ -1,0 +1,170 @@
+"""Joint-space dynamics of eq. (3.54), τ = M(θ)·θ̈ + C(θ, θ̇)·θ̇ + G(θ), as thin wrappers of Pinocchio.
+
+Every function takes ``(model, data, ...)`` like Pinocchio, returns a fresh array (never a view into ``data``),
+and raises a :mod:`naodyn.errors` type naming the bad argument for a wrong length, a non-array, or a NaN/inf entry.
+The checks stay off the hot path: the Pinocchio call runs first, and the arguments are examined only when it fails
+or when its result is not finite.
+
+Coupled models (mimic joints, see :mod:`naodyn.models.robots`) are handled where Pinocchio 4.1 does not:
+
+* ``crba`` on a mimic model returns a wrong M from its second call on the same ``Data`` on (the error grows by a
+  constant amount per call — found here, not in the notes), and ``computeCoriolisMatrix`` is wrong for mimic
+  models without any error (pinocchio-notes P1). :func:`mass_matrix` and :func:`coriolis_matrix` therefore form
+  Gᵀ·M_full(q_full)·G and Gᵀ·C_full(q_full, G·v)·G on the model's uncoupled twin, G being the constant velocity map
+  v_full = G·v; this keeps C·v = n − g and the skew symmetry of Ṁ − 2C.
+* ``aba`` refuses mimic models, so :func:`forward_dynamics` solves M·a = τ − n(q, v) (n from
+  ``pin.nonLinearEffects``, which is correct for mimic models, as are ``rnea`` and ``computeGeneralizedGravity``).
+"""
+
+from __future__ import annotations
+
+from math import isfinite
+
+import numpy as np
+import pinocchio as pin
+
+from naodyn.models import robots as models
+from naodyn import validation
+from naodyn.errors import NaodynError, NonFiniteValue
+
+_crba = pin.crba
+_rnea = pin.rnea
+_aba = pin.aba
+_gravity = pin.computeGeneralizedGravity
+_coriolis = pin.computeCoriolisMatrix
+_nle = pin.nonLinearEffects
+
+
+def _checked(model: pin.Model, **arrays: object) -> list[np.ndarray]:
+    """Validate named arguments (``q`` has nq entries, every other one nv); raise the naodyn error for the first bad one."""
+    return [validation.vector(name, x, model.nq if name == "q" else model.nv) for name, x in arrays.items()]
+
+
+def _non_finite_result(what: str, result: np.ndarray) -> NonFiniteValue:
+    flat = np.ravel(result)
+    i = int(np.flatnonzero(~np.isfinite(flat))[0])
+    return NonFiniteValue(what, i, float(flat[i]))
+
+
+def mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """Joint-space inertia matrix M(q) of eq. (3.54), kg·m² (nv × nv, symmetric), by CRBA (``pin.crba``)."""
+    if model.nv != model.nvExtended:
+        return _coupled_mass_matrix(model, q)
+    try:
+        if isfinite(q.dot(q)):
+            return _crba(model, data, q)
+    except (AttributeError, TypeError, ValueError):
+        pass
+    (q,) = _checked(model, q=q)
+    return _crba(model, data, q)
+
+
+def gravity(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """Generalized gravity G(q) of eq. (3.54), in N·m, one entry per joint (``pin.computeGeneralizedGravity``)."""
+    try:
+        g = _gravity(model, data, q)
+        if isfinite(g.dot(g)):
+            return g
+    except (TypeError, ValueError):
+        pass
+    (q,) = _checked(model, q=q)
+    g = _gravity(model, data, q)
+    if not isfinite(g.dot(g)):
+        raise _non_finite_result("gravity G(q)", g)
+    return g
+
+
+def inverse_dynamics(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray, fext: list[pin.Force] | None = None
+) -> np.ndarray:
+    """τ = M(q)·a + C(q, v)·v + G(q) − Σ Jᵀf_ext (eq. 3.54), N·m, by the recursive Newton–Euler algorithm (``pin.rnea``).
+
+    ``fext``: optional list of ``pin.Force`` (one per joint, in the joint's local frame).
+    """
+    try:
+        tau = _rnea(model, data, q, v, a) if fext is None else _rnea(model, data, q, v, a, fext)
+        if isfinite(tau.dot(tau)):
+            return tau
+    except (TypeError, ValueError):
+        pass
+    q, v, a = _checked(model, q=q, v=v, a=a)
+    tau = _rnea(model, data, q, v, a) if fext is None else _rnea(model, data, q, v, a, fext)
+    if not isfinite(tau.dot(tau)):
+        raise _non_finite_result("inverse dynamics tau", tau)
+    return tau
+
+
+def forward_dynamics(
+    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, tau: np.ndarray, fext: list[pin.Force] | None = None
+) -> np.ndarray:
+    """Joint accelerations a = M(q)⁻¹·(τ − C(q, v)·v − G(q)) of eq. (3.54), rad/s², by ABA (``pin.aba``).
+
+    For a coupled (mimic) model, which ABA does not support, a = solve(M(q), τ − n(q, v)) with n from
+    ``pin.nonLinearEffects`` (external forces are not supported there).
+    """
+    if model.nv != model.nvExtended:
+        return _coupled_forward_dynamics(model, data, q, v, tau, fext)
+    try:
+        a = _aba(model, data, q, v, tau) if fext is None else _aba(model, data, q, v, tau, fext)
+        if isfinite(a.dot(a)):
+            return a
+    except (TypeError, ValueError):
+        pass
+    q, v, tau = _checked(model, q=q, v=v, tau=tau)
+    a = _aba(model, data, q, v, tau) if fext is None else _aba(model, data, q, v, tau, fext)
+    if not isfinite(a.dot(a)):
+        raise _non_finite_result("forward dynamics a", a)
+    return a
+
+
+def _coupled_forward_dynamics(
+    model: pin.Model, data: pin.Data, q: object, v: object, tau: object, fext: list[pin.Force] | None
+) -> np.ndarray:
+    if fext is not None:
+        raise NaodynError("forward_dynamics with external forces is not available for a coupled (mimic) model")
+    q, v, tau = _checked(model, q=q, v=v, tau=tau)
+    a = np.linalg.solve(_coupled_mass_matrix(model, q), tau - _nle(model, data, q, v))
+    if not isfinite(a.dot(a)):
+        raise _non_finite_result("forward dynamics a", a)
+    return a
+
+
+def coriolis_matrix(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Coriolis–centrifugal matrix C(q, v), N·m·s (nv × nv): C·v is the vector C(θ, θ̇) of eq. (3.54), Ṁ − 2C is skew.
+
+    By ``pin.computeCoriolisMatrix`` (Christoffel-consistent factorisation); for coupled models Gᵀ·C_full·G.
+    """
+    if model.nv != model.nvExtended:
+        return _coupled_coriolis_matrix(model, q, v)
+    try:
+        if isfinite(q.dot(q) + v.dot(v)):
+            return _coriolis(model, data, q, v)
+    except (AttributeError, TypeError, ValueError):
+        pass
+    q, v = _checked(model, q=q, v=v)
+    return _coriolis(model, data, q, v)
+
+
+def _coupling(model: pin.Model) -> models.Coupling:
+    record = models.coupling(model)
+    if record is None:
+        raise NaodynError(
+            "this model has mimic joints but was not made by naodyn.load(..., coupled=True), so its uncoupled twin "
+            "is unknown; Pinocchio 4.1's crba and computeCoriolisMatrix are wrong for mimic models"
+        )
+    return record
+
+
+def _coupled_mass_matrix(model: pin.Model, q: object) -> np.ndarray:
+    record = _coupling(model)
+    (q,) = _checked(model, q=q)
+    g = record.selection
+    return g.T @ _crba(record.full, record.full_data, record.full_configuration(q)) @ g
+
+
+def _coupled_coriolis_matrix(model: pin.Model, q: object, v: object) -> np.ndarray:
+    record = _coupling(model)
+    q, v = _checked(model, q=q, v=v)
+    g = record.selection
+    c_full = _coriolis(record.full, record.full_data, record.full_configuration(q), g @ v)
+    return g.T @ c_full @ g

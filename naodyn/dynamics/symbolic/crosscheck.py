@@ -1,0 +1,169 @@
+"""Torque-for-torque comparison of the symbolic Euler–Lagrange model with Pinocchio (``naodyn check``).
+
+For each state (θ, θ̇, θ̈) the symbolic M, C, G, τ of :mod:`naodyn.dynamics.symbolic.lagrange` are compared with Pinocchio's
+``crba``, ``rnea(θ, θ̇, 0) − g``, ``computeGeneralizedGravity`` and ``rnea`` on the URDF model (through
+:mod:`naodyn.dynamics`). Errors are reported per joint i:
+
+* absolute: max over states of |x_sym,i − x_pin,i| (N·m; kg·m² for the row i of M);
+* relative: that absolute error divided by the largest |x_pin| of the quantity over all joints and all states of
+  the batch (its infinity norm over the batch), so that entries that happen to be near zero — a joint torque at
+  rest, the Coriolis vector at the start of a walk — are not divided by ~0.
+
+Random states: θ uniform in [−π, π], θ̇ uniform in [−2, 2] rad/s, θ̈ uniform in [−10, 10] rad/s² (the thesis walk
+reaches 1.4 rad/s and 12 rad/s², digest §5.2), from ``numpy.random.default_rng(seed)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from pinocchio.robot_wrapper import RobotWrapper
+
+from naodyn import dynamics
+from naodyn.dynamics.symbolic import lagrange
+from naodyn.dynamics.symbolic import cache as lagrange_cache
+from naodyn import validation
+from naodyn.models import robots as model_mod
+from naodyn.dynamics.symbolic.cache import LagrangianModel
+
+QUANTITIES = ("M", "C", "G", "tau")
+
+#: Default relative tolerance of the corrected model against Pinocchio (infinity norm, see the module docstring).
+TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class States:
+    """A batch of joint states, arrays (N, dof)."""
+
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+
+    def __len__(self) -> int:
+        return self.q.shape[0]
+
+
+def random_states(count: int, dof: int, seed: int = 0) -> States:
+    """``count`` seeded random states (ranges in the module docstring)."""
+    rng = np.random.default_rng(seed)
+    return States(rng.uniform(-np.pi, np.pi, (count, dof)), rng.uniform(-2, 2, (count, dof)), rng.uniform(-10, 10, (count, dof)))
+
+
+def walk_states(support: str, stride: int = 10) -> States:
+    """The default walk's reference states (Table 6.1, 1 kHz) of one support side, every ``stride``-th sample."""
+    from naodyn.gait import cycloid as gait
+
+    refs = gait.references(gait.TABLE_6_1, dt=1e-3)
+    rows = np.flatnonzero(refs.support == support)[::stride]
+    return States(refs.q_ref[rows], refs.v_ref[rows], refs.a_ref[rows])
+
+
+@dataclass(frozen=True)
+class Errors:
+    """Per-joint maximum absolute and relative errors of one quantity over a batch of states."""
+
+    absolute: list[float]
+    relative: list[float]
+
+    @property
+    def worst_relative(self) -> float:
+        return max(self.relative)
+
+
+def _pinocchio(robot: RobotWrapper, s: States, i: int) -> dict[str, np.ndarray]:
+    m, d = robot.model, robot.data
+    g = dynamics.gravity(m, d, s.q[i])
+    return {
+        "M": dynamics.mass_matrix(m, d, s.q[i]),
+        "C": dynamics.inverse_dynamics(m, d, s.q[i], s.dq[i], np.zeros(m.nv)) - g,
+        "G": g,
+        "tau": dynamics.inverse_dynamics(m, d, s.q[i], s.dq[i], s.ddq[i]),
+    }
+
+
+def _symbolic(model: LagrangianModel, s: States, i: int) -> dict[str, np.ndarray]:
+    return {
+        "M": model.mass_matrix(s.q[i]),
+        "C": model.coriolis(s.q[i], s.dq[i]),
+        "G": model.gravity(s.q[i]),
+        "tau": model.tau(s.q[i], s.dq[i], s.ddq[i]),
+    }
+
+
+def compare(model: LagrangianModel, robot: RobotWrapper, states: States) -> dict[str, Errors]:
+    """Per-joint errors of M, C, G, τ of ``model`` against Pinocchio on ``robot`` over ``states``."""
+    n = model.dof
+    absolute = {k: np.zeros(n) for k in QUANTITIES}
+    scale = dict.fromkeys(QUANTITIES, np.finfo(float).tiny)
+    for i in range(len(states)):
+        ours, ref = _symbolic(model, states, i), _pinocchio(robot, states, i)
+        for k in QUANTITIES:
+            diff = np.abs(ours[k] - ref[k])
+            absolute[k] = np.maximum(absolute[k], diff.max(axis=1) if diff.ndim == 2 else diff)
+            scale[k] = max(scale[k], float(np.abs(ref[k]).max()))
+    return {k: Errors(absolute[k].tolist(), (absolute[k] / scale[k]).tolist()) for k in QUANTITIES}
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """What ``naodyn check`` reports for one model and support side."""
+
+    model: str
+    support: str
+    states: int
+    seed: int
+    tolerance: float
+    errors: dict[str, Errors]
+    build_seconds: float
+    loaded_from_cache: bool
+    errata: dict[str, dict[str, Errors]]
+    walk: dict[str, Errors] | None = None
+    walk_states: int = 0
+
+    @property
+    def passed(self) -> bool:
+        checked = list(self.errors.values()) + (list(self.walk.values()) if self.walk else [])
+        return all(e.worst_relative <= self.tolerance for e in checked)
+
+    def to_dict(self) -> dict:
+        out = asdict(self)
+        out["passed"] = self.passed
+        return out
+
+
+def symbolic_chain(name: str, support: str, robot: RobotWrapper):
+    """The chain the symbolic derivation takes for a naodyn model: the thesis chain from params + dh for
+    ``thesis-legs``; the URDF's own joints and inertias for ``nao-h25-legs``."""
+    validation.choice("model", name, ("thesis-legs", "nao-h25-legs"))
+    if name == "thesis-legs":
+        return lagrange.thesis_chain(support)
+    return lagrange.pinocchio_chain(robot.model, name=f"nao-h25-legs/{support}")
+
+
+def check(
+    name: str = "thesis-legs",
+    support: str = "right",
+    states: States | None = None,
+    seed: int = 0,
+    tolerance: float = TOLERANCE,
+    errata: bool = True,
+    walk: bool = True,
+    count: int = 1000,
+) -> CheckReport:
+    """Compare the symbolic model of ``name`` with Pinocchio at ``states`` (default: ``count`` random states from
+    ``seed``) and, with ``walk``, along the default
+    walk's references (:func:`walk_states`); with ``errata``, also each printed-thesis erratum (thesis-legs only)
+    against the same Pinocchio model, which measures its effect."""
+    robot = model_mod.load(name, support)
+    model = lagrange_cache.load(symbolic_chain(name, support, robot))
+    batch = states if states is not None else random_states(count, model.dof, seed)
+    effects = {}
+    if errata and name == "thesis-legs":
+        for switch, (_, variant) in lagrange.ERRATA.items():
+            effects[switch] = compare(lagrange_cache.load(lagrange.thesis_chain(support, variant)), robot, batch)
+    along = walk_states(support) if walk else None
+    return CheckReport(name, support, len(batch), seed, tolerance, compare(model, robot, batch), model.build_seconds,
+                       model.loaded_from_cache, effects, compare(model, robot, along) if walk else None,
+                       len(along) if walk else 0)  # fmt: skip

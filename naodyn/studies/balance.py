@@ -1,0 +1,231 @@
+"""Is the walk dynamically balanced? The comparison of patterns and models, and a search over the cycloidal walk.
+
+:func:`evaluate` runs one (pattern, model) pair and returns a :class:`Row`: ZMP margin to the support polygon
+(min, mean), peak |τ| / motor limit, max tracking error, and contact admissibility (normal force > 0, ZMP/CoP in
+the support polygon, friction μ = 0.7, S11). ``nao-h25`` is the whole robot on its soles (:mod:`naodyn.sim.wholebody`);
+the chains (``thesis-legs``: the thesis' 3.33 kg, ``nao-h25-legs``: the real 5.31 kg) report the ZMP of their
+fixed-base support wrench (:mod:`naodyn.sim.chain`), with the support polygon of the references (both soles in double
+support) and the same three admissibility conditions on that wrench. :func:`compare` makes the table.
+
+:func:`search` is the thesis' "second study" (ch. 8): a grid over the lateral shift f_c and the step duration T1
+of the cycloidal walk, scored by the minimum ZMP margin of a cheap model — the cart-table ZMP
+p = c − (z_c/g)·c̈ of the CoM c = P + δ (pelvis pattern P, constant CoM offset δ of the real masses, z_c its
+height above the ground) — over the walk's full steps. The first instant is left out of the score on purpose: the
+walk starts in single support with the CoM between the feet and zero lateral acceleration, so p(0) = c(0) lies
+outside the support sole by the same ~14 mm for every (f_c, T1) (the search confirms it: ``start_margin``). The
+best candidate is then verified with the whole-body simulation.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from naodyn.gait import cycloid as gait
+from naodyn.models import nao_h25
+from naodyn.gait import preview
+from naodyn.sim import chain as sim
+from naodyn.sim import wholebody
+from naodyn.models.robots import load
+from naodyn.errors import InvalidChoice
+from naodyn.io.result import Result
+
+PATTERNS = ("cycloidal", "preview")
+MODELS = ("thesis-legs", "nao-h25-legs", "nao-h25")
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of the comparison table (margins in m, torque ratio dimensionless, error in rad)."""
+
+    gait: str
+    pattern: str
+    model: str
+    zmp_min_margin: float
+    zmp_mean_margin: float
+    peak_tau_to_limit: float
+    max_tracking_error: float
+    admissible: bool
+    first_failure: str | None
+
+    def as_dict(self) -> dict:
+        return {
+            "gait": self.gait, "pattern": self.pattern, "model": self.model,
+            "zmp_min_margin_mm": 1e3 * self.zmp_min_margin, "zmp_mean_margin_mm": 1e3 * self.zmp_mean_margin,
+            "peak_tau_to_limit": self.peak_tau_to_limit, "max_tracking_error_rad": self.max_tracking_error,
+            "admissible": self.admissible, "first_failure": self.first_failure,
+        }  # fmt: skip
+
+
+def references(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps: int | None = None) -> gait.References:
+    """The joint references of a gait (``table6.1``, ``table7.1``, FILE.toml) under a pattern (:data:`PATTERNS`) for a
+    model (:data:`MODELS`; ``nao-h25`` uses the ``nao-h25-legs`` references, the same masses)."""
+    params = gait.parameters(gait_name)
+    if steps is not None:
+        params = replace(params, steps=steps)
+    return pattern_references(params, pattern, model, dt)
+
+
+def pattern_references(params: gait.GaitParameters, pattern: str, model: str, dt: float = 1e-3) -> gait.References:
+    """:func:`references` for given gait parameters."""
+    if pattern not in PATTERNS:
+        raise InvalidChoice("pattern", pattern, PATTERNS)
+    if model not in MODELS:
+        raise InvalidChoice("model", model, MODELS)
+    chain = "nao-h25-legs" if model == "nao-h25" else model
+    if pattern == "cycloidal":
+        return gait.references(params, dt, chain)
+    return preview.references(params, dt, chain)[0]
+
+
+def support_polygon_margin(refs: gait.References, zmp: np.ndarray) -> np.ndarray:
+    """Margin (m, > 0 inside) of world ZMPs (N, ≥2) to the reference support polygon: the support sole, or the
+    convex hull of both soles where the free foot rests on the ground (:func:`naodyn.sim.wholebody.double_support`)."""
+    double = wholebody.double_support(refs)
+    rel = zmp[:, :2] - np.asarray(refs.support_ankle)[:, :2]
+    out = np.empty(len(refs.t))
+    for side in ("right", "left"):
+        rows = (np.asarray(refs.support) == side) & ~double
+        out[rows] = sim.sole_margin(side, rel[rows, 0], rel[rows, 1])
+    other = {"right": "left", "left": "right"}
+    for k in np.flatnonzero(double):
+        corners = []
+        for side, point in ((refs.support[k], refs.support_ankle[k]), (other[str(refs.support[k])], refs.foot[k])):
+            placement = np.eye(4)
+            placement[:2, 3] = np.asarray(point)[:2]
+            corners.append(wholebody.sole_corners(str(side), placement))
+        out[k] = wholebody.polygon_margin(zmp[k : k + 1, :2], np.vstack(corners))[0]
+    return out
+
+
+def chain_row(gait_name: str, pattern: str, refs: gait.References, result: Result) -> Row:
+    """The :class:`Row` of a chain run (:func:`naodyn.sim.chain.simulate` on ``refs``)."""
+    model = result.model
+    margin = support_polygon_margin(refs, result.zmp)
+    limits = {side: load(model, side).model.upperEffortLimit for side in ("right", "left")}
+    limit = np.where((result.support == "right")[:, None], limits["right"], limits["left"])
+    force = result.wrench[:, :3]
+    fz = force[:, 2]
+    bad = ~(fz > 0) | ~(margin >= 0) | ~(np.hypot(force[:, 0], force[:, 1]) <= nao_h25.SOLE_FRICTION * fz)
+    failure = None
+    if bad.any():
+        k = int(np.argmax(bad))
+        failure = f"t = {result.t[k]:.3f} s (step {result.step[k]}), {result.support[k]} foot: ZMP margin {1e3 * margin[k]:.2f} mm, f_z {fz[k]:.2f} N"
+    return Row(gait_name, pattern, model, float(np.nanmin(margin)), float(np.nanmean(margin)),
+               float((np.abs(result.tau) / limit).max()), float(np.abs(result.error).max()), not bad.any(), failure)  # fmt: skip
+
+
+def motor_torques(result: wholebody.WholeBodyResult) -> tuple[np.ndarray, np.ndarray]:
+    """Motor torques (N, 11) and limits (11,) of a whole-body run: the 12 leg joints with the two hip yaw-pitch
+    joints summed into their single motor (nao-facts §3.4; S1 effort limits)."""
+    names = list(result.joint_names)
+    i, j = names.index("LHipYawPitch"), names.index("RHipYawPitch")
+    keep = [c for c in range(len(names)) if c != j]
+    tau = result.tau[:, keep].copy()
+    tau[:, keep.index(i)] = result.tau[:, i] + result.tau[:, j]
+    return tau, np.array([nao_h25.JOINT_BY_NAME[names[c]].effort for c in keep])
+
+
+def wholebody_row(gait_name: str, pattern: str, result: wholebody.WholeBodyResult) -> Row:
+    """The :class:`Row` of a whole-body run (:func:`naodyn.sim.wholebody.simulate`)."""
+    tau, limit = motor_torques(result)
+    return Row(gait_name, pattern, "nao-h25", float(np.nanmin(result.zmp_margin)), float(np.nanmean(result.zmp_margin)),
+               float((np.abs(tau) / limit).max()), float(np.abs(result.error).max()), bool(result.admissible.all()),
+               None if result.failure is None else str(result.failure))  # fmt: skip
+
+
+def evaluate(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps: int | None = None) -> Row:
+    """Simulate one (gait, pattern, model) with the thesis PID and summarise it as a :class:`Row`."""
+    refs = references(gait_name, pattern, model, dt, steps)
+    if model == "nao-h25":
+        return wholebody_row(gait_name, pattern, wholebody.simulate(refs, "pid"))
+    return chain_row(gait_name, pattern, refs, sim.simulate(model, refs, "pid"))
+
+
+def compare(cases: tuple[tuple[str, str], ...] = (("table6.1", "cycloidal"), ("table7.1", "cycloidal"), ("table6.1", "preview")),
+            models: tuple[str, ...] = MODELS, dt: float = 1e-3, steps: int | None = None) -> list[Row]:  # fmt: skip
+    """The comparison table: every (gait, pattern) of ``cases`` on every model (default: Table 6.1 and 7.1
+    cycloidal, preview control on Table 6.1's footsteps; thesis masses, real masses as a chain, whole robot)."""
+    return [evaluate(g, p, m, dt, steps) for g, p in cases for m in models]
+
+
+def table(rows: list[Row] | list[dict]) -> str:
+    """The rows (or their :meth:`Row.as_dict` forms, as in ``summary.json``) as a fixed-width text table."""
+    head = f"{'gait':9s} {'pattern':9s} {'model':13s} {'ZMP min mm':>10s} {'mean mm':>8s} {'tau/limit':>9s} {'err mrad':>9s} admissible"
+    lines = [head]
+    for r in (row.as_dict() if isinstance(row, Row) else row for row in rows):
+        lines.append(f"{r['gait']:9s} {r['pattern']:9s} {r['model']:13s} {r['zmp_min_margin_mm']:10.1f} "
+                     f"{r['zmp_mean_margin_mm']:8.1f} {r['peak_tau_to_limit']:9.2f} {1e3 * r['max_tracking_error_rad']:9.2f} "
+                     f"{'yes' if r['admissible'] else 'no'}")  # fmt: skip
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The parameter search
+# ----------------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The grid (f_c (m), T1 (s)), each candidate's score (min cart-table ZMP margin over the full steps, m; NaN for
+    parameter sets the gait rejects), the common start margin (m), the best parameters and the wall time (s)."""
+
+    f_c: np.ndarray
+    T1: np.ndarray
+    score: np.ndarray
+    start_margin: np.ndarray
+    best: gait.GaitParameters
+    best_score: float
+    seconds: float
+
+
+def cart_table_margin(params: gait.GaitParameters, offset: np.ndarray, dt: float = 5e-3) -> tuple[np.ndarray, np.ndarray]:
+    """Cart-table ZMP margin (m) of a cycloidal walk every ``dt`` and the step of each sample (module docstring)."""
+    t = np.arange(int(np.floor(params.duration / dt + 1e-9)) + 1) * dt
+    pat = gait.pattern(params, t)
+    z_c = params.z_ci + offset[2] + nao_h25.FOOT_HEIGHT
+    c = np.asarray(pat.pelvis) + offset
+    p = c - (z_c / preview.GRAVITY) * np.asarray(pat.pelvis_acceleration)
+    rel = p[:, :2] - np.asarray(pat.support_ankle)[:, :2]
+    margin = np.empty(len(t))
+    for side in ("right", "left"):
+        rows = np.asarray(pat.support) == side
+        margin[rows] = sim.sole_margin(side, rel[rows, 0], rel[rows, 1])
+    return margin, np.asarray(pat.step)
+
+
+def _score(args: tuple[gait.GaitParameters, float, float, np.ndarray]) -> tuple[float, float]:
+    base, f_c, t1, offset = args
+    try:
+        params = replace(base, f_c=float(f_c), T1=float(t1))
+    except ValueError:  # naodyn's OutOfRange / UnreachablePose: the gait rejects this candidate
+        return np.nan, np.nan
+    margin, step = cart_table_margin(params, offset)
+    full = (step >= 1) & (step < params.steps)  # the steps between the opening and the closing one
+    return float(margin[full].min()), float(margin[0])
+
+
+def search(base: gait.GaitParameters = gait.TABLE_6_1, f_c: np.ndarray | None = None, T1: np.ndarray | None = None,
+           processes: int = 2) -> SearchResult:  # fmt: skip
+    """Grid search over (f_c, T1) of the cycloidal walk maximising the minimum cart-table ZMP margin of the full
+    steps (default grid: f_c 12.1 … 82.1 mm — from the smallest shift the gait accepts — × T1 0.4 … 2 s, 15 × 8 = 120
+    candidates), on ``processes`` processes."""
+    f_c = np.linspace(0.0121, 0.0821, 15) if f_c is None else np.asarray(f_c, dtype=float)
+    T1 = np.linspace(0.4, 2.0, 8) if T1 is None else np.asarray(T1, dtype=float)
+    start = time.perf_counter()
+    offset = preview.com_offset(base, "nao-h25-legs")
+    jobs = [(base, a, b, offset) for a in f_c for b in T1]
+    if processes > 1:
+        from multiprocessing import get_context
+
+        with get_context("fork").Pool(processes) as pool:
+            scores = pool.map(_score, jobs, chunksize=max(1, len(jobs) // (4 * processes)))
+    else:
+        scores = [_score(j) for j in jobs]
+    score = np.array([s[0] for s in scores]).reshape(len(f_c), len(T1))
+    start_margin = np.array([s[1] for s in scores]).reshape(len(f_c), len(T1))
+    i, j = np.unravel_index(np.nanargmax(score), score.shape)
+    best = replace(base, f_c=float(f_c[i]), T1=float(T1[j]))
+    return SearchResult(f_c, T1, score, start_margin, best, float(score[i, j]), time.perf_counter() - start)

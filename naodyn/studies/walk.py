@@ -1,0 +1,209 @@
+"""``naodyn walk``: the thesis' chapter 5–6 experiment end to end — pattern → IK → controller → dynamics.
+
+:func:`run` builds the joint references of a gait (:mod:`naodyn.gait.cycloid`), closes the loop with a controller on a leg
+model (:mod:`naodyn.sim.chain`), and writes into one folder:
+
+* ``summary.json`` — per joint θ1 … θ12: max and RMS tracking error, peak |τ| and its ratio to the NAO motor limit;
+  the hip yaw-pitch defect max |θ6 + θ7| (one motor: θ7 = −θ6, erratum E-11); the ZMP margin; wall time and
+  real-time factor; the settings;
+* ``tracking.png``, ``error.png``, ``torque.png`` (thesis figs. 6.9–6.44, one panel per joint) and ``zmp.png``;
+* ``result.npz`` (:class:`naodyn.io.result.Result`) and ``result.csv`` (the same rows as a table);
+* ``walk.html`` — a standalone, offline Meshcat recording (:mod:`naodyn.viz.meshcat_view`), unless ``html=False``.
+
+``summary.json`` also has a ``balance`` section (:class:`naodyn.studies.balance.Row`: ZMP margin to the support polygon,
+peak τ/limit, tracking error, contact admissibility and its first failure). ``pattern="preview"`` walks the same
+footsteps with Kajita's preview control (:mod:`naodyn.gait.preview`). ``model="nao-h25"`` runs the whole robot on its
+soles (:mod:`naodyn.sim.wholebody`) and writes ``wholebody.npz`` and ``summary.json`` only (:func:`wholebody_summary`).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from naodyn.studies import balance
+from naodyn.gait import cycloid as gait
+from naodyn.viz import plots
+from naodyn.sim import chain as sim
+from naodyn import validation
+from naodyn.sim import wholebody
+from naodyn.errors import OutOfRange
+from naodyn.models.robots import load
+from naodyn.io.result import Result
+
+
+@dataclass(frozen=True)
+class WalkSettings:
+    """What to simulate: gait name or TOML path, model, controller, integrator, step dt (s), number of steps (None:
+    the gait's own), effort saturation, an optional random initial-state perturbation (rad, seeded), and the pelvis
+    pattern (``cycloidal``: the thesis' chapter 4; ``preview``: Kajita's ZMP preview control, :mod:`naodyn.gait.preview`)."""
+
+    gait: str = "table6.1"
+    model: str = "thesis-legs"
+    controller: str = "pid"
+    integrator: str = "auto"
+    dt: float = 1e-3
+    steps: int | None = None
+    saturate: bool = False
+    perturb: float = 0.0
+    seed: int = 0
+    pattern: str = "cycloidal"
+
+
+def references(settings: WalkSettings) -> gait.References:
+    """The joint references of the settings' gait (with ``steps`` overridden when given), sampled every dt."""
+    if not (np.isfinite(settings.dt) and 1e-5 <= settings.dt <= 1e-2):
+        raise OutOfRange("dt", settings.dt, "1e-5 … 1e-2 s")
+    if settings.model == "nao-h25" and (settings.integrator not in ("auto", "implicit-pd") or settings.saturate):
+        raise OutOfRange("integrator / saturate", f"{settings.integrator} / {settings.saturate}",
+                         "auto or implicit-pd, without --saturate, for the whole-body model nao-h25")  # fmt: skip
+    params = gait.parameters(settings.gait)
+    if settings.steps is not None:
+        if settings.steps < 1:
+            raise OutOfRange("steps", settings.steps, "an integer >= 1")
+        params = replace(params, steps=settings.steps)
+    return balance.pattern_references(params, settings.pattern, settings.model, settings.dt)
+
+
+def _perturbed(refs: gait.References, settings: WalkSettings) -> gait.References:
+    """The references with a seeded random offset (uniform in ±perturb rad) on the first sample, where the
+    simulation starts: the loop then has to recover from an initial error."""
+    if settings.perturb == 0.0:
+        return refs
+    if not (np.isfinite(settings.perturb) and 0 < settings.perturb <= 0.1):
+        raise OutOfRange("perturb", settings.perturb, "0 … 0.1 rad")
+    q = np.array(refs.q_ref)
+    q[0] += np.random.default_rng(settings.seed).uniform(-settings.perturb, settings.perturb, q.shape[1])
+    return replace(refs, q_ref=q)  # the simulation starts from the first sample: a perturbed initial posture
+
+
+def summary(result: Result, settings: WalkSettings, wall_seconds: float) -> dict:
+    """The numbers of ``summary.json`` (SI units, angles in rad; margins also in mm)."""
+    limits = {side: load(result.model, side).model.upperEffortLimit for side in ("right", "left")}
+    limit = np.where((result.support == "right")[:, None], limits["right"], limits["left"])
+    ratio = np.abs(result.tau) / limit
+    err = result.error
+    margin = result.zmp_margin
+    inside = np.isfinite(margin) & (margin > 0)
+    duration = float(result.t[-1] - result.t[0])
+    joints = []
+    for j in range(result.q.shape[1]):
+        joints.append({
+            "joint": f"theta{j + 1}",
+            "max_abs_error_rad": float(np.abs(err[:, j]).max()),
+            "rms_error_rad": float(np.sqrt(np.mean(err[:, j] ** 2))),
+            "peak_abs_tau_Nm": float(np.abs(result.tau[:, j]).max()),
+            "motor_limit_Nm": float(max(limits["right"][j], limits["left"][j])),
+            "peak_tau_to_limit": float(ratio[:, j].max()),
+        })  # fmt: skip
+    return {
+        "settings": {**settings.__dict__, "controller_used": result.controller},
+        "samples": len(result),
+        "duration_s": duration,
+        "joints": joints,
+        "hip_yaw_pitch_max_defect_rad": float(np.abs(result.q[:, 5] + result.q[:, 6]).max()),
+        "zmp": {
+            "min_margin_mm": float(np.nanmin(margin) * 1e3),
+            "mean_margin_mm": float(np.nanmean(margin) * 1e3),
+            "fraction_inside_sole": float(inside.mean()),
+            "samples_without_contact_force": int((~np.isfinite(margin)).sum()),
+        },
+        "wall_time_s": wall_seconds,
+        "real_time_factor": duration / wall_seconds if wall_seconds > 0 else None,
+    }
+
+
+def run(
+    settings: WalkSettings,
+    out: Path,
+    html: bool = True,
+    progress: Callable[[int, int], None] | None = None,
+    recorder: Callable[[Result, Path], Path] | None = None,
+    refs: gait.References | None = None,
+    compare: bool = False,
+) -> tuple[dict, dict[str, Path]]:
+    """Simulate the walk and write every output file into ``out``; return (summary, name → path written).
+
+    ``recorder(result, path)`` writes the HTML recording (default: :func:`naodyn.viz.meshcat_view.record_html`); ``refs`` are
+    the settings' references when already computed (:func:`references`). ``compare`` adds the balance comparison
+    (:func:`naodyn.studies.balance.compare`: Table 6.1 and 7.1 cycloidal against preview control, on the thesis masses, the
+    real masses as a chain and the whole robot, with the settings' dt and steps) as ``comparison`` in the summary.
+    """
+    validation.choice("model", settings.model, balance.MODELS)
+    start = time.perf_counter()
+    refs = _perturbed(references(settings) if refs is None else refs, settings)
+    if settings.model == "nao-h25":
+        report, written = _run_wholebody(settings, out, refs, start, progress)
+        return _write_summary(report, written, out, settings, compare)
+    result = sim.simulate(settings.model, refs, settings.controller, integrator=settings.integrator,
+                          saturate=settings.saturate, progress=progress)  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    written = {"result.npz": result.save(out / "result.npz"), "result.csv": result.to_csv(out / "result.csv")}
+    limits = load(settings.model, "right").model.upperEffortLimit
+    for kind in plots.RESULT_FIGURES:
+        written[f"{kind}.png"] = out / f"{kind}.png"
+        plots.result_figure(result, kind, limits if kind == "torque" else None, written[f"{kind}.png"])
+    written["zmp.png"] = out / "zmp.png"
+    plots.zmp_figure(result, written["zmp.png"])
+    if html:
+        if recorder is None:
+            from naodyn.viz.meshcat_view import record_html as recorder  # meshcat is imported only when a recording is wanted
+        written["walk.html"] = recorder(result, out / "walk.html")
+    report = summary(result, settings, time.perf_counter() - start)
+    report["balance"] = balance.chain_row(settings.gait, settings.pattern, refs, result).as_dict()
+    return _write_summary(report, written, out, settings, compare)
+
+
+def _write_summary(report: dict, written: dict[str, Path], out: Path, settings: WalkSettings,
+                   compare: bool) -> tuple[dict, dict[str, Path]]:  # fmt: skip
+    """Add the comparison (if asked) and the list of files, write ``summary.json``."""
+    if compare:
+        report["comparison"] = [row.as_dict() for row in balance.compare(dt=settings.dt, steps=settings.steps)]
+    report["files"] = {name: str(path) for name, path in written.items()}
+    written["summary.json"] = out / "summary.json"
+    written["summary.json"].write_text(json.dumps(report, indent=2) + "\n")
+    return report, written
+
+
+def wholebody_summary(result: wholebody.WholeBodyResult, settings: WalkSettings, wall_seconds: float) -> dict:
+    """The numbers of ``summary.json`` for the whole robot (``--model nao-h25``): per leg joint (NAOqi names) the
+    tracking error and peak |τ| against the motor (the two hip yaw-pitch joints as their one motor), the hip
+    yaw-pitch defect, the ZMP margin to the support polygon, the contact admissibility and its first failure."""
+    tau, limit = balance.motor_torques(result)
+    motors = [n for n in result.joint_names if n != "RHipYawPitch"]
+    err = result.error
+    duration = float(result.t[-1] - result.t[0])
+    return {
+        "settings": {**settings.__dict__, "controller_used": f"{settings.controller} (implicit-pd, whole body)"},
+        "samples": len(result.t),
+        "duration_s": duration,
+        "joints": [{"joint": n, "max_abs_error_rad": float(np.abs(err[:, j]).max()),
+                    "rms_error_rad": float(np.sqrt(np.mean(err[:, j] ** 2)))} for j, n in enumerate(result.joint_names)],
+        "motors": [{"motor": n, "peak_abs_tau_Nm": float(np.abs(tau[:, j]).max()), "motor_limit_Nm": float(limit[j]),
+                    "peak_tau_to_limit": float(np.abs(tau[:, j]).max() / limit[j])} for j, n in enumerate(motors)],
+        "hip_yaw_pitch_max_defect_rad": float(np.abs(result.hip_yaw_pitch_defect).max()),
+        "zmp": {"min_margin_mm": float(np.nanmin(result.zmp_margin) * 1e3),
+                "mean_margin_mm": float(np.nanmean(result.zmp_margin) * 1e3),
+                "fraction_inside_support": float((result.zmp_margin > 0).mean())},
+        "contact_admissible_fraction": float(result.admissible.mean()),
+        "first_inadmissible": None if result.failure is None else {**result.failure.__dict__, "text": str(result.failure)},
+        "balance": balance.wholebody_row(settings.gait, settings.pattern, result).as_dict(),
+        "wall_time_s": wall_seconds,
+        "real_time_factor": duration / wall_seconds if wall_seconds > 0 else None,
+    }  # fmt: skip
+
+
+def _run_wholebody(settings: WalkSettings, out: Path, refs: gait.References, start: float,
+                   progress: Callable[[int, int], None] | None) -> tuple[dict, dict[str, Path]]:  # fmt: skip
+    """``run`` for ``nao-h25``: the whole-body contact simulation; writes ``wholebody.npz`` (the summary follows)."""
+    result = wholebody.simulate(refs, settings.controller, progress=progress)
+    out.mkdir(parents=True, exist_ok=True)
+    arrays = {k: v for k, v in result.__dict__.items() if isinstance(v, np.ndarray)}
+    written = {"wholebody.npz": out / "wholebody.npz"}
+    np.savez_compressed(written["wholebody.npz"], **arrays)
+    return wholebody_summary(result, settings, time.perf_counter() - start), written
