@@ -46,5 +46,9 @@ def paired_us(ours: Callable[[], object], bare: Callable[[], object], rounds: in
 def save(section: str, data: dict) -> None:
     """Merge one benchmark's results into benchmarks/results.json under ``section``."""
     results = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
-    results[section] = {"machine": platform.processor() or platform.machine(), "python": platform.python_version(), **data}
+    results[section] = {
+        "machine": platform.processor() or platform.machine(),
+        "python": platform.python_version(),
+        **data,
+    }
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")

@@ -6,12 +6,12 @@ from dataclasses import replace
 
 import numpy as np
 import pinocchio as pin
-
 from _timing import paired_us, per_call_us, save
-from naodyn.studies import balance
+
 from naodyn.gait import cycloid as gait
 from naodyn.models import nao_h25
 from naodyn.sim import wholebody
+from naodyn.studies import balance
 
 
 def main() -> None:
@@ -32,12 +32,18 @@ def main() -> None:
     loop = (time.perf_counter() - start) / len(result.t) * 1e6
     search = balance.search()
     data = {
-        "contact_dynamics_us": dynamics, "aba_us": aba, "ratio_to_aba": dynamics / aba,
-        "closed_loop_step_us": loop, "closed_loop_ratio_to_aba": loop / aba,
+        "contact_dynamics_us": dynamics,
+        "aba_us": aba,
+        "ratio_to_aba": dynamics / aba,
+        "closed_loop_step_us": loop,
+        "closed_loop_ratio_to_aba": loop / aba,
         "constraint_dynamics_single_call_us": per_call_us(lambda: body._solve(q, v, full_tau)),
-        "search_candidates": int(search.score.size), "search_seconds": search.seconds,
-        "search_best_f_c_m": search.best.f_c, "search_best_T1_s": search.best.T1, "search_best_margin_m": search.best_score,
-    }  # fmt: skip
+        "search_candidates": int(search.score.size),
+        "search_seconds": search.seconds,
+        "search_best_f_c_m": search.best.f_c,
+        "search_best_T1_s": search.best.T1,
+        "search_best_margin_m": search.best_score,
+    }
     save("balance", data)
     for key, value in data.items():
         print(f"{key:36s} {value:.4g}")

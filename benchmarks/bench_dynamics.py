@@ -32,10 +32,16 @@ def main() -> None:
     tau = pin.rnea(m, d, q, v, a)
     cases = {
         "mass_matrix (crba)": (lambda: dynamics.mass_matrix(m, d, q), lambda: pin.crba(m, d, q)),
-        "coriolis_matrix": (lambda: dynamics.coriolis_matrix(m, d, q, v), lambda: pin.computeCoriolisMatrix(m, d, q, v)),
+        "coriolis_matrix": (
+            lambda: dynamics.coriolis_matrix(m, d, q, v),
+            lambda: pin.computeCoriolisMatrix(m, d, q, v),
+        ),
         "gravity": (lambda: dynamics.gravity(m, d, q), lambda: pin.computeGeneralizedGravity(m, d, q)),
         "inverse_dynamics (rnea)": (lambda: dynamics.inverse_dynamics(m, d, q, v, a), lambda: pin.rnea(m, d, q, v, a)),
-        "forward_dynamics (aba)": (lambda: dynamics.forward_dynamics(m, d, q, v, tau), lambda: pin.aba(m, d, q, v, tau)),
+        "forward_dynamics (aba)": (
+            lambda: dynamics.forward_dynamics(m, d, q, v, tau),
+            lambda: pin.aba(m, d, q, v, tau),
+        ),
     }
     rows = {}
     print(f"naodyn.dynamics vs bare pin.* on thesis-legs (nv = 12), Pinocchio {pin.__version__}")
@@ -48,11 +54,24 @@ def main() -> None:
     cm, cd = coupled.model, coupled.data
     cq = pin.neutral(cm)
     cv = rng.normal(size=cm.nv)
-    t_fd = paired_us(lambda: dynamics.forward_dynamics(cm, cd, cq, cv, cv), lambda: pin.aba(robot.model, robot.data, q, v, tau))[0]
+    t_fd = paired_us(
+        lambda: dynamics.forward_dynamics(cm, cd, cq, cv, cv), lambda: pin.aba(robot.model, robot.data, q, v, tau)
+    )[0]
     print(f"{'nao-h25 coupled fwd dyn':26s} {t_fd:10.2f}   (solve(M, tau - nle), nv = 17)")
-    print(f"naodyn.load('thesis-legs'): cold {cold * 1e3:.1f} ms (first call, includes imports), warm {warm * 1e3:.1f} ms; "
-          f"naodyn.load('nao-h25') warm {warm_h25 * 1e3:.1f} ms")
-    save("dynamics", {"calls": rows, "coupled_forward_dynamics_us": t_fd, "load_cold_s": cold, "load_warm_s": warm, "load_warm_nao_h25_s": warm_h25})
+    print(
+        f"naodyn.load('thesis-legs'): cold {cold * 1e3:.1f} ms (first call, includes imports), warm {warm * 1e3:.1f} ms; "
+        f"naodyn.load('nao-h25') warm {warm_h25 * 1e3:.1f} ms"
+    )
+    save(
+        "dynamics",
+        {
+            "calls": rows,
+            "coupled_forward_dynamics_us": t_fd,
+            "load_cold_s": cold,
+            "load_warm_s": warm,
+            "load_warm_nao_h25_s": warm_h25,
+        },
+    )
 
 
 def _timed(fn) -> float:

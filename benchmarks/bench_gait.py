@@ -14,7 +14,6 @@ from naodyn.gait import cycloid as gait
 from naodyn.kinematics import ik
 
 
-
 def main() -> None:
     rng = np.random.default_rng(1)
     rob = ik.robot("thesis-legs", "right")
@@ -22,7 +21,9 @@ def main() -> None:
     q = rng.uniform(m.lowerPositionLimit, m.upperPositionLimit)
     q[[2, 9]] = np.maximum(q[[2, 9]], 0.3)
     pa, pl = ik.forward(rob, q)
-    stack_pa, stack_pl = ik.targets("right", np.tile([0.0, -0.02, 0.245], (1000, 1)), np.tile([0.03, 0.05, 0.01], (1000, 1)))
+    stack_pa, stack_pl = ik.targets(
+        "right", np.tile([0.0, -0.02, 0.245], (1000, 1)), np.tile([0.03, 0.05, 0.01], (1000, 1))
+    )
     walk_61 = gait.TABLE_6_1
     walk_61_printed = replace(gait.TABLE_6_1, T1=5.0)  # the printed v_c = 6 mm/s (E-20)
     results = {

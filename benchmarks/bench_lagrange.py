@@ -19,8 +19,8 @@ import pinocchio as pin
 from _timing import paired_us, per_call_us, save
 
 import naodyn
-from naodyn.dynamics.symbolic import lagrange
 from naodyn.dynamics.symbolic import cache as lagrange_cache
+from naodyn.dynamics.symbolic import lagrange
 
 
 def main() -> None:
@@ -49,12 +49,25 @@ def main() -> None:
     print("symbolic Euler-Lagrange model of the thesis chain (12 joints, 6 masses)")
     print(f"  cold derivation + code generation: {cold:.1f} s   (operations: {model.operations})")
     print(f"  cached load:                       {warm * 1e3:.0f} ms")
-    print(f"  tau(q, dq, ddq), one state:        {t_tau:.1f} µs   pin.rnea {t_rnea:.2f} µs   ratio {t_tau / t_rnea:.0f}")
+    print(
+        f"  tau(q, dq, ddq), one state:        {t_tau:.1f} µs   pin.rnea {t_rnea:.2f} µs   ratio {t_tau / t_rnea:.0f}"
+    )
     print(f"  M(q), one state:                   {t_mass:.1f} µs   pin.crba {t_crba:.2f} µs")
     print(f"  tau, batch of 1000 (NumPy):        {t_batch:.2f} µs per state")
-    save("lagrange", {"cold_seconds": cold, "cached_load_seconds": warm, "tau_us": t_tau, "rnea_us": t_rnea,
-                      "tau_over_rnea": t_tau / t_rnea, "mass_us": t_mass, "crba_us": t_crba,
-                      "tau_batch_us_per_state": t_batch, "operations": model.operations})  # fmt: skip
+    save(
+        "lagrange",
+        {
+            "cold_seconds": cold,
+            "cached_load_seconds": warm,
+            "tau_us": t_tau,
+            "rnea_us": t_rnea,
+            "tau_over_rnea": t_tau / t_rnea,
+            "mass_us": t_mass,
+            "crba_us": t_crba,
+            "tau_batch_us_per_state": t_batch,
+            "operations": model.operations,
+        },
+    )
 
 
 if __name__ == "__main__":

@@ -38,7 +38,14 @@ def loop_us_per_step(refs: gait.References, controller: object, integrator: str,
         t0 = time.perf_counter()
         for side in ("right", "left"):
             rows = result.support == side
-            sim.support_wrench(chains[side].analysis, chains[side].analysis_data, result.q[rows], result.v[rows], result.a[rows], chains[side].ankle)
+            sim.support_wrench(
+                chains[side].analysis,
+                chains[side].analysis_data,
+                result.q[rows],
+                result.v[rows],
+                result.a[rows],
+                chains[side].ankle,
+            )
         post.append(time.perf_counter() - t0)
     return (statistics.median(totals) - statistics.median(post)) / (len(refs.t) - 1) * 1e6
 
@@ -66,8 +73,10 @@ def main() -> None:
         t0 = time.perf_counter()
         report, _ = walk.run(walk.WalkSettings(), Path(tmp))
         wall = time.perf_counter() - t0
-    print(f"whole default naodyn walk (simulation, figures, CSV/NPZ, HTML): {wall:.1f} s wall "
-          f"(summary: {report['wall_time_s']:.1f} s, real-time factor {report['real_time_factor']:.2f})")  # fmt: skip
+    print(
+        f"whole default naodyn walk (simulation, figures, CSV/NPZ, HTML): {wall:.1f} s wall "
+        f"(summary: {report['wall_time_s']:.1f} s, real-time factor {report['real_time_factor']:.2f})"
+    )
     save("sim", {"aba_us": t_aba, "loops": rows, "default_walk_wall_s": wall})
 
 

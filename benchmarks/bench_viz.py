@@ -17,10 +17,9 @@ import numpy as np
 from _timing import save, seconds
 
 from naodyn.gait import cycloid as gait
+from naodyn.io.result import Result
 from naodyn.models import nao_h25
 from naodyn.viz import meshcat_view as viz
-from naodyn.io.result import Result
-
 
 
 def reference_walk(p: gait.GaitParameters, dt: float = 1e-3) -> Result:
@@ -30,12 +29,25 @@ def reference_walk(p: gait.GaitParameters, dt: float = 1e-3) -> Result:
     zmp = np.array(refs.support_ankle, dtype=float)
     zmp[:, 2] = -nao_h25.FOOT_HEIGHT
     return Result(
-        model="thesis-legs", controller="reference", dt=dt, t=np.array(refs.t), step=np.array(refs.step),
-        support=np.array(refs.support), support_ankle=np.array(refs.support_ankle), q=np.array(refs.q_ref),
-        v=np.array(refs.v_ref), a=np.array(refs.a_ref), tau=np.zeros((n, 12)), q_ref=np.array(refs.q_ref),
-        v_ref=np.array(refs.v_ref), pelvis_ref=np.array(refs.pelvis), foot_ref=np.array(refs.foot),
-        wrench=np.zeros((n, 6)), zmp=zmp, zmp_margin=np.zeros(n),
-    )  # fmt: skip
+        model="thesis-legs",
+        controller="reference",
+        dt=dt,
+        t=np.array(refs.t),
+        step=np.array(refs.step),
+        support=np.array(refs.support),
+        support_ankle=np.array(refs.support_ankle),
+        q=np.array(refs.q_ref),
+        v=np.array(refs.v_ref),
+        a=np.array(refs.a_ref),
+        tau=np.zeros((n, 12)),
+        q_ref=np.array(refs.q_ref),
+        v_ref=np.array(refs.v_ref),
+        pelvis_ref=np.array(refs.pelvis),
+        foot_ref=np.array(refs.foot),
+        wrench=np.zeros((n, 6)),
+        zmp=zmp,
+        zmp_margin=np.zeros(n),
+    )
 
 
 def measure(name: str, walk: Result, folder: Path) -> dict[str, float]:

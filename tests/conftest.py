@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +23,7 @@ MODEL_CASES = [
 ]
 
 
-@lru_cache(maxsize=None)
+@cache
 def robot(name: str, support: str = "right", coupled: bool | None = None):
     return naodyn.load(name, support, coupled=coupled)
 

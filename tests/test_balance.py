@@ -8,13 +8,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from naodyn.studies import balance
+from naodyn.errors import InvalidChoice, NaodynError, OutOfRange
 from naodyn.gait import cycloid as gait
-from naodyn.models import nao_h25
 from naodyn.gait import preview
+from naodyn.models import nao_h25
 from naodyn.sim import chain as sim
 from naodyn.sim import wholebody
-from naodyn.errors import InvalidChoice, NaodynError, OutOfRange
+from naodyn.studies import balance
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +65,14 @@ def test_chain_zmp_agrees_with_whole_body(short_walk):
     # coupling (the chain keeps θ6, θ7 independent): outside 20 ms after a switch they agree within 1 mm.
     chain = sim.simulate("nao-h25-legs", short_walk, "pid")
     body = wholebody.simulate(short_walk)
-    since = np.asarray(short_walk.t) - np.asarray(short_walk.t)[np.r_[0, short_walk.switches][np.searchsorted(np.r_[0, short_walk.switches], np.arange(len(short_walk.t)), side="right") - 1]]
+    since = (
+        np.asarray(short_walk.t)
+        - np.asarray(short_walk.t)[
+            np.r_[0, short_walk.switches][
+                np.searchsorted(np.r_[0, short_walk.switches], np.arange(len(short_walk.t)), side="right") - 1
+            ]
+        ]
+    )
     rows = (since > 0.02) & ~wholebody.double_support(short_walk)
     assert np.abs(chain.zmp[rows, :2] - body.zmp[rows, :2]).max() < 1e-3
 
@@ -86,7 +93,9 @@ def test_unbalanced_walk_detected_at_the_start_on_the_support_foot():
 def test_preview_lipm_tracks_zmp_reference_within_5_mm():
     pat = preview.pattern(gait.TABLE_6_1, 1e-3)
     assert np.abs(pat.zmp_lipm - pat.zmp_ref).max() < 5e-3
-    margin = balance.support_polygon_margin(gait.joint_references(pat.pattern, "nao-h25-legs"), np.c_[pat.zmp_ref, np.zeros(len(pat.pattern.t))])
+    margin = balance.support_polygon_margin(
+        gait.joint_references(pat.pattern, "nao-h25-legs"), np.c_[pat.zmp_ref, np.zeros(len(pat.pattern.t))]
+    )
     assert margin.min() > 0.03  # the reference itself stays well inside the support polygon
 
 
@@ -98,8 +107,15 @@ def test_preview_walk_is_admissible_on_the_whole_robot():
 
 
 def test_comparison_end_to_end():
-    rows = balance.compare(cases=(("table6.1", "cycloidal"), ("table6.1", "preview")), models=("nao-h25-legs", "nao-h25"), steps=1)
-    assert [(r.pattern, r.model) for r in rows] == [("cycloidal", "nao-h25-legs"), ("cycloidal", "nao-h25"), ("preview", "nao-h25-legs"), ("preview", "nao-h25")]
+    rows = balance.compare(
+        cases=(("table6.1", "cycloidal"), ("table6.1", "preview")), models=("nao-h25-legs", "nao-h25"), steps=1
+    )
+    assert [(r.pattern, r.model) for r in rows] == [
+        ("cycloidal", "nao-h25-legs"),
+        ("cycloidal", "nao-h25"),
+        ("preview", "nao-h25-legs"),
+        ("preview", "nao-h25"),
+    ]
     cyc, pre = rows[1], rows[3]
     assert not cyc.admissible and pre.admissible and pre.zmp_min_margin > cyc.zmp_min_margin
     assert "preview" in balance.table(rows)
@@ -109,7 +125,9 @@ def test_search_grid_and_start_margin():
     result = balance.search(f_c=np.linspace(0.0121, 0.05, 4), T1=np.array([0.8, 1.2]), processes=1)
     assert result.score.shape == (4, 2) and np.isfinite(result.best_score)
     assert result.best_score == np.nanmax(result.score)
-    assert np.nanmax(result.start_margin) - np.nanmin(result.start_margin) < 1e-9  # the start does not depend on (f_c, T1)
+    assert (
+        np.nanmax(result.start_margin) - np.nanmin(result.start_margin) < 1e-9
+    )  # the start does not depend on (f_c, T1)
 
 
 def test_bad_inputs_raise_naodyn_errors(short_walk):

@@ -15,8 +15,15 @@ from naodyn import cli
 def test_info_lists_every_model(capsys):
     assert cli.main(["info"]) == 0
     out = capsys.readouterr().out
-    for text in ("thesis-legs, right support", "thesis-legs, left support", "nao-h25-legs, left support",
-                 "nao-h25, free-flyer base", "total mass 3.32666 kg", "total mass 5.30535 kg", "nao_h25.urdf"):  # fmt: skip
+    for text in (
+        "thesis-legs, right support",
+        "thesis-legs, left support",
+        "nao-h25-legs, left support",
+        "nao-h25, free-flyer base",
+        "total mass 3.32666 kg",
+        "total mass 5.30535 kg",
+        "nao_h25.urdf",
+    ):
         assert text in out
 
 
@@ -57,19 +64,33 @@ def test_check_writes_a_json_report_and_passes(tmp_path, capsys):
     assert "PASS" in text and "E-5 omega5_for_m4" in text and "theta12" in text and "along the Table 6.1 walk" in text
     (report,) = json.loads(out.read_text())
     assert report["passed"] and report["states"] == 30 and report["support"] == "right"
-    assert set(report["errata"]) == {"eq_3_1_sign", "table_3_5_d10_d11", "omega5_for_m4", "torso_com_from_pelvis", "height_along_z0"}
+    assert set(report["errata"]) == {
+        "eq_3_1_sign",
+        "table_3_5_d10_d11",
+        "omega5_for_m4",
+        "torso_com_from_pelvis",
+        "height_along_z0",
+    }
     assert max(report["errors"]["tau"]["relative"]) < 1e-9
     assert max(report["errata"]["height_along_z0"]["G"]["relative"]) > 1e-2
     assert report["walk_states"] > 250 and max(report["walk"]["tau"]["relative"]) < 1e-9
 
 
 def test_check_on_the_real_robot_chain(capsys):
-    assert cli.main(["check", "--model", "nao-h25-legs", "--support", "left", "--states", "20", "--no-errata", "--no-walk"]) == 0
+    assert (
+        cli.main(
+            ["check", "--model", "nao-h25-legs", "--support", "left", "--states", "20", "--no-errata", "--no-walk"]
+        )
+        == 0
+    )
     assert "nao-h25-legs, left support" in capsys.readouterr().out
 
 
 def test_check_exits_1_when_the_tolerance_is_not_met(capsys):
-    assert cli.main(["check", "--support", "right", "--states", "5", "--no-errata", "--no-walk", "--tolerance", "1e-300"]) == 1
+    assert (
+        cli.main(["check", "--support", "right", "--states", "5", "--no-errata", "--no-walk", "--tolerance", "1e-300"])
+        == 1
+    )
     assert "FAIL" in capsys.readouterr().out
 
 

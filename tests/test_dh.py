@@ -7,9 +7,8 @@ from math import cos, sin, sqrt
 import numpy as np
 import pytest
 
-from naodyn.models import dh
-from naodyn.models import params
 from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue
+from naodyn.models import dh, params
 
 
 def test_transform_is_eq_3_1_with_the_khalil_kleinfinger_sign(rng):
@@ -50,16 +49,36 @@ def test_right_support_axes_and_pelvis_orientation_at_zero():
     """Digest §2: z1..z12 at q = 0 and R_P^M = RotX(-45 deg) (the listing's t_ij)."""
     f = dh.leg_chain("right").rest_frames()
     h = sqrt(0.5)
-    expected = [(1, 0, 0), (0, -1, 0), (0, -1, 0), (0, -1, 0), (-1, 0, 0), (0, h, h),
-                (0, h, -h), (1, 0, 0), (0, 1, 0), (0, 1, 0), (0, 1, 0), (1, 0, 0)]  # fmt: skip
+    expected = [
+        (1, 0, 0),
+        (0, -1, 0),
+        (0, -1, 0),
+        (0, -1, 0),
+        (-1, 0, 0),
+        (0, h, h),
+        (0, h, -h),
+        (1, 0, 0),
+        (0, 1, 0),
+        (0, 1, 0),
+        (0, 1, 0),
+        (1, 0, 0),
+    ]
     np.testing.assert_allclose(f[1:, :3, 2], expected, atol=1e-15)
-    np.testing.assert_allclose(dh.leg_chain("right").pelvis(np.zeros(12))[:3, :3], dh.rot_x(-np.pi / 4)[:3, :3], atol=1e-15)
+    np.testing.assert_allclose(
+        dh.leg_chain("right").pelvis(np.zeros(12))[:3, :3], dh.rot_x(-np.pi / 4)[:3, :3], atol=1e-15
+    )
 
 
 def test_lumped_mass_positions_at_zero_pose():
     """Digest §3.2 [V]: CoM positions of m1..m6 at q = 0 in M (mm, rounded to 0.1 mm there)."""
-    expected_mm = {1: (3.7, -51.6, 38.7), 2: (-3.7, -50.0, 169.7), 3: (-4.8, 0.1, 330.2),
-                   4: (-3.4, 50.0, 169.7), 5: (3.7, 51.5, 38.9), 6: (24.9, 53.3, -32.1)}  # fmt: skip
+    expected_mm = {
+        1: (3.7, -51.6, 38.7),
+        2: (-3.7, -50.0, 169.7),
+        3: (-4.8, 0.1, 330.2),
+        4: (-3.4, 50.0, 169.7),
+        5: (3.7, 51.5, 38.9),
+        6: (24.9, 53.3, -32.1),
+    }
     chain = dh.leg_chain("right")
     frames = chain.rest_frames()
     for m in dh.lumped_masses("right"):

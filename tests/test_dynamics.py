@@ -14,10 +14,9 @@ import pinocchio as pin
 import pytest
 from conftest import MODEL_CASES, random_configuration, robot
 
-from naodyn.models import dh
 from naodyn import dynamics
-from naodyn.models import params
 from naodyn.errors import InvalidShape, NonFiniteValue
+from naodyn.models import dh, params
 
 CASES = [(n, s, None) for n, s in MODEL_CASES] + [("thesis-legs", "right", True), ("nao-h25", "right", False)]
 IDS = [f"{n}-{s}-{'coupled' if c else 'uncoupled' if c is False else 'default'}" for n, s, c in CASES]
@@ -40,7 +39,10 @@ def test_equation_3_54_holds(name, support, coupled, rng):
         acc = dynamics.forward_dynamics(m, d, q, v, tau)
         assert np.abs(acc - a).max() <= 1e-9 * (1 + np.abs(a).max())
         h = 1e-6
-        m_dot = (dynamics.mass_matrix(m, d, pin.integrate(m, q, h * v)) - dynamics.mass_matrix(m, d, pin.integrate(m, q, -h * v))) / (2 * h)
+        m_dot = (
+            dynamics.mass_matrix(m, d, pin.integrate(m, q, h * v))
+            - dynamics.mass_matrix(m, d, pin.integrate(m, q, -h * v))
+        ) / (2 * h)
         skew = m_dot - 2 * c
         assert np.abs(skew + skew.T).max() <= 1e-8
 
@@ -62,7 +64,9 @@ def test_gravity_is_the_gradient_of_the_thesis_potential(support, rng):
     h = 1e-6
     for _ in range(20):
         q = rng.uniform(-np.pi, np.pi, 12)
-        grad = [(potential_energy(support, q + h * e) - potential_energy(support, q - h * e)) / (2 * h) for e in np.eye(12)]
+        grad = [
+            (potential_energy(support, q + h * e) - potential_energy(support, q - h * e)) / (2 * h) for e in np.eye(12)
+        ]
         np.testing.assert_allclose(dynamics.gravity(r.model, r.data, q), grad, rtol=0, atol=1e-8)
 
 
@@ -95,7 +99,9 @@ def test_lists_are_accepted_and_external_forces_pass_through(rng):
     r = robot("thesis-legs")
     m, d = r.model, r.data
     q, v, a = (rng.normal(size=12) for _ in range(3))
-    np.testing.assert_allclose(dynamics.inverse_dynamics(m, d, list(q), list(v), list(a)), dynamics.inverse_dynamics(m, d, q, v, a))
+    np.testing.assert_allclose(
+        dynamics.inverse_dynamics(m, d, list(q), list(v), list(a)), dynamics.inverse_dynamics(m, d, q, v, a)
+    )
     np.testing.assert_allclose(dynamics.mass_matrix(m, d, list(q)), dynamics.mass_matrix(m, d, q))
     fext = [pin.Force.Zero() for _ in range(m.njoints)]
     fext[12] = pin.Force(np.array([0, 0, 10.0]), np.zeros(3))

@@ -20,8 +20,8 @@ import pytest
 from conftest import REPO
 
 from naodyn import errors
-from naodyn.io import export
 from naodyn.gait import cycloid as gait
+from naodyn.io import export
 from naodyn.io.result import Result
 
 TOL = export.DEFAULT_TOLERANCE
@@ -51,10 +51,25 @@ def make_result(t: np.ndarray, theta: np.ndarray, support: object) -> Result:
     n = len(t)
     z = lambda *shape: np.zeros((n, *shape))
     return Result(
-        model="thesis-legs", controller="test", dt=float(t[1] - t[0]), t=t, step=np.zeros(n, dtype=int),
-        support=np.broadcast_to(np.asarray(support), (n,)).copy(), support_ankle=z(3), q=theta, v=z(12), a=z(12),
-        tau=z(12), q_ref=theta, v_ref=z(12), pelvis_ref=z(3), foot_ref=z(3), wrench=z(6), zmp=z(3), zmp_margin=z(),
-    )  # fmt: skip
+        model="thesis-legs",
+        controller="test",
+        dt=float(t[1] - t[0]),
+        t=t,
+        step=np.zeros(n, dtype=int),
+        support=np.broadcast_to(np.asarray(support), (n,)).copy(),
+        support_ankle=z(3),
+        q=theta,
+        v=z(12),
+        a=z(12),
+        tau=z(12),
+        q_ref=theta,
+        v_ref=z(12),
+        pelvis_ref=z(3),
+        foot_ref=z(3),
+        wrench=z(6),
+        zmp=z(3),
+        zmp_margin=z(),
+    )
 
 
 def motion_from_result(result: Result) -> export.Motion:
@@ -348,9 +363,13 @@ def test_script_plays_the_file_in_order(walk71, script):
     session = FakeSession()
     script.play(session, doc, 0.3)
     assert [c[:2] for c in session.calls] == [
-        ("session", "service"), ("session", "service"), ("ALMotion", "wakeUp"),
-        ("ALRobotPosture", "goToPosture"), ("ALMotion", "angleInterpolation"), ("ALMotion", "rest"),
-    ]  # fmt: skip
+        ("session", "service"),
+        ("session", "service"),
+        ("ALMotion", "wakeUp"),
+        ("ALRobotPosture", "goToPosture"),
+        ("ALMotion", "angleInterpolation"),
+        ("ALMotion", "rest"),
+    ]
     assert session.calls[3][2] == ("StandZero", 0.3)
     names, angles, times, absolute = session.calls[4][2]
     keys = export.read_naoqi(walk71[2].path)
@@ -455,11 +474,25 @@ def test_cli_bad_options(tmp_path, options, error, match):
 def test_unwritable_output_and_malformed_files_are_one_line_errors(tmp_path, capsys):
     from naodyn import cli
 
-    assert cli.main(["export", "naoqi", "--gait", "table7.1", "--dt", "0.004", "--out", str(tmp_path / "no" / "dir" / "x.json")]) == 2
+    assert (
+        cli.main(
+            ["export", "naoqi", "--gait", "table7.1", "--dt", "0.004", "--out", str(tmp_path / "no" / "dir" / "x.json")]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert err.startswith("naodyn: error: ") and err.count("\n") == 1
     bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps({"format": export.NAOQI_FORMAT, "names": ["LKneePitch"], "angleLists": [["a"]],
-                               "timeLists": [[1.0]], "isAbsolute": True}))  # fmt: skip
+    bad.write_text(
+        json.dumps(
+            {
+                "format": export.NAOQI_FORMAT,
+                "names": ["LKneePitch"],
+                "angleLists": [["a"]],
+                "timeLists": [[1.0]],
+                "isAbsolute": True,
+            }
+        )
+    )
     with pytest.raises(errors.InvalidExportFile, match="must be numbers"):
         export.read_naoqi(bad)

@@ -3,15 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
 
+from naodyn.errors import InvalidChoice, OutOfRange
 from naodyn.gait import cycloid as gait
 from naodyn.kinematics import ik
 from naodyn.models import params
-from naodyn.errors import InvalidChoice, OutOfRange
 from naodyn.models.robots import joint_map
 
 TABLES = {"6.1": gait.TABLE_6_1, "7.1": gait.TABLE_7_1}
@@ -19,7 +19,7 @@ TABLES = {"6.1": gait.TABLE_6_1, "7.1": gait.TABLE_7_1}
 DT = {"6.1": 1e-3, "7.1": 2e-2}
 
 
-@lru_cache(maxsize=None)
+@cache
 def walk_refs(table: str) -> gait.References:
     return gait.references(TABLES[table], DT[table])
 
@@ -98,8 +98,10 @@ def test_pattern_derivatives_match_finite_differences(table):
         tau = tau[np.abs(tau - p.T1 / 2) > 0.004 * p.T1]  # B''' jumps at T1/2
         h = 1e-5 * p.T1
         at = lambda t: gait.step_pattern(p, k, t)  # noqa: E731
-        for pos, vel, acc in (("pelvis", "pelvis_velocity", "pelvis_acceleration"),
-                              ("foot", "foot_velocity", "foot_acceleration")):  # fmt: skip
+        for pos, vel, acc in (
+            ("pelvis", "pelvis_velocity", "pelvis_acceleration"),
+            ("foot", "foot_velocity", "foot_acceleration"),
+        ):
             exact_v, exact_a = getattr(at(tau), vel), getattr(at(tau), acc)
             fd_v = central(lambda t: getattr(at(t), pos), tau, h)
             fd_a = central(lambda t: getattr(at(t), vel), tau, h)
@@ -179,7 +181,15 @@ def test_double_support_holds_the_pattern_and_jumps_the_pelvis_velocity():
 def test_table_readings():
     """Digest §4.2 readings (SI): Table 6.1 with the listing's T1 = 1 s (E-20), its printed v_c reachable by T1."""
     t61, t71 = gait.TABLE_6_1, gait.TABLE_7_1
-    assert (t61.steps, t61.x_ci, t61.z_ci, t61.f_c, t61.s, t61.h_p, t61.T1) == (4, -0.015, 0.245, 0.04, 0.06, 0.015, 1.0)
+    assert (t61.steps, t61.x_ci, t61.z_ci, t61.f_c, t61.s, t61.h_p, t61.T1) == (
+        4,
+        -0.015,
+        0.245,
+        0.04,
+        0.06,
+        0.015,
+        1.0,
+    )
     assert t61.v_c == pytest.approx(0.03) and t61.start == "behind" and t61.first_support == "right"
     assert replace(t61, T1=5.0).v_c == pytest.approx(0.006)  # the printed 6 mm/s
     assert (t71.x_ci, t71.f_c, t71.h_p, t71.T1, t71.first_support) == (0.0, 0.05, 0.02, 20.0, "left")
@@ -191,7 +201,9 @@ def test_toml_parameters(tmp_path):
     f.write_text('base = "table-6.1"\nf_c = 0.045\nT = 1.2\nfirst_support = "left"\n')
     p = gait.load_parameters(f)
     assert p == replace(gait.TABLE_6_1, f_c=0.045, T=1.2, first_support="left")
-    f.write_text("steps = 2\nx_ci = 0.0\nv_c = 0.0015\nz_ci = 0.245\nh_c = 0.0\ny_ci = 0.0\nf_c = 0.05\ns = 0.06\nh_p = 0.02\n")
+    f.write_text(
+        "steps = 2\nx_ci = 0.0\nv_c = 0.0015\nz_ci = 0.245\nh_c = 0.0\ny_ci = 0.0\nf_c = 0.05\ns = 0.06\nh_p = 0.02\n"
+    )
     p = gait.load_parameters(f)
     assert p.T1 == pytest.approx(20.0) and p.steps == 2 and p.first_support == "right"
     f.write_text('base = "table-7.1"\nf_x = 1.0\n')
@@ -227,7 +239,11 @@ def test_toml_parameters(tmp_path):
         ({"y_ci": 0.05}, "y_ci", r"\[-0.044, 0.044\] m"),
         ({"z_ci": 0.26}, "z_ci", r"\[0.14\d*, 0.248\d*\] m for f_c = 0.04 m"),
         ({"z_ci": 0.12}, "z_ci", r"\[0.14\d*, 0.248\d*\] m for f_c = 0.04 m"),
-        ({"s": 0.2, "x_ci": -0.05}, "s", r"\[0, 0.1\d*\] m at z_ci = 0.245 m; or keep s and take z_ci in \[0.1\d*, 0.2\d*\] m"),
+        (
+            {"s": 0.2, "x_ci": -0.05},
+            "s",
+            r"\[0, 0.1\d*\] m at z_ci = 0.245 m; or keep s and take z_ci in \[0.1\d*, 0.2\d*\] m",
+        ),
         ({"h_p": 0.5}, "h_p", r"\[0, 0.\d+\] m"),
     ],
 )
@@ -275,11 +291,13 @@ def test_bad_sampling_and_times():
 
 def test_one_step_matches_the_digest_table():
     """Digest §5.1: right-support step, s = 60, h_p = 15, f_c = 40 mm, z_ci = 245 mm, at t/T1 = 0, 0.5, 1 (0.01°)."""
-    expected = np.array([
-        [0.0, -10.82, 30.89, -20.07, 0.0, 0, 0, 0.0, -11.27, 30.89, -19.62, 0.0],
-        [11.59, -11.00, 22.33, -11.33, 11.59, 0, 0, 12.53, -25.04, 49.33, -24.29, -12.53],
-        [0.0, -19.62, 30.89, -11.27, 0.0, 0, 0, 0.0, -20.07, 30.89, -10.82, 0.0],
-    ])  # fmt: skip
+    expected = np.array(
+        [
+            [0.0, -10.82, 30.89, -20.07, 0.0, 0, 0, 0.0, -11.27, 30.89, -19.62, 0.0],
+            [11.59, -11.00, 22.33, -11.33, 11.59, 0, 0, 12.53, -25.04, 49.33, -24.29, -12.53],
+            [0.0, -19.62, 30.89, -11.27, 0.0, 0, 0, 0.0, -20.07, 30.89, -10.82, 0.0],
+        ]
+    )
     refs = gait.joint_references(gait.step_pattern(gait.TABLE_6_1, 0, [0.0, 0.5, 1.0]))
     assert list(refs.support) == ["right"] * 3
     np.testing.assert_allclose(np.rad2deg(refs.q_ref), expected, atol=0.005 + 1e-9)  # digest prints 0.01° steps
@@ -350,7 +368,9 @@ def test_walks_stay_inside_nao_joint_limits(table):
     for side in ("right", "left"):
         rows = refs.support == side
         m = ik.robot("thesis-legs", side).model
-        margins.append(np.minimum(refs.q_ref[rows] - m.lowerPositionLimit, m.upperPositionLimit - refs.q_ref[rows]).min())
+        margins.append(
+            np.minimum(refs.q_ref[rows] - m.lowerPositionLimit, m.upperPositionLimit - refs.q_ref[rows]).min()
+        )
     assert min(margins) > 0.05  # rad
 
 

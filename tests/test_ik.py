@@ -6,10 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from naodyn.models import dh
-from naodyn.kinematics import ik
-from naodyn.models import params
 from naodyn.errors import InvalidShape, NearSingular, NonFiniteValue, UnreachablePose
+from naodyn.kinematics import ik
+from naodyn.models import dh, params
 
 SIDES = ("right", "left")
 
@@ -165,7 +164,9 @@ def test_change_support_keeps_world_poses_and_velocities(side, rng):
         p, f = old.data.oMf[fr["pelvis"]], old.data.oMf[fr["free_ankle"]]
         rt = p.rotation.T
         lever = f.translation - p.translation
-        foot_rel = np.concatenate([rt @ (-pelvis_twist[:3] - np.cross(pelvis_twist[3:], lever)), -rt @ pelvis_twist[3:]])
+        foot_rel = np.concatenate(
+            [rt @ (-pelvis_twist[:3] - np.cross(pelvis_twist[3:], lever)), -rt @ pelvis_twist[3:]]
+        )
         v = ik.joint_velocities(old, q, pelvis_twist, foot_rel)
         change = ik.change_support(q, v, side)
         assert change.support == other
@@ -174,6 +175,7 @@ def test_change_support_keeps_world_poses_and_velocities(side, rng):
         for rob, theta, vel in ((old, q, v), (new, change.theta, change.theta_dot)):
             pin.forwardKinematics(rob.model, rob.data, theta, vel)
             pin.updateFramePlacements(rob.model, rob.data)
+
         def world(rob, name, mapped):
             fid = rob.model.getFrameId(name)
             pose = rob.data.oMf[fid]
@@ -182,7 +184,12 @@ def test_change_support_keeps_world_poses_and_velocities(side, rng):
                 pose = w * pose
                 twist = np.concatenate([w.rotation @ twist[:3], w.rotation @ twist[3:]])
             return pose, twist
-        for old_name, new_name in (("support_ankle", "free_ankle"), ("free_ankle", "support_ankle"), ("pelvis", "pelvis")):
+
+        for old_name, new_name in (
+            ("support_ankle", "free_ankle"),
+            ("free_ankle", "support_ankle"),
+            ("pelvis", "pelvis"),
+        ):
             (p_old, t_old), (p_new, t_new) = world(old, old_name, False), world(new, new_name, True)
             np.testing.assert_allclose(p_new.translation, p_old.translation, atol=1e-12)
             np.testing.assert_allclose(t_new, t_old, atol=1e-12)

@@ -15,12 +15,11 @@ import pinocchio as pin
 import pytest
 from conftest import robot
 
-from naodyn.dynamics.symbolic import crosscheck
-from naodyn.models import dh
 from naodyn import dynamics
-from naodyn.dynamics.symbolic import lagrange
 from naodyn.dynamics.symbolic import cache as lagrange_cache
+from naodyn.dynamics.symbolic import crosscheck, lagrange
 from naodyn.errors import InvalidShape, NaodynError, NonFiniteValue
+from naodyn.models import dh
 
 
 @pytest.fixture(scope="module")
@@ -181,8 +180,10 @@ def test_dh_table_engine_against_the_textbook_two_link_arm():
     M = [[a + 2b c2, d + b c2], [d + b c2, d]], C = [-b s2 (2 q1' q2' + q2'^2), b s2 q1'^2], G from the CoMs."""
     l1, m1, m2, c1, c2, i1, i2 = 0.4, 1.3, 0.7, 0.2, 0.15, 0.02, 0.01
     rows = [dh.DHJoint(0.0, 0.0, 0.0, 0.0), dh.DHJoint(0.0, l1, 0.0, 0.0)]
-    bodies = [lagrange.Body(1, m1, np.array([c1, 0, 0]), np.diag([0, i1, i1])),
-              lagrange.Body(2, m2, np.array([c2, 0, 0]), np.diag([0, i2, i2]))]  # fmt: skip
+    bodies = [
+        lagrange.Body(1, m1, np.array([c1, 0, 0]), np.diag([0, i1, i1])),
+        lagrange.Body(2, m2, np.array([c2, 0, 0]), np.diag([0, i2, i2])),
+    ]
     base = dh.rot_x(np.pi / 2)  # the arm's plane x0-y0 is the world's x-z plane: y0 = z_world (up)
     model = lagrange_cache.load(lagrange.dh_chain("planar-2R", rows, bodies, base))
     a = i1 + i2 + m1 * c1**2 + m2 * (l1**2 + c2**2)
@@ -202,7 +203,10 @@ def test_dh_table_engine_against_the_textbook_two_link_arm():
 
 def two_link(name: str = "cache-test") -> lagrange.SerialChain:
     rows = [dh.DHJoint(0.0, 0.0, 0.0, 0.0), dh.DHJoint(np.pi / 2, 0.3, 0.0, 0.0)]
-    bodies = [lagrange.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01), lagrange.Body(2, 0.5, np.array([0.1, 0.02, 0]), np.eye(3) * 0.005)]
+    bodies = [
+        lagrange.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01),
+        lagrange.Body(2, 0.5, np.array([0.1, 0.02, 0]), np.eye(3) * 0.005),
+    ]
     return lagrange.dh_chain(name, rows, bodies)
 
 
@@ -231,8 +235,14 @@ def test_cache_loads_a_sound_entry_and_rebuilds_a_bad_one(tmp_path, monkeypatch)
 def test_cache_key_covers_the_model_data(tmp_path, monkeypatch):
     monkeypatch.setenv("NAODYN_CACHE_DIR", str(tmp_path))
     chain = two_link()
-    heavier = lagrange.SerialChain(chain.name, chain.base, chain.placements, chain.axes, chain.kinds,
-                                   (chain.bodies[0], lagrange.Body(2, 0.51, chain.bodies[1].com, chain.bodies[1].inertia)))  # fmt: skip
+    heavier = lagrange.SerialChain(
+        chain.name,
+        chain.base,
+        chain.placements,
+        chain.axes,
+        chain.kinds,
+        (chain.bodies[0], lagrange.Body(2, 0.51, chain.bodies[1].com, chain.bodies[1].inertia)),
+    )
     assert lagrange_cache.cache_key(chain) != lagrange_cache.cache_key(heavier)
     lagrange_cache.load(chain)
     assert not lagrange_cache.load(heavier).loaded_from_cache  # a changed mass is a new model
@@ -268,4 +278,6 @@ def test_tau_names_a_non_finite_input(corrected):
     dq[2] = np.inf
     with pytest.raises(NonFiniteValue, match=r"dq\[2\] = inf"):
         corrected["right"].tau(np.zeros(12), dq, np.zeros(12))
-    np.testing.assert_allclose(corrected["right"].tau([0.0] * 12, [0.0] * 12, [0.0] * 12), corrected["right"].gravity(np.zeros(12)))
+    np.testing.assert_allclose(
+        corrected["right"].tau([0.0] * 12, [0.0] * 12, [0.0] * 12), corrected["right"].gravity(np.zeros(12))
+    )

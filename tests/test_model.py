@@ -8,12 +8,10 @@ import pytest
 from conftest import MODEL_CASES, random_configuration, robot
 
 import naodyn
-from naodyn.models import dh
 from naodyn import dynamics
-from naodyn.models import nao_h25
-from naodyn.models import params
-from naodyn.models import robots as models
 from naodyn.errors import InvalidChoice, InvalidShape
+from naodyn.models import dh, nao_h25, params
+from naodyn.models import robots as models
 
 
 def full_com(m: pin.Model, d: pin.Data, q: np.ndarray) -> tuple[float, np.ndarray]:
@@ -34,7 +32,9 @@ def test_load_returns_a_robot_wrapper(name, support):
 
 
 def test_bad_model_or_support_names_the_value_and_the_choices():
-    with pytest.raises(InvalidChoice, match=r"unknown model 'nao'; valid choices: 'thesis-legs', 'nao-h25-legs', 'nao-h25'"):
+    with pytest.raises(
+        InvalidChoice, match=r"unknown model 'nao'; valid choices: 'thesis-legs', 'nao-h25-legs', 'nao-h25'"
+    ):
         naodyn.load("nao")
     with pytest.raises(InvalidChoice, match=r"unknown support side 'middle'; valid choices: 'right', 'left'"):
         naodyn.load("thesis-legs", support="middle")
@@ -157,7 +157,10 @@ def test_coupled_models_honour_one_hip_yaw_pitch_motor(name, rng):
         v, a = rng.normal(size=cm.nv), rng.normal(size=cm.nv)
         q_full = record.full_configuration(q)
         if name == "nao-h25":
-            assert q_full[fm.joints[fm.getJointId("RHipYawPitch")].idx_q] == q_full[fm.joints[fm.getJointId("LHipYawPitch")].idx_q]
+            assert (
+                q_full[fm.joints[fm.getJointId("RHipYawPitch")].idx_q]
+                == q_full[fm.joints[fm.getJointId("LHipYawPitch")].idx_q]
+            )
         else:
             assert q_full[6] == -q_full[5]  # theta7 = -theta6 (E-11)
         pin.forwardKinematics(cm, cd, q)
@@ -169,7 +172,9 @@ def test_coupled_models_honour_one_hip_yaw_pitch_motor(name, rng):
             np.testing.assert_allclose(dynamics.mass_matrix(cm, cd, q), g.T @ m_full @ g, atol=1e-14)
         np.testing.assert_allclose(dynamics.gravity(cm, cd, q), g.T @ dynamics.gravity(fm, fd, q_full), atol=1e-13)
         np.testing.assert_allclose(
-            dynamics.coriolis_matrix(cm, cd, q, v), g.T @ dynamics.coriolis_matrix(fm, fd, q_full, g @ v) @ g, atol=1e-13
+            dynamics.coriolis_matrix(cm, cd, q, v),
+            g.T @ dynamics.coriolis_matrix(fm, fd, q_full, g @ v) @ g,
+            atol=1e-13,
         )
         tau = dynamics.inverse_dynamics(cm, cd, q, v, a)
         np.testing.assert_allclose(tau, g.T @ dynamics.inverse_dynamics(fm, fd, q_full, g @ v, g @ a), atol=1e-12)

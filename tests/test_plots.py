@@ -7,9 +7,9 @@ from functools import lru_cache
 import pytest
 from matplotlib.figure import Figure
 
+from naodyn.errors import InvalidChoice
 from naodyn.gait import cycloid as gait
 from naodyn.viz import plots
-from naodyn.errors import InvalidChoice
 
 
 @lru_cache(maxsize=1)

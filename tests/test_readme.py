@@ -13,7 +13,9 @@ def readme_blocks(language: str) -> list[str]:
 
 
 def test_ci_runs_the_readme_test_command():
-    commands = [line for block in readme_blocks("bash") for line in block.splitlines() if line.startswith("python3 -m venv")]
+    commands = [
+        line for block in readme_blocks("bash") for line in block.splitlines() if line.startswith("python3 -m venv")
+    ]
     assert len(commands) == 2, commands
     main_job, tests = commands
     assert "naodyn info" in main_job or "naodyn walk" in main_job

@@ -6,7 +6,7 @@ Tolerances are stated per test; "first step" runs use the walk's first single-su
 from __future__ import annotations
 
 from dataclasses import fields, replace
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pinocchio as pin
@@ -14,27 +14,33 @@ import pytest
 from conftest import robot
 
 from naodyn.control import joint_space as control
-from naodyn.models import dh
-from naodyn.gait import cycloid as gait
-from naodyn.sim import chain as sim
 from naodyn.errors import InvalidChoice, OutOfRange, SimulationDiverged
+from naodyn.gait import cycloid as gait
+from naodyn.models import dh
+from naodyn.sim import chain as sim
 
 
-@lru_cache(maxsize=None)
+@cache
 def refs(dt: float = 1e-3) -> gait.References:
     return gait.references(gait.TABLE_6_1, dt=dt)
 
 
-@lru_cache(maxsize=None)
+@cache
 def first_step(dt: float) -> gait.References:
     """The first support phase of the Table 6.1 walk (t < 1 s), sampled every dt."""
     full = refs(dt)
     rows = full.step == 0
-    return replace(full, **{f.name: getattr(full, f.name)[rows] for f in fields(full)
-                            if isinstance(getattr(full, f.name), np.ndarray) and getattr(full, f.name).shape[:1] == rows.shape})  # fmt: skip
+    return replace(
+        full,
+        **{
+            f.name: getattr(full, f.name)[rows]
+            for f in fields(full)
+            if isinstance(getattr(full, f.name), np.ndarray) and getattr(full, f.name).shape[:1] == rows.shape
+        },
+    )
 
 
-@lru_cache(maxsize=None)
+@cache
 def run(controller: str = "pid", dt: float = 1e-3, integrator: str = "auto", saturate: bool = False):
     return sim.simulate("thesis-legs", refs(dt), controller, integrator=integrator, saturate=saturate)
 
@@ -71,7 +77,11 @@ def test_implicit_pd_agrees_with_small_step_rk4_where_both_are_stable():
     0.5 ms against RK4 at 0.1 ms over the first step — within 1 mrad, halving with dt (measured 0.68, 0.34 mrad)."""
 
     def soft(model: pin.Model) -> control.PID:
-        return control.PID(kp=np.array(control.THESIS_KP) / 100, kv=np.array(control.THESIS_KV) / 100, ki=np.array(control.THESIS_KI) / 100)
+        return control.PID(
+            kp=np.array(control.THESIS_KP) / 100,
+            kv=np.array(control.THESIS_KV) / 100,
+            ki=np.array(control.THESIS_KI) / 100,
+        )
 
     reference = sim.simulate("thesis-legs", first_step(1e-4), soft, integrator="rk4")
     gaps = []
@@ -181,7 +191,7 @@ def test_result_round_trip(tmp_path):
     back = type(r).load(path)
     for f in fields(r):
         a, b = getattr(r, f.name), getattr(back, f.name)
-        assert (np.array_equal(a, b) if isinstance(a, np.ndarray) else a == b), f.name
+        assert np.array_equal(a, b) if isinstance(a, np.ndarray) else a == b, f.name
 
 
 def test_bad_input():

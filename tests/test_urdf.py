@@ -10,9 +10,7 @@ import pinocchio as pin
 import pytest
 from conftest import REPO, robot
 
-from naodyn.models import dh
-from naodyn.models import nao_h25
-from naodyn.models import urdfgen
+from naodyn.models import dh, nao_h25, urdfgen
 
 
 def test_committed_urdfs_equal_the_generator_output():
@@ -55,13 +53,19 @@ def test_sole_and_ankle_frames(support):
     pin.framesForwardKinematics(m, d, np.zeros(12))
     y = -0.05 if support == "right" else 0.05
     for role, side in (("support", y), ("free", -y)):
-        np.testing.assert_allclose(d.oMf[m.getFrameId(f"{role}_ankle")].homogeneous, pin.SE3(np.eye(3), np.array([0, side, 0])).homogeneous, atol=1e-13)
+        np.testing.assert_allclose(
+            d.oMf[m.getFrameId(f"{role}_ankle")].homogeneous,
+            pin.SE3(np.eye(3), np.array([0, side, 0])).homogeneous,
+            atol=1e-13,
+        )
         sole = d.oMf[m.getFrameId(f"{role}_sole")]
         np.testing.assert_allclose(sole.translation, [0, side, -nao_h25.FOOT_HEIGHT], atol=1e-13)
         np.testing.assert_allclose(sole.rotation, np.eye(3), atol=1e-13)  # URDF text keeps 15 digits
 
 
-@pytest.mark.parametrize("name", ["nao_legs_thesis_right_support.urdf", "nao_h25_legs_left_support.urdf", "nao_h25.urdf"])
+@pytest.mark.parametrize(
+    "name", ["nao_legs_thesis_right_support.urdf", "nao_h25_legs_left_support.urdf", "nao_h25.urdf"]
+)
 def test_every_visual_and_collision_shape_is_parsed(name):
     """urdfdom drops a capsule silently without version 1.1 (pinocchio-notes P9): count what Pinocchio kept."""
     root = ET.parse(REPO / "urdf" / name).getroot()

@@ -27,12 +27,11 @@ import umsgpack
 from PIL import Image
 
 import naodyn
-from naodyn.gait import cycloid as gait
-from naodyn.models import nao_h25
-from naodyn.models import urdfgen
-from naodyn.viz import meshcat_view as viz
 from naodyn.errors import InvalidChoice, NaodynError, NonFiniteValue, OutOfRange, OutputNotWritable
+from naodyn.gait import cycloid as gait
 from naodyn.io.result import InvalidResultFile, Result
+from naodyn.models import nao_h25, urdfgen
+from naodyn.viz import meshcat_view as viz
 
 CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
 if CHROMIUM is None and os.environ.get("CI"):
@@ -61,12 +60,25 @@ def reference_walk(model: str = "thesis-legs") -> Result:
     zmp = np.array(refs.support_ankle, dtype=float)
     zmp[:, 2] = -nao_h25.FOOT_HEIGHT
     return Result(
-        model=model, controller="reference", dt=1e-3, t=np.array(refs.t), step=np.array(refs.step),
-        support=np.array(refs.support), support_ankle=np.array(refs.support_ankle), q=np.array(refs.q_ref),
-        v=np.array(refs.v_ref), a=np.array(refs.a_ref), tau=np.zeros((n, 12)), q_ref=np.array(refs.q_ref),
-        v_ref=np.array(refs.v_ref), pelvis_ref=np.array(refs.pelvis), foot_ref=np.array(refs.foot),
-        wrench=np.zeros((n, 6)), zmp=zmp, zmp_margin=np.zeros(n),
-    )  # fmt: skip
+        model=model,
+        controller="reference",
+        dt=1e-3,
+        t=np.array(refs.t),
+        step=np.array(refs.step),
+        support=np.array(refs.support),
+        support_ankle=np.array(refs.support_ankle),
+        q=np.array(refs.q_ref),
+        v=np.array(refs.v_ref),
+        a=np.array(refs.a_ref),
+        tau=np.zeros((n, 12)),
+        q_ref=np.array(refs.q_ref),
+        v_ref=np.array(refs.v_ref),
+        pelvis_ref=np.array(refs.pelvis),
+        foot_ref=np.array(refs.foot),
+        wrench=np.zeros((n, 6)),
+        zmp=zmp,
+        zmp_margin=np.zeros(n),
+    )
 
 
 def _processes() -> dict[int, str]:
@@ -164,10 +176,12 @@ def test_displayed_robot_equals_the_chain_fk_placed_at_the_support_ankle(model):
         support = "r" if walk.support[i] == "right" else "l"
         free = "l" if support == "r" else "r"
         pairs = [
-            (chain["support_ankle"], shown[f"{support}_ankle"]), (chain["free_ankle"], shown[f"{free}_ankle"]),
-            (chain["support_sole"], shown[f"{support}_sole"]), (chain["free_sole"], shown[f"{free}_sole"]),
+            (chain["support_ankle"], shown[f"{support}_ankle"]),
+            (chain["free_ankle"], shown[f"{free}_ankle"]),
+            (chain["support_sole"], shown[f"{support}_sole"]),
+            (chain["free_sole"], shown[f"{free}_sole"]),
             (chain["pelvis"], shown["torso"] * _pelvis_in_torso(str(walk.support[i]))),
-        ]  # fmt: skip
+        ]
         for expected, got in pairs:
             assert np.allclose(got.homogeneous, expected.homogeneous, atol=1e-9), (i, expected, got)
         # the chain FK of the references reproduces the reference pelvis and free foot in the world (IK tolerance)
@@ -283,19 +297,32 @@ def test_default_walk_recording_is_under_20_mb(recording):
 # ----------------------------------------------------------------------------------------------------------------
 
 _CHROMIUM_FLAGS = (
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-    "--disable-sync", "--no-first-run", "--disable-crash-reporter", f"--window-size={WIDTH},{HEIGHT}",
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-crash-reporter",
+    f"--window-size={WIDTH},{HEIGHT}",
     # the network is blocked: no name resolves, and every connection goes to a closed local port
-    "--host-resolver-rules=MAP * ~NOTFOUND", "--proxy-server=127.0.0.1:9",
-)  # fmt: skip
+    "--host-resolver-rules=MAP * ~NOTFOUND",
+    "--proxy-server=127.0.0.1:9",
+)
 
 
 def _start_chromium(page: Path, budget_ms: int, out: Path) -> tuple[subprocess.Popen, Path, Path]:
     netlog = out.with_suffix(".netlog.json")
     args = [
-        CHROMIUM, *_CHROMIUM_FLAGS, f"--user-data-dir={out.with_suffix('.profile')}", f"--log-net-log={netlog}",
-        f"--virtual-time-budget={budget_ms}", f"--screenshot={out}", page.resolve().as_uri(),
-    ]  # fmt: skip
+        CHROMIUM,
+        *_CHROMIUM_FLAGS,
+        f"--user-data-dir={out.with_suffix('.profile')}",
+        f"--log-net-log={netlog}",
+        f"--virtual-time-budget={budget_ms}",
+        f"--screenshot={out}",
+        page.resolve().as_uri(),
+    ]
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
     return proc, out, netlog
 
@@ -414,8 +441,10 @@ def test_the_page_makes_no_network_request(screenshots):
 @needs_chromium
 def test_the_net_log_check_sees_requests_a_page_makes(tmp_path):
     page = tmp_path / "remote.html"
-    page.write_text('<img src="https://cdn.example.com/x.png"><script src="http://cdn.example.org/a.js"></script>'
-                    '<script>fetch("https://api.example.net/y").catch(() => 0)</script>')  # fmt: skip
+    page.write_text(
+        '<img src="https://cdn.example.com/x.png"><script src="http://cdn.example.org/a.js"></script>'
+        '<script>fetch("https://api.example.net/y").catch(() => 0)</script>'
+    )
     proc, out, netlog = _start_chromium(page, 500, tmp_path / "remote.png")
     _finish_chromium(proc, out)
     assert set(_page_requests(netlog)) == {
@@ -479,8 +508,13 @@ def _children(pid: int) -> list[int]:
 
 def _start_live_view(saved_walk: Path) -> tuple[subprocess.Popen, str, int]:
     """``naodyn view WALK`` in a subprocess; returns it, the URL it printed, and its meshcat server's pid."""
-    proc = subprocess.Popen([sys.executable, "-c", _VIEW, "view", str(saved_walk)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _VIEW, "view", str(saved_walk)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     lines: list[str] = []
     reader = threading.Thread(target=lambda: lines.extend(iter(proc.stdout.readline, "")), daemon=True)
     reader.start()

@@ -19,7 +19,16 @@ def walk_dir(tmp_path_factory: pytest.TempPathFactory):
 
 
 def test_walk_writes_every_file(walk_dir):
-    names = {"summary.json", "result.npz", "result.csv", "tracking.png", "error.png", "torque.png", "zmp.png", "walk.html"}
+    names = {
+        "summary.json",
+        "result.npz",
+        "result.csv",
+        "tracking.png",
+        "error.png",
+        "torque.png",
+        "zmp.png",
+        "walk.html",
+    }
     assert names <= {p.name for p in walk_dir.iterdir()}
     for png in ("tracking.png", "error.png", "torque.png", "zmp.png"):
         assert (walk_dir / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and (walk_dir / png).stat().st_size > 20_000
@@ -45,7 +54,9 @@ def test_summary_and_result_agree(walk_dir):
 
 
 def test_walk_prints_the_table_and_the_paths(tmp_path, capsys):
-    assert cli.main(["walk", "--steps", "1", "--controller", "computed-torque", "--no-html", "--out", str(tmp_path)]) == 0
+    assert (
+        cli.main(["walk", "--steps", "1", "--controller", "computed-torque", "--no-html", "--out", str(tmp_path)]) == 0
+    )
     out = capsys.readouterr().out
     assert "theta12" in out and "ZMP margin" in out and f"wrote {tmp_path / 'summary.json'}" in out
     assert not (tmp_path / "walk.html").exists()
@@ -54,7 +65,10 @@ def test_walk_prints_the_table_and_the_paths(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv,message",
     [
-        (["walk", "--controller", "lqr"], "unknown controller 'lqr'; valid choices: 'pid', 'pd-gravity', 'computed-torque'"),
+        (
+            ["walk", "--controller", "lqr"],
+            "unknown controller 'lqr'; valid choices: 'pid', 'pd-gravity', 'computed-torque'",
+        ),
         (["walk", "--model", "nao6"], "unknown model 'nao6'; valid choices: 'thesis-legs', 'nao-h25-legs', 'nao-h25'"),
         (["walk", "--pattern", "zigzag"], "unknown pattern 'zigzag'; valid choices: 'cycloidal', 'preview'"),
         (["walk", "--model", "nao-h25", "--integrator", "rk4"], "for the whole-body model nao-h25"),
@@ -75,8 +89,10 @@ def test_compare_adds_the_balance_table_to_the_summary(tmp_path, capsys, monkeyp
     (balance.compare replaced by two real rows of a one-step run, to keep this test fast)."""
     from naodyn.studies import balance
 
-    rows = [balance.evaluate("table6.1", "cycloidal", "thesis-legs", steps=1),
-            balance.evaluate("table6.1", "preview", "thesis-legs", steps=1)]  # fmt: skip
+    rows = [
+        balance.evaluate("table6.1", "cycloidal", "thesis-legs", steps=1),
+        balance.evaluate("table6.1", "preview", "thesis-legs", steps=1),
+    ]
     calls = []
     monkeypatch.setattr(balance, "compare", lambda **kwargs: calls.append(kwargs) or rows)
     assert cli.main(["walk", "--steps", "1", "--no-html", "--compare", "--out", str(tmp_path)]) == 0

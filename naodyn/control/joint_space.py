@@ -59,7 +59,9 @@ class PID:
         self._ki_signed = self.integral_sign * self.ki
         self.integral = np.zeros(n)
 
-    def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    def torque(
+        self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]
+    ) -> np.ndarray:
         """τ of eq. 5.1 at state (q, v), with the error integral accumulated so far (see :meth:`advance`)."""
         tau = self.kp * (ref[0] - q)
         tau += self.kv * (ref[1] - v)
@@ -91,7 +93,9 @@ class PDGravity:
         self.kp, self.kv = _gains("Kp", self.kp, n), _gains("Kv", self.kv, n)
         self.data = self.model.createData()
 
-    def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    def torque(
+        self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]
+    ) -> np.ndarray:
         return pin.computeGeneralizedGravity(self.model, self.data, q) + self.kp * (ref[0] - q) + self.kv * (ref[1] - v)
 
     def implicit_gain(self, dt: float) -> np.ndarray:
@@ -127,7 +131,9 @@ class ComputedTorque:
         self.kv = _gains("Kv", np.broadcast_to(np.asarray(self.kv, dtype=float), (n,)), n)
         self.data = self.model.createData()
 
-    def torque(self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    def torque(
+        self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]
+    ) -> np.ndarray:
         a = self.kv * (ref[1] - v)
         a += ref[2]
         a += self.kp * (ref[0] - q)

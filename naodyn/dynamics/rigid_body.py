@@ -23,9 +23,9 @@ from math import isfinite
 import numpy as np
 import pinocchio as pin
 
-from naodyn.models import robots as models
 from naodyn import validation
 from naodyn.errors import NaodynError, NonFiniteValue
+from naodyn.models import robots as models
 
 _crba = pin.crba
 _rnea = pin.rnea

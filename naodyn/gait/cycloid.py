@@ -50,12 +50,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from naodyn.models import dh
-from naodyn.kinematics import ik
-from naodyn.models import nao_h25
-from naodyn.models import params
 from naodyn import validation
 from naodyn.errors import InvalidChoice, InvalidGaitFile, OutOfRange
+from naodyn.kinematics import ik
+from naodyn.models import dh, nao_h25, params
 from naodyn.models.robots import joint_map
 
 if sys.version_info >= (3, 11):
@@ -221,7 +219,11 @@ def _validate(p: _Spec) -> None:
         value = getattr(p, name)
         if value is None and name == "T":
             continue
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) or not isfinite(value):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float, np.floating, np.integer))
+            or not isfinite(value)
+        ):
             raise OutOfRange(name, value, "a finite real number")
     _positive("T1", p.T1, "s")
     if p.T is not None:
@@ -251,9 +253,10 @@ def _validate_lateral(p: _Spec) -> None:
     lo, hi = d7 - inner + abs(p.y_ci), d7 + outer - abs(p.y_ci)
     if not lo <= p.f_c <= hi:
         raise OutOfRange(
-            "f_c", p.f_c,
+            "f_c",
+            p.f_c,
             f"[{lo:.6g}, {hi:.6g}] m for y_ci = {p.y_ci!r} m: the pelvis must pass over the support sole at mid-step",
-        )  # fmt: skip
+        )
 
 
 def _reach_excess(p: _Spec) -> float:
@@ -303,7 +306,9 @@ def _validate_reach(p: _Spec) -> None:
         z = _z_range(standing)
         if z is None:
             raise OutOfRange("f_c", p.f_c, f"smaller: no pelvis height z_ci reaches this shift ({legs})")
-        raise OutOfRange("z_ci", p.z_ci, f"[{z[0]:.6g}, {z[1]:.6g}] m for f_c = {p.f_c!r} m, h_c = {p.h_c!r} m ({legs})")
+        raise OutOfRange(
+            "z_ci", p.z_ci, f"[{z[0]:.6g}, {z[1]:.6g}] m for f_c = {p.f_c!r} m, h_c = {p.h_c!r} m ({legs})"
+        )
     lifted = standing._replace(h_p=p.h_p)
     if _reach_excess(lifted) > 0:
         h_hi = _bisect(lambda h: _reach_excess(lifted._replace(h_p=h)) <= 0, 0.0, p.h_p)
@@ -511,9 +516,17 @@ MM = params.MM
 #: * "J_c 1.40" → f_c = 40 mm (listing ``Ycf = ∓0.04``; "1." is OCR noise).
 #: * s = 60 mm, h_p = 15 mm (listing ``s = 0.06``, ``hp = 0.015``).
 TABLE_6_1 = GaitParameters(
-    steps=4, x_ci=-15 * MM, T1=1.0, z_ci=245 * MM, h_c=0.0, y_ci=0.0, f_c=40 * MM, s=60 * MM, h_p=15 * MM,
+    steps=4,
+    x_ci=-15 * MM,
+    T1=1.0,
+    z_ci=245 * MM,
+    h_c=0.0,
+    y_ci=0.0,
+    f_c=40 * MM,
+    s=60 * MM,
+    h_p=15 * MM,
     first_support="right",
-)  # fmt: skip
+)
 
 #: Table 7.1 (the real NAO, chapter 7), read as follows (digest §4.2):
 #:
@@ -522,9 +535,17 @@ TABLE_6_1 = GaitParameters(
 #: * z_ci = 245 mm, "H_c" h_c = 0, y_ca → y_ci = 0.
 #: * "J_c = 50" → f_c = 50 mm; h_p = 20 mm.
 TABLE_7_1 = GaitParameters(
-    steps=4, x_ci=0.0, T1=20.0, z_ci=245 * MM, h_c=0.0, y_ci=0.0, f_c=50 * MM, s=60 * MM, h_p=20 * MM,
+    steps=4,
+    x_ci=0.0,
+    T1=20.0,
+    z_ci=245 * MM,
+    h_c=0.0,
+    y_ci=0.0,
+    f_c=50 * MM,
+    s=60 * MM,
+    h_p=20 * MM,
     first_support="left",
-)  # fmt: skip
+)
 
 #: Named parameter sets (the ``base`` key of a TOML file).
 TABLES = {"table-6.1": TABLE_6_1, "table-7.1": TABLE_7_1}
@@ -596,8 +617,13 @@ def joint_references(pat: Pattern, model: str = "thesis-legs") -> References:
         q_naoqi[np.ix_(rows, cols)] = q[rows] * np.asarray(jm.signs)
     refs = References(
         **{f.name: getattr(pat, f.name) for f in fields(Pattern)},
-        q_ref=q, v_ref=v, a_ref=a, naoqi_names=names, q_naoqi=q_naoqi, model=model,
-    )  # fmt: skip
+        q_ref=q,
+        v_ref=v,
+        a_ref=a,
+        naoqi_names=names,
+        q_naoqi=q_naoqi,
+        model=model,
+    )
     for f in fields(refs):
         value = getattr(refs, f.name)
         if isinstance(value, np.ndarray):
@@ -629,7 +655,9 @@ def _leg_references(pat: Pattern, rows: np.ndarray, side: str, model: str) -> tu
     for i in np.flatnonzero(np.abs(reached - wanted).max(axis=(1, 2, 3)) > ik.TOLERANCE):
         q[i] = ik.refine(rob, q[i], pa[i], pl[i])
         j_pa[i], j_pl[i], _ = ik.jacobians(m, d, frames, q[i])
-    v = np.concatenate([np.linalg.solve(j_pa, x_pa[..., None])[..., 0], np.linalg.solve(j_pl, x_pl[..., None])[..., 0]], axis=1)
+    v = np.concatenate(
+        [np.linalg.solve(j_pa, x_pa[..., None])[..., 0], np.linalg.solve(j_pl, x_pl[..., None])[..., 0]], axis=1
+    )
     drift = np.empty((n, 12))
     for i in range(n):
         drift[i] = ik.drifts(m, d, frames, q[i], v[i], r_p)
@@ -661,6 +689,21 @@ def limit_report(refs: References) -> list[ik.LimitExcursion]:
 
 
 __all__ = [
-    "GaitParameters", "Pattern", "References", "Step", "TABLES", "TABLE_6_1", "TABLE_7_1", "advance", "bump",
-    "joint_references", "limit_report", "load_parameters", "pattern", "ramp", "references", "step_pattern", "walk",
-]  # fmt: skip
+    "GaitParameters",
+    "Pattern",
+    "References",
+    "Step",
+    "TABLES",
+    "TABLE_6_1",
+    "TABLE_7_1",
+    "advance",
+    "bump",
+    "joint_references",
+    "limit_report",
+    "load_parameters",
+    "pattern",
+    "ramp",
+    "references",
+    "step_pattern",
+    "walk",
+]

@@ -39,13 +39,13 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import solve_discrete_are
 
+from naodyn import validation
+from naodyn.errors import OutOfRange
 from naodyn.gait import cycloid as gait
 from naodyn.kinematics import ik
 from naodyn.models import nao_h25
-from naodyn import validation
-from naodyn.errors import OutOfRange
-from naodyn.models.robots import load
 from naodyn.models.params import GEOMETRY
+from naodyn.models.robots import load
 
 GRAVITY = 9.81
 
@@ -67,9 +67,16 @@ class PreviewSettings:
     crouch: float = 0.01
 
     def __post_init__(self) -> None:
-        checks = {"dt": (1e-3, 0.05), "horizon": (0.2, 5.0), "q": (1e-9, 1e9), "r": (1e-12, 1e3),
-                  "double_support": (0.05, 5.0), "prologue": (0.2, 10.0), "epilogue": (0.2, 10.0),
-                  "crouch": (0.0, 0.1)}  # fmt: skip
+        checks = {
+            "dt": (1e-3, 0.05),
+            "horizon": (0.2, 5.0),
+            "q": (1e-9, 1e9),
+            "r": (1e-12, 1e3),
+            "double_support": (0.05, 5.0),
+            "prologue": (0.2, 10.0),
+            "epilogue": (0.2, 10.0),
+            "crouch": (0.0, 0.1),
+        }
         for name, (lo, hi) in checks.items():
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and np.isfinite(value) and lo <= value <= hi):
@@ -117,7 +124,9 @@ def gains(z_c: float, settings: PreviewSettings = PreviewSettings()) -> Gains:
     return Gains(float(k[0, 0]), k[0, 1:].copy(), gp, a, b.ravel(), c.ravel())
 
 
-def track(p_ref: np.ndarray, z_c: float, settings: PreviewSettings = PreviewSettings(), x0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+def track(
+    p_ref: np.ndarray, z_c: float, settings: PreviewSettings = PreviewSettings(), x0: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Run the preview controller on ZMP references (K, d) sampled every Δ (each column one axis; the last value
     is held beyond the end). Returns the states (K, 3, d) = (c, ċ, c̈), the jerks (K, d) and the LIPM ZMP
     p = c − (z_c/g) c̈ (K, d). ``x0`` (3, d): initial state, default the CoM at rest above p_ref[0]."""
@@ -179,8 +188,9 @@ def com_offset(params: gait.GaitParameters, model: str) -> np.ndarray:
     return com - data.oMf[frames.pelvis].translation
 
 
-def pattern(params: gait.GaitParameters, dt: float, model: str = "nao-h25-legs",
-            settings: PreviewSettings = PreviewSettings()) -> PreviewPattern:  # fmt: skip
+def pattern(
+    params: gait.GaitParameters, dt: float, model: str = "nao-h25-legs", settings: PreviewSettings = PreviewSettings()
+) -> PreviewPattern:
     """The preview-control walk on the footsteps of ``params`` sampled every ``dt`` (s); see the module docstring.
     ``params.h_c`` must be 0 (the LIPM keeps the CoM height) and ``params.T`` None (the double support is
     ``settings.double_support``)."""
@@ -213,10 +223,17 @@ def pattern(params: gait.GaitParameters, dt: float, model: str = "nao-h25-legs",
     pelvis = np.c_[com - offset[:2], np.full(len(t), height)]
     zeros = np.zeros((len(t), 1))
     pat = gait.Pattern(
-        t=t, step=k, support=cyc.support, support_ankle=cyc.support_ankle, pelvis=pelvis,
-        pelvis_velocity=np.c_[dcom, zeros], pelvis_acceleration=np.c_[ddcom, zeros],
-        foot=cyc.foot, foot_velocity=foot_v, foot_acceleration=foot_a,
-    )  # fmt: skip
+        t=t,
+        step=k,
+        support=cyc.support,
+        support_ankle=cyc.support_ankle,
+        pelvis=pelvis,
+        pelvis_velocity=np.c_[dcom, zeros],
+        pelvis_acceleration=np.c_[ddcom, zeros],
+        foot=cyc.foot,
+        foot_velocity=foot_v,
+        foot_acceleration=foot_a,
+    )
     lipm = np.array([np.interp(t, grid, zmp[:, i]) for i in range(2)]).T
     ref = zmp_reference(params, settings, t)
     return PreviewPattern(pat, ref, lipm, np.c_[com, np.full(len(t), z_c - nao_h25.FOOT_HEIGHT)], z_c, offset, settings)
@@ -272,8 +289,9 @@ def _sample(states: np.ndarray, h: float, t: np.ndarray) -> tuple[np.ndarray, np
     return c, dc, ddc
 
 
-def references(params: gait.GaitParameters, dt: float, model: str = "nao-h25-legs",
-               settings: PreviewSettings = PreviewSettings()) -> tuple[gait.References, PreviewPattern]:  # fmt: skip
+def references(
+    params: gait.GaitParameters, dt: float, model: str = "nao-h25-legs", settings: PreviewSettings = PreviewSettings()
+) -> tuple[gait.References, PreviewPattern]:
     """Joint references of the preview walk (:func:`naodyn.gait.cycloid.joint_references` on :func:`pattern`) and the
     pattern itself. ``model``: ``thesis-legs`` or ``nao-h25-legs`` (the CoM offset δ uses its masses)."""
     pat = pattern(params, dt, model, settings)

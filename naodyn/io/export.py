@@ -62,10 +62,7 @@ from typing import Any
 
 import numpy as np
 
-from naodyn import __version__
-from naodyn.gait import cycloid as gait
-from naodyn.models import nao_h25
-from naodyn import validation
+from naodyn import __version__, validation
 from naodyn.errors import (
     HipYawPitchConflict,
     InvalidExportFile,
@@ -75,8 +72,10 @@ from naodyn.errors import (
     OutOfRange,
     VelocityLimitViolation,
 )
-from naodyn.models.robots import joint_map
+from naodyn.gait import cycloid as gait
 from naodyn.io.result import Result, read_arrays
+from naodyn.models import nao_h25
+from naodyn.models.robots import joint_map
 
 #: The 12 leg joints by NAOqi name, the column order of every joint array here.
 NAMES = nao_h25.LEG_JOINTS
@@ -266,8 +265,9 @@ class Playback:
     def resampling_error(self) -> float:
         """Largest |linear playback − motion| at the motion's own samples (rad; 0 when they fall on the grid)."""
         tau = self.reference_tau
-        return max(interpolation_error(self.tau, self.angles[:, j], tau, self.motion.angles[:, j])
-                   for j in range(len(NAMES)))  # fmt: skip
+        return max(
+            interpolation_error(self.tau, self.angles[:, j], tau, self.motion.angles[:, j]) for j in range(len(NAMES))
+        )
 
     def key_tolerance(self, tolerance: float) -> float:
         """The thinning tolerance on the grid that keeps keys within ``tolerance`` of the motion's own samples:
@@ -277,8 +277,11 @@ class Playback:
             raise OutOfRange("tolerance", tolerance, "a finite angle > 0 rad")
         budget = tolerance - self.resampling_error
         if budget <= 0:
-            raise OutOfRange("tolerance", tolerance, f"> {self.resampling_error:.3e} rad, the error of resampling "
-                                                     f"the motion on the {GRID * 1000:g} ms grid")  # fmt: skip
+            raise OutOfRange(
+                "tolerance",
+                tolerance,
+                f"> {self.resampling_error:.3e} rad, the error of resampling the motion on the {GRID * 1000:g} ms grid",
+            )
         return budget
 
     @property
@@ -359,9 +362,12 @@ def _check_velocities(pb: Playback) -> None:
     if ratio[k, j] > 1 + 1e-12:
         i = pb.lead_index + int(k) + 1
         raise VelocityLimitViolation(
-            NAMES[j], float(pb.tau[i]), float(ratio[k, j] * VELOCITY[j]), float(VELOCITY[j]),
+            NAMES[j],
+            float(pb.tau[i]),
+            float(ratio[k, j] * VELOCITY[j]),
+            float(VELOCITY[j]),
             float(pb.time_scale * ratio[k, j]),
-        )  # fmt: skip
+        )
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -451,10 +457,14 @@ class ExportReport:
                 if self.format == "webots"
                 else f"{sum(counts)} keys ({min(counts)}-{max(counts)} per joint, {len(counts)} joints)"
             )
-            lines.append(f"  {keys}; interpolation error {self.max_error:.2e} rad <= tolerance {self.tolerance:.1e} "
-                         "rad (piecewise-linear model)")  # fmt: skip
-            lines.append(f"  lead-in {self.lead_in:.3f} s from {START_POSTURE}; time scale {self.time_scale:g} "
-                         f"({self.time_scale_mode})")  # fmt: skip
+            lines.append(
+                f"  {keys}; interpolation error {self.max_error:.2e} rad <= tolerance {self.tolerance:.1e} "
+                "rad (piecewise-linear model)"
+            )
+            lines.append(
+                f"  lead-in {self.lead_in:.3f} s from {START_POSTURE}; time scale {self.time_scale:g} "
+                f"({self.time_scale_mode})"
+            )
         return lines
 
 
@@ -525,8 +535,18 @@ def export_naoqi(
     doc = naoqi_document(pb, tolerance)
     path = Path(path)
     path.write_text(json.dumps(doc, indent=1) + "\n")
-    return ExportReport(path, "naoqi", len(pb.tau), float(pb.tau[-1]), doc["key_counts"], pb.lead_in,
-                        pb.time_scale, pb.time_scale_mode, doc["max_interpolation_error_rad"], tolerance)  # fmt: skip
+    return ExportReport(
+        path,
+        "naoqi",
+        len(pb.tau),
+        float(pb.tau[-1]),
+        doc["key_counts"],
+        pb.lead_in,
+        pb.time_scale,
+        pb.time_scale_mode,
+        doc["max_interpolation_error_rad"],
+        tolerance,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -576,8 +596,13 @@ def read_naoqi(path: str | Path) -> NaoqiKeys:
             raise InvalidExportFile(f"{path}: {name}: times must be > 0 s and strictly increasing")
     if doc.get("isAbsolute") is not True:
         raise InvalidExportFile(f"{path}: isAbsolute must be true")
-    return NaoqiKeys(tuple(names), tuple(np.asarray(t, dtype=float) for t in times),
-                     tuple(np.asarray(a, dtype=float) for a in angles), True, doc)  # fmt: skip
+    return NaoqiKeys(
+        tuple(names),
+        tuple(np.asarray(t, dtype=float) for t in times),
+        tuple(np.asarray(a, dtype=float) for a in angles),
+        True,
+        doc,
+    )
 
 
 # --------------------------------------------------------------------------------------------------------------
@@ -634,8 +659,18 @@ def export_webots(
         lines.append(",".join([_stamp(int(i)), label, *(f"{x:.9f}" for x in cmd[i])]))
     path = Path(path)
     path.write_text("\n".join(lines) + "\n")
-    return ExportReport(path, "webots", len(pb.tau), float(pb.tau[-1]), {"all": len(idx)}, pb.lead_in,
-                        pb.time_scale, pb.time_scale_mode, worst, tolerance)  # fmt: skip
+    return ExportReport(
+        path,
+        "webots",
+        len(pb.tau),
+        float(pb.tau[-1]),
+        {"all": len(idx)},
+        pb.lead_in,
+        pb.time_scale,
+        pb.time_scale_mode,
+        worst,
+        tolerance,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -739,9 +774,16 @@ def export_npz(motion: Motion, path: str | Path) -> ExportReport:
     path = Path(path)
     with path.open("wb") as f:
         np.savez_compressed(
-            f, format=TABLE_FORMAT, version=1, t=motion.t, angles=motion.angles, names=np.array(NAMES),
-            support=motion.support.astype(str), units=np.array(["t: s", "angles: rad"]), source=motion.source,
-        )  # fmt: skip
+            f,
+            format=TABLE_FORMAT,
+            version=1,
+            t=motion.t,
+            angles=motion.angles,
+            names=np.array(NAMES),
+            support=motion.support.astype(str),
+            units=np.array(["t: s", "angles: rad"]),
+            source=motion.source,
+        )
     return ExportReport(path, "npz", len(motion.t), float(motion.t[-1] - motion.t[0]))
 
 
@@ -769,17 +811,23 @@ def add_export_parser(subparsers: Any) -> argparse.ArgumentParser:
     [--tolerance RAD] [--dt S] [--signal q|q_ref]`` on an argparse sub-parsers object; the parsed arguments run
     :func:`run_export` (``args.run(args)``)."""
     p = subparsers.add_parser(
-        "export", help="write a walk for the real NAO (NAOqi JSON), Webots (.motion), or as a CSV/NPZ table",
+        "export",
+        help="write a walk for the real NAO (NAOqi JSON), Webots (.motion), or as a CSV/NPZ table",
         description="Export a walk, checked against NAO's joint and velocity limits (naoqi, webots).",
-    )  # fmt: skip
+    )
     p.add_argument("format", metavar="FORMAT", help=f"one of {', '.join(FORMATS)}")
-    p.add_argument("--gait", help="table6.1, table7.1 or FILE.toml: export the gait's joint references "
-                                  "(default table7.1, the thesis' robot experiment)")  # fmt: skip
+    p.add_argument(
+        "--gait",
+        help="table6.1, table7.1 or FILE.toml: export the gait's joint references "
+        "(default table7.1, the thesis' robot experiment)",
+    )
     p.add_argument("--result", help="RESULT.npz: export a simulated walk instead (see --signal)")
     p.add_argument("--signal", help="with --result: q (simulated positions, default) or q_ref (its references)")
     p.add_argument("--out", required=True, type=Path, help="output file")
-    p.add_argument("--time-scale", help="naoqi/webots: slow-down factor > 0, or auto (smallest that fits the "
-                                        "velocity limits); default 1")  # fmt: skip
+    p.add_argument(
+        "--time-scale",
+        help="naoqi/webots: slow-down factor > 0, or auto (smallest that fits the velocity limits); default 1",
+    )
     p.add_argument("--tolerance", help=f"naoqi/webots: key thinning tolerance in rad (default {DEFAULT_TOLERANCE})")
     p.add_argument("--dt", help="with --gait: sampling period of the references in s (default 0.001)")
     p.set_defaults(run=run_export)
@@ -820,8 +868,11 @@ def run_export(args: argparse.Namespace) -> int:
         raise OutOfRange(option, args.time_scale or args.tolerance, "omitted for csv/npz (they write the dense motion)")
     time_scale: float | str = 1.0
     if args.time_scale is not None:
-        time_scale = "auto" if args.time_scale == "auto" else _number(
-            "--time-scale", args.time_scale, "auto or a factor > 0 (> 1 slows the walk down)")  # fmt: skip
+        time_scale = (
+            "auto"
+            if args.time_scale == "auto"
+            else _number("--time-scale", args.time_scale, "auto or a factor > 0 (> 1 slows the walk down)")
+        )
     tolerance = (
         DEFAULT_TOLERANCE if args.tolerance is None else _number("--tolerance", args.tolerance, "an angle > 0 rad")
     )
@@ -868,4 +919,4 @@ __all__ = [
     "required_time_scale",
     "run_export",
     "thin",
-]  # fmt: skip
+]

@@ -58,7 +58,7 @@ rest, so that Σ_P does not move).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 from itertools import product
 from math import pi
 
@@ -66,10 +66,9 @@ import numpy as np
 import pinocchio as pin
 from pinocchio.robot_wrapper import RobotWrapper
 
-from naodyn.models import dh
-from naodyn.models import params
 from naodyn import validation
 from naodyn.errors import InvalidShape, NearSingular, NonFiniteValue, NotConverged, UnreachablePose
+from naodyn.models import dh, params
 from naodyn.models.robots import joint_map, load
 
 #: Smallest knee bend (rad) accepted by the IK before it reports a near-singular (stretched-knee) solution: 2°.
@@ -302,7 +301,7 @@ def closed_form(
 # --------------------------------------------------------------------------------------------------------------
 
 
-@lru_cache(maxsize=None)
+@cache
 def robot(model: str = "thesis-legs", support: str = "right") -> RobotWrapper:
     """A cached ``naodyn.load(model, support)`` (uncoupled, 12 joints) used by the IK and the references."""
     return load(model, support)
@@ -319,7 +318,9 @@ class OperationalFrames:
 
 def operational_frames(model: pin.Model) -> OperationalFrames:
     """The :class:`OperationalFrames` of a leg-chain model."""
-    return OperationalFrames(model.getFrameId("support_ankle"), model.getFrameId("pelvis"), model.getFrameId("free_ankle"))
+    return OperationalFrames(
+        model.getFrameId("support_ankle"), model.getFrameId("pelvis"), model.getFrameId("free_ankle")
+    )
 
 
 def forward(rob: RobotWrapper, theta: object) -> tuple[np.ndarray, np.ndarray]:
@@ -489,7 +490,9 @@ def _block_rotate(r: np.ndarray, j: np.ndarray) -> np.ndarray:
     return out
 
 
-def jacobians(m: pin.Model, d: pin.Data, f: OperationalFrames, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def jacobians(
+    m: pin.Model, d: pin.Data, f: OperationalFrames, q: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """J_pa, J_pl (6×6 each) and R_P at q; FK of data is updated (oMf of Σ_P and the free ankle)."""
     pin.computeJointJacobians(m, d, q)
     j_pa = pin.getFrameJacobian(m, d, f.pelvis, pin.LOCAL_WORLD_ALIGNED)[:, _SUPPORT_JOINTS]
@@ -498,7 +501,9 @@ def jacobians(m: pin.Model, d: pin.Data, f: OperationalFrames, q: np.ndarray) ->
     return j_pa, _block_rotate(r_p.T, j_fa), r_p
 
 
-def drifts(m: pin.Model, d: pin.Data, f: OperationalFrames, q: np.ndarray, v: np.ndarray, r_p: np.ndarray) -> np.ndarray:
+def drifts(
+    m: pin.Model, d: pin.Data, f: OperationalFrames, q: np.ndarray, v: np.ndarray, r_p: np.ndarray
+) -> np.ndarray:
     """J̇_pa·θ̇_pa and J̇_pl·θ̇_pl stacked (12,): classical frame accelerations at θ̈ = 0 (Pinocchio)."""
     zero = np.zeros(m.nv)
     v_pa, v_pl = zero.copy(), zero.copy()
@@ -553,9 +558,11 @@ def joint_accelerations(
     q = validation.vector("theta", theta, m.nq)
     v = validation.vector("theta_dot", theta_dot, m.nv)
     x = np.concatenate(
-        [validation.vector("pelvis_acceleration", pelvis_acceleration, 6),
-         validation.vector("foot_acceleration", foot_acceleration, 6)]
-    )  # fmt: skip
+        [
+            validation.vector("pelvis_acceleration", pelvis_acceleration, 6),
+            validation.vector("foot_acceleration", foot_acceleration, 6),
+        ]
+    )
     _check_knees(q[None], MIN_KNEE)  # stretched knee: J singular
     f = operational_frames(m)
     j_pa, j_pl, r_p = jacobians(m, d, f, q)
@@ -633,9 +640,18 @@ def limit_excursions(
                 k = start + int(np.argmax(over[start:stop, j]))
                 limit = hi[k, j] if x[k, j] > hi[k, j] else lo[k, j]
                 found.append(
-                    LimitExcursion(j + 1, str(names[k, j]), kind, float(t[start]), float(t[stop - 1]), float(t[k]),
-                                   float(x[k, j]), float(limit), float(over[k, j]))
-                )  # fmt: skip
+                    LimitExcursion(
+                        j + 1,
+                        str(names[k, j]),
+                        kind,
+                        float(t[start]),
+                        float(t[stop - 1]),
+                        float(t[k]),
+                        float(x[k, j]),
+                        float(limit),
+                        float(over[k, j]),
+                    )
+                )
     return found
 
 

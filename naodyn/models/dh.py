@@ -44,8 +44,8 @@ from math import cos, pi, sin
 
 import numpy as np
 
-from naodyn.models import params
 from naodyn import validation
+from naodyn.models import params
 
 N_JOINTS = 12
 
@@ -209,9 +209,19 @@ def mass_in_frame(chain: LegChain, mass: params.LumpedMass) -> tuple[np.ndarray,
 #: NAOqi names of θ1 … θ12 for right-foot support (digest §1.2 with L and R swapped, since its ch. 7 order is for
 #: left support): support leg from the ankle up, then the free leg from the hip down.
 _NAOQI_NAMES_RIGHT = (
-    "RAnkleRoll", "RAnklePitch", "RKneePitch", "RHipPitch", "RHipRoll", "RHipYawPitch",
-    "LHipYawPitch", "LHipRoll", "LHipPitch", "LKneePitch", "LAnklePitch", "LAnkleRoll",
-)  # fmt: skip
+    "RAnkleRoll",
+    "RAnklePitch",
+    "RKneePitch",
+    "RHipPitch",
+    "RHipRoll",
+    "RHipYawPitch",
+    "LHipYawPitch",
+    "LHipRoll",
+    "LHipPitch",
+    "LKneePitch",
+    "LAnklePitch",
+    "LAnkleRoll",
+)
 
 #: Signs s_j with q_NAOqi = s_j · θ_j (digest §1.6, right support). A support-leg joint whose DH axis points along
 #: NAO's axis gets −1 (the chain runs foot → torso, against NAO's torso → foot); for left support the mirror

@@ -28,9 +28,9 @@ import numpy as np
 import pinocchio as pin
 from pinocchio.robot_wrapper import RobotWrapper
 
-from naodyn.models import dh
 from naodyn import validation
 from naodyn.errors import InvalidChoice
+from naodyn.models import dh
 from naodyn.models.files import URDF_DIR
 
 #: The models :func:`load` knows.

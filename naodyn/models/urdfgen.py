@@ -33,12 +33,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from naodyn.models import dh
-from naodyn.models import nao_h25
 from naodyn import validation
-from naodyn.models.files import URDF_DIR
 from naodyn.errors import GeneratedFileMismatch
-
+from naodyn.models import dh, nao_h25
+from naodyn.models.files import URDF_DIR
 
 #: Links that carry no mass: the world link and the operational frames (pelvis point, ankles, soles).
 OPERATIONAL_LINKS = ("world", "pelvis", "support_ankle", "support_sole", "free_ankle", "free_sole", "l_sole", "r_sole")
@@ -52,17 +50,51 @@ COLORS = {
 
 #: Chain link names, frame 0 … 12, for right-foot support (left support swaps the L/R prefixes).
 _CHAIN_LINKS_RIGHT = (
-    "RFoot", "RAnkle", "RTibia", "RThigh", "RHip", "RPelvis", "Torso",
-    "LPelvis", "LHip", "LThigh", "LTibia", "LAnkle", "LFoot",
-)  # fmt: skip
+    "RFoot",
+    "RAnkle",
+    "RTibia",
+    "RThigh",
+    "RHip",
+    "RPelvis",
+    "Torso",
+    "LPelvis",
+    "LHip",
+    "LThigh",
+    "LTibia",
+    "LAnkle",
+    "LFoot",
+)
 
 #: NAO H25 bodies (nao_h25.LINKS keys) carried by each chain link, right-foot support.
 _CHAIN_BODIES_RIGHT = (
-    ("r_ankle",), ("RAnklePitch",), ("RTibia",), ("RThigh",), ("RHip",), ("RPelvis",),
-    ("torso", "Neck", "Head", "LShoulder", "LBicep", "LElbow", "LForeArm", "l_wrist",
-     "RShoulder", "RBicep", "RElbow", "RForeArm", "r_wrist"),
-    ("LPelvis",), ("LHip",), ("LThigh",), ("LTibia",), ("LAnklePitch",), ("l_ankle",),
-)  # fmt: skip
+    ("r_ankle",),
+    ("RAnklePitch",),
+    ("RTibia",),
+    ("RThigh",),
+    ("RHip",),
+    ("RPelvis",),
+    (
+        "torso",
+        "Neck",
+        "Head",
+        "LShoulder",
+        "LBicep",
+        "LElbow",
+        "LForeArm",
+        "l_wrist",
+        "RShoulder",
+        "RBicep",
+        "RElbow",
+        "RForeArm",
+        "r_wrist",
+    ),
+    ("LPelvis",),
+    ("LHip",),
+    ("LThigh",),
+    ("LTibia",),
+    ("LAnklePitch",),
+    ("l_ankle",),
+)
 
 
 def _swap_side(name: str) -> str:
@@ -128,7 +160,11 @@ def _nao_visuals(body: str) -> tuple[Visual, ...]:
     if body.endswith("Hip"):
         return (Visual("sphere", (0.028,), _at(0, 0, 0), "joint"),)
     if body.endswith("Pelvis"):  # along the hip yaw-pitch axis, from the hip centre towards P
-        return (Visual("cylinder", (0.014, 0.05), _at(0.0, -side * 0.025, 0.025, pin.utils.rotate("x", side * pi / 4)), "joint"),)
+        return (
+            Visual(
+                "cylinder", (0.014, 0.05), _at(0.0, -side * 0.025, 0.025, pin.utils.rotate("x", side * pi / 4)), "joint"
+            ),
+        )
     if body == "torso":
         return (
             Visual("box", (0.085, 0.135, 0.125), _at(-0.005, 0.0, 0.05), "body"),
@@ -193,7 +229,14 @@ def _inertial(link: ET.Element, inertia: pin.Inertia) -> None:
     ET.SubElement(el, "mass", value=_num(inertia.mass))
     i = inertia.inertia
     ET.SubElement(
-        el, "inertia", ixx=_num(i[0, 0]), ixy=_num(i[0, 1]), ixz=_num(i[0, 2]), iyy=_num(i[1, 1]), iyz=_num(i[1, 2]), izz=_num(i[2, 2])
+        el,
+        "inertia",
+        ixx=_num(i[0, 0]),
+        ixy=_num(i[0, 1]),
+        ixz=_num(i[0, 2]),
+        iyy=_num(i[1, 1]),
+        iyz=_num(i[1, 2]),
+        izz=_num(i[2, 2]),
     )
 
 
@@ -233,7 +276,13 @@ def _fixed(robot: ET.Element, name: str, parent: str, child: str, pose: pin.SE3)
 
 
 def _revolute(
-    robot: ET.Element, name: str, parent: str, child: str, pose: pin.SE3, axis: object, limits: tuple[float, float, float, float]
+    robot: ET.Element,
+    name: str,
+    parent: str,
+    child: str,
+    pose: pin.SE3,
+    axis: object,
+    limits: tuple[float, float, float, float],
 ) -> ET.Element:
     j = ET.SubElement(robot, "joint", name=name, type="revolute")
     _origin(j, pose)
@@ -312,13 +361,27 @@ def leg_chain_urdf(support: str, masses: str) -> str:
             continue
         parent = links[n - 1]
         robot.append(ET.Comment(f" theta{n}: {names[n - 1]} = {int(signs[n - 1]):+d} * theta{n} "))
-        _revolute(robot, f"theta{n}", parent, link_name, pin.SE3(chain.joints[n - 1].placement()), (0, 0, 1), _joint_limits(support, n))
+        _revolute(
+            robot,
+            f"theta{n}",
+            parent,
+            link_name,
+            pin.SE3(chain.joints[n - 1].placement()),
+            (0, 0, 1),
+            _joint_limits(support, n),
+        )
     # Operational frames: the pelvis point P (DH frame P of the listing), ankles and soles (world-aligned at q = 0).
     _fixed(robot, "pelvis_placement", links[chain.pelvis_joint], "pelvis", pin.SE3(dh.trans(z=chain.pelvis_offset)))
     for role, n in (("support", 0), ("free", dh.N_JOINTS)):
         ankle = rest[n].translation
         _fixed(robot, f"{role}_ankle_placement", links[n], f"{role}_ankle", rest[n].actInv(_at(*ankle)))
-        _fixed(robot, f"{role}_sole_placement", links[n], f"{role}_sole", rest[n].actInv(_at(ankle[0], ankle[1], ankle[2] - nao_h25.FOOT_HEIGHT)))
+        _fixed(
+            robot,
+            f"{role}_sole_placement",
+            links[n],
+            f"{role}_sole",
+            rest[n].actInv(_at(ankle[0], ankle[1], ankle[2] - nao_h25.FOOT_HEIGHT)),
+        )
     return _to_text(robot)
 
 
@@ -336,16 +399,24 @@ def nao_h25_urdf() -> str:
         li = nao_h25.LINKS[body]
         _inertial(link, pin.Inertia(li.mass, np.array(li.com, dtype=float), li.inertia))
         for v in _nao_visuals(body):
-            material = "joint" if v.role == "joint" else ("body" if v.role == "body" else ("free" if body[0] in "Ll" else "support"))
+            material = (
+                "joint"
+                if v.role == "joint"
+                else ("body" if v.role == "body" else ("free" if body[0] in "Ll" else "support"))
+            )
             _shape(link, v, v.pose, material)
     for j in nao_h25.JOINTS:
         if j.name in nao_h25.LEG_JOINTS:
-            el = _revolute(robot, j.name, j.parent, j.child, _at(*j.origin), j.axis, (j.lower, j.upper, j.velocity, j.effort))
+            el = _revolute(
+                robot, j.name, j.parent, j.child, _at(*j.origin), j.axis, (j.lower, j.upper, j.velocity, j.effort)
+            )
             if j.name == mimic:
                 ET.SubElement(el, "mimic", joint=mimicked, multiplier=_num(multiplier), offset=_num(offset))
         else:
             angle = nao_h25.ARM_HEAD_POSTURE[j.name]
-            pose = pin.SE3(pin.AngleAxis(angle, np.array(j.axis, dtype=float)).matrix(), np.array(j.origin, dtype=float))
+            pose = pin.SE3(
+                pin.AngleAxis(angle, np.array(j.axis, dtype=float)).matrix(), np.array(j.origin, dtype=float)
+            )
             el = ET.SubElement(robot, "joint", name=j.name, type="fixed")
             _origin(el, pose)
             ET.SubElement(el, "parent", link=j.parent)
@@ -381,11 +452,15 @@ def check(directory: Path = URDF_DIR) -> None:
     for name, text in generated_files().items():
         path = directory / name
         if not path.is_file() or path.read_text(encoding="utf-8") != text:
-            raise GeneratedFileMismatch(f"{path} is missing or differs from naodyn.models.urdfgen's output; run `python -m naodyn.models.urdfgen`")
+            raise GeneratedFileMismatch(
+                f"{path} is missing or differs from naodyn.models.urdfgen's output; run `python -m naodyn.models.urdfgen`"
+            )
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m naodyn.models.urdfgen", description="Regenerate naodyn's URDF models.")
+    parser = argparse.ArgumentParser(
+        prog="python -m naodyn.models.urdfgen", description="Regenerate naodyn's URDF models."
+    )
     parser.add_argument("--out", type=Path, default=URDF_DIR, help="output folder (default: the repository's urdf/)")
     parser.add_argument("--check", action="store_true", help="only check that the files are up to date")
     args = parser.parse_args(argv)

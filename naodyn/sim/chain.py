@@ -43,14 +43,14 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from naodyn.control import joint_space as control
-from naodyn.kinematics import ik
-from naodyn.models import nao_h25
 from naodyn import validation
+from naodyn.control import joint_space as control
 from naodyn.errors import OutOfRange, SimulationDiverged
 from naodyn.gait.cycloid import References
-from naodyn.models.robots import load
 from naodyn.io.result import Result
+from naodyn.kinematics import ik
+from naodyn.models import nao_h25
+from naodyn.models.robots import load
 
 INTEGRATORS = ("implicit-pd", "semi-implicit", "explicit-euler", "rk4")
 
@@ -147,7 +147,11 @@ def simulate(
         chain.controller.reset()
         chain.sim.armature = chain.controller.implicit_gain(step_dt) if integrator == "implicit-pd" else np.zeros(nj)
         last = int(k1) == n - 1
-        end = tuple(x[k1] for x in (references.q_ref, references.v_ref, references.a_ref)) if last else _end_of_step_reference(references, int(k1), model)
+        end = (
+            tuple(x[k1] for x in (references.q_ref, references.v_ref, references.a_ref))
+            if last
+            else _end_of_step_reference(references, int(k1), model)
+        )
         q, v = stepper(chain, references, int(k0), int(k1), end, q, v, step_dt, out, saturate, max_velocity)
         worlds[k0:k1] = world
         if k1 < n - 1:
@@ -183,8 +187,20 @@ def _diverged(t: float, v: np.ndarray, limit: float) -> None:
     raise SimulationDiverged(t, j + 1, "velocity (rad/s)", float(v[j]), limit)
 
 
-def _euler_steps(chain: _Chain, refs: References, k0: int, k1: int, end: Reference, q: np.ndarray, v: np.ndarray,
-                 dt: float, out: dict[str, np.ndarray], saturate: bool, max_velocity: float, mode: str) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def _euler_steps(
+    chain: _Chain,
+    refs: References,
+    k0: int,
+    k1: int,
+    end: Reference,
+    q: np.ndarray,
+    v: np.ndarray,
+    dt: float,
+    out: dict[str, np.ndarray],
+    saturate: bool,
+    max_velocity: float,
+    mode: str,
+) -> tuple[np.ndarray, np.ndarray]:
     """Steps k0 … k1−1 of one support phase with an Euler-type integrator; fills ``out`` rows k0 … k1−1."""
     m, d, ctrl = chain.sim, chain.sim_data, chain.controller
     t, qr, vr, ar = refs.t, refs.q_ref, refs.v_ref, refs.a_ref
@@ -226,8 +242,19 @@ def _euler_steps(chain: _Chain, refs: References, k0: int, k1: int, end: Referen
     return q, v
 
 
-def _rk4_steps(chain: _Chain, refs: References, k0: int, k1: int, end: Reference, q: np.ndarray, v: np.ndarray,
-               dt: float, out: dict[str, np.ndarray], saturate: bool, max_velocity: float) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def _rk4_steps(
+    chain: _Chain,
+    refs: References,
+    k0: int,
+    k1: int,
+    end: Reference,
+    q: np.ndarray,
+    v: np.ndarray,
+    dt: float,
+    out: dict[str, np.ndarray],
+    saturate: bool,
+    max_velocity: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Classical RK4 on (q, v) for steps k0 … k1−1 (half-step reference: see the module docstring)."""
     m, d, ctrl = chain.sim, chain.sim_data, chain.controller
     t, qr, vr, ar = refs.t, refs.q_ref, refs.v_ref, refs.a_ref
@@ -293,8 +320,9 @@ def sole_margin(support: str, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.where((dx <= 0) & (dy <= 0), inside, -outside)
 
 
-def support_wrench(chain_model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray,
-                   ankle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def support_wrench(
+    chain_model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray, ankle: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Ground reaction on the support foot (force N, moment N·m about the support ankle), chain-world axes, for
     states (N, n) — the rows of one support phase.
 
@@ -305,7 +333,9 @@ def support_wrench(chain_model: pin.Model, data: pin.Data, q: np.ndarray, v: np.
     f1 = np.empty((q.shape[0], 6))
     for i in range(q.shape[0]):
         pin.rnea(chain_model, data, q[i], v[i], a[i])
-        f1[i] = data.liMi[1].act(data.f[1]).vector  # joint 1's parent is the world: liMi[1] = oMi[1] (rnea sets liMi only)
+        f1[i] = (
+            data.liMi[1].act(data.f[1]).vector
+        )  # joint 1's parent is the world: liMi[1] = oMi[1] (rnea sets liMi only)
     foot = chain_model.inertias[0]
     weight = foot.mass * chain_model.gravity.linear
     force = f1[:, :3] - weight
@@ -324,8 +354,16 @@ def zero_moment_point(force: np.ndarray, moment: np.ndarray, ankle: np.ndarray, 
     return np.stack([ankle[..., 0] - rx, ankle[..., 1] - ry, ankle[..., 2] - height + 0 * rx], axis=-1)
 
 
-def _result(model: str, factory: ControllerFactory, integrator: str, dt: float, refs: References,
-            out: dict[str, np.ndarray], worlds: np.ndarray, chains: dict[str, _Chain]) -> Result:  # fmt: skip
+def _result(
+    model: str,
+    factory: ControllerFactory,
+    integrator: str,
+    dt: float,
+    refs: References,
+    out: dict[str, np.ndarray],
+    worlds: np.ndarray,
+    chains: dict[str, _Chain],
+) -> Result:
     n = worlds.shape[0]
     force, moment, zmp_local, margin = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n)
     ankle = np.zeros((n, 3))
@@ -347,9 +385,22 @@ def _result(model: str, factory: ControllerFactory, integrator: str, dt: float, 
 
     name = getattr(chains["right"].controller, "name", type(chains["right"].controller).__name__)
     return Result(
-        model=model, controller=f"{name} ({integrator})", dt=dt, t=np.asarray(refs.t, dtype=float).copy(),
-        step=np.asarray(refs.step).copy(), support=np.asarray(refs.support).astype(str), support_ankle=to_world(ankle) + pos,
-        q=out["q"], v=out["v"], a=out["a"], tau=out["tau"], q_ref=np.asarray(refs.q_ref).copy(),
-        v_ref=np.asarray(refs.v_ref).copy(), pelvis_ref=np.asarray(refs.pelvis).copy(), foot_ref=np.asarray(refs.foot).copy(),
-        wrench=np.concatenate([to_world(force), to_world(moment)], axis=1), zmp=to_world(zmp_local) + pos, zmp_margin=margin,
-    )  # fmt: skip
+        model=model,
+        controller=f"{name} ({integrator})",
+        dt=dt,
+        t=np.asarray(refs.t, dtype=float).copy(),
+        step=np.asarray(refs.step).copy(),
+        support=np.asarray(refs.support).astype(str),
+        support_ankle=to_world(ankle) + pos,
+        q=out["q"],
+        v=out["v"],
+        a=out["a"],
+        tau=out["tau"],
+        q_ref=np.asarray(refs.q_ref).copy(),
+        v_ref=np.asarray(refs.v_ref).copy(),
+        pelvis_ref=np.asarray(refs.pelvis).copy(),
+        foot_ref=np.asarray(refs.foot).copy(),
+        wrench=np.concatenate([to_world(force), to_world(moment)], axis=1),
+        zmp=to_world(zmp_local) + pos,
+        zmp_margin=margin,
+    )

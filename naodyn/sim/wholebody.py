@@ -42,12 +42,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from naodyn.models import robots as models
-from naodyn.models import nao_h25
-from naodyn.sim import chain as sim
 from naodyn import validation
 from naodyn.errors import OutOfRange, SimulationDiverged
 from naodyn.gait.cycloid import References
+from naodyn.models import nao_h25
+from naodyn.models import robots as models
+from naodyn.sim import chain as sim
 
 #: The sole frames of ``nao-h25`` by side.
 SOLES = {"right": "r_sole", "left": "l_sole"}
@@ -78,8 +78,10 @@ class Failure:
 
     def __str__(self) -> str:
         unit = {"normal force": "N", "centre of pressure": "m", "friction": "N"}[self.condition]
-        return (f"t = {self.time:.3f} s (step {self.step}), {self.foot} foot: {self.condition} inadmissible "
-                f"by {self.excess:.4g} {unit} (value {self.value:.4g})")  # fmt: skip
+        return (
+            f"t = {self.time:.3f} s (step {self.step}), {self.foot} foot: {self.condition} inadmissible "
+            f"by {self.excess:.4g} {unit} (value {self.value:.4g})"
+        )
 
 
 class WholeBody:
@@ -154,8 +156,15 @@ class WholeBody:
                 continue
             fid = self.sole_id[side]
             frame = m.frames[fid]
-            cm = pin.RigidConstraintModel(pin.ContactType.CONTACT_6D, m, frame.parentJoint, frame.placement, 0,
-                                          self.data.oMf[fid].copy(), pin.LOCAL)  # fmt: skip
+            cm = pin.RigidConstraintModel(
+                pin.ContactType.CONTACT_6D,
+                m,
+                frame.parentJoint,
+                frame.placement,
+                0,
+                self.data.oMf[fid].copy(),
+                pin.LOCAL,
+            )
             cm.setBaumgarteCorrectorParameters(self._bp)
             cmodels.append(cm)
         self.sides = tuple(sides)
@@ -168,7 +177,9 @@ class WholeBody:
         forces = np.array([cd.contact_force.vector for cd in self._cdatas]).reshape(-1)
         return a.copy(), forces
 
-    def dynamics(self, q: np.ndarray, v: np.ndarray, tau_legs: np.ndarray, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray, float]:  # fmt: skip
+    def dynamics(
+        self, q: np.ndarray, v: np.ndarray, tau_legs: np.ndarray, dt: float = 1e-3
+    ) -> tuple[np.ndarray, np.ndarray, float]:
         """Accelerations a (18), contact wrenches (k, 6) — force (N) then moment (N·m) of the ground on each sole in
         contact, sole frame, about its origin, order :attr:`sides` — and the coupling torque λ_c (N·m) under the
         leg torques ``tau_legs`` (NAOqi order). ``dt`` sets the deadbeat coupling correction (module docstring)."""
@@ -235,7 +246,9 @@ def sole_corners(side: str, placement: np.ndarray) -> np.ndarray:
     (4 × 4), projected on the ground (m)."""
     inner, outer = nao_h25.SOLE_INNER, nao_h25.SOLE_OUTER
     y_lo, y_hi = (-outer, inner) if side == "right" else (-inner, outer)
-    local = np.array([[nao_h25.SOLE_FRONT, y_lo], [nao_h25.SOLE_FRONT, y_hi], [-nao_h25.SOLE_BACK, y_hi], [-nao_h25.SOLE_BACK, y_lo]])
+    local = np.array(
+        [[nao_h25.SOLE_FRONT, y_lo], [nao_h25.SOLE_FRONT, y_hi], [-nao_h25.SOLE_BACK, y_hi], [-nao_h25.SOLE_BACK, y_lo]]
+    )
     pts = np.c_[local, np.zeros(4), np.ones(4)] @ placement.T
     return pts[:, :2]
 
@@ -408,8 +421,19 @@ def simulate(
     return _result(references, body, out_q, out_v, out_a, qr, out_tau, out_lam, contact, wrench, sole)
 
 
-def _result(refs: References, body: WholeBody, q: np.ndarray, v: np.ndarray, a: np.ndarray, legs_ref: np.ndarray,
-            tau: np.ndarray, lam: np.ndarray, contact: np.ndarray, wrench: np.ndarray, sole: np.ndarray) -> WholeBodyResult:  # fmt: skip
+def _result(
+    refs: References,
+    body: WholeBody,
+    q: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    legs_ref: np.ndarray,
+    tau: np.ndarray,
+    lam: np.ndarray,
+    contact: np.ndarray,
+    wrench: np.ndarray,
+    sole: np.ndarray,
+) -> WholeBodyResult:
     support = np.asarray(refs.support).astype(str)
     cop = centre_of_pressure(wrench)
     margin = np.full(contact.shape, np.nan)
@@ -428,15 +452,39 @@ def _result(refs: References, body: WholeBody, q: np.ndarray, v: np.ndarray, a: 
         zmp_margin[k] = polygon_margin(zmp[k : k + 1, :2], corners)[0]
     admissible, failure = _admissibility(refs, contact, wrench, margin, ratio, total, zmp_margin)
     return WholeBodyResult(
-        t=np.asarray(refs.t, dtype=float).copy(), step=np.asarray(refs.step).copy(), support=support, q=q, v=v, a=a,
-        legs=q[:, body.leg_q], legs_ref=legs_ref, tau=tau, coupling_torque=lam, contact=contact, wrench=wrench, sole=sole,
-        cop=cop, cop_margin=margin, friction_ratio=np.where(contact, ratio, np.nan), zmp=zmp, zmp_margin=zmp_margin,
-        admissible=admissible, failure=failure, mass=body.mass,
-    )  # fmt: skip
+        t=np.asarray(refs.t, dtype=float).copy(),
+        step=np.asarray(refs.step).copy(),
+        support=support,
+        q=q,
+        v=v,
+        a=a,
+        legs=q[:, body.leg_q],
+        legs_ref=legs_ref,
+        tau=tau,
+        coupling_torque=lam,
+        contact=contact,
+        wrench=wrench,
+        sole=sole,
+        cop=cop,
+        cop_margin=margin,
+        friction_ratio=np.where(contact, ratio, np.nan),
+        zmp=zmp,
+        zmp_margin=zmp_margin,
+        admissible=admissible,
+        failure=failure,
+        mass=body.mass,
+    )
 
 
-def _admissibility(refs: References, contact: np.ndarray, wrench: np.ndarray, margin: np.ndarray,
-                   ratio: np.ndarray, total: np.ndarray, zmp_margin: np.ndarray) -> tuple[np.ndarray, Failure | None]:  # fmt: skip
+def _admissibility(
+    refs: References,
+    contact: np.ndarray,
+    wrench: np.ndarray,
+    margin: np.ndarray,
+    ratio: np.ndarray,
+    total: np.ndarray,
+    zmp_margin: np.ndarray,
+) -> tuple[np.ndarray, Failure | None]:
     """Per-sample admissibility and the first failure (conditions checked in :data:`CONDITIONS` order).
 
     Single support: the support sole's wrench. Double support: with two rigid contacts the split of the load
@@ -446,7 +494,9 @@ def _admissibility(refs: References, contact: np.ndarray, wrench: np.ndarray, ma
     mu = nao_h25.SOLE_FRICTION
     double = contact.all(axis=1)
     fz = np.where(double[:, None], total[:, None, 2], wrench[..., 2])
-    tangential = np.where(double[:, None], np.hypot(total[:, 0], total[:, 1])[:, None], np.hypot(wrench[..., 0], wrench[..., 1]))
+    tangential = np.where(
+        double[:, None], np.hypot(total[:, 0], total[:, 1])[:, None], np.hypot(wrench[..., 0], wrench[..., 1])
+    )
     margin = np.where(double[:, None], zmp_margin[:, None], margin)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = tangential / fz

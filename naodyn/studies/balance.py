@@ -23,14 +23,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from naodyn.errors import InvalidChoice
 from naodyn.gait import cycloid as gait
-from naodyn.models import nao_h25
 from naodyn.gait import preview
+from naodyn.io.result import Result
+from naodyn.models import nao_h25
+from naodyn.models.robots import load
 from naodyn.sim import chain as sim
 from naodyn.sim import wholebody
-from naodyn.models.robots import load
-from naodyn.errors import InvalidChoice
-from naodyn.io.result import Result
 
 PATTERNS = ("cycloidal", "preview")
 MODELS = ("thesis-legs", "nao-h25-legs", "nao-h25")
@@ -52,11 +52,16 @@ class Row:
 
     def as_dict(self) -> dict:
         return {
-            "gait": self.gait, "pattern": self.pattern, "model": self.model,
-            "zmp_min_margin_mm": 1e3 * self.zmp_min_margin, "zmp_mean_margin_mm": 1e3 * self.zmp_mean_margin,
-            "peak_tau_to_limit": self.peak_tau_to_limit, "max_tracking_error_rad": self.max_tracking_error,
-            "admissible": self.admissible, "first_failure": self.first_failure,
-        }  # fmt: skip
+            "gait": self.gait,
+            "pattern": self.pattern,
+            "model": self.model,
+            "zmp_min_margin_mm": 1e3 * self.zmp_min_margin,
+            "zmp_mean_margin_mm": 1e3 * self.zmp_mean_margin,
+            "peak_tau_to_limit": self.peak_tau_to_limit,
+            "max_tracking_error_rad": self.max_tracking_error,
+            "admissible": self.admissible,
+            "first_failure": self.first_failure,
+        }
 
 
 def references(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps: int | None = None) -> gait.References:
@@ -113,8 +118,17 @@ def chain_row(gait_name: str, pattern: str, refs: gait.References, result: Resul
     if bad.any():
         k = int(np.argmax(bad))
         failure = f"t = {result.t[k]:.3f} s (step {result.step[k]}), {result.support[k]} foot: ZMP margin {1e3 * margin[k]:.2f} mm, f_z {fz[k]:.2f} N"
-    return Row(gait_name, pattern, model, float(np.nanmin(margin)), float(np.nanmean(margin)),
-               float((np.abs(result.tau) / limit).max()), float(np.abs(result.error).max()), not bad.any(), failure)  # fmt: skip
+    return Row(
+        gait_name,
+        pattern,
+        model,
+        float(np.nanmin(margin)),
+        float(np.nanmean(margin)),
+        float((np.abs(result.tau) / limit).max()),
+        float(np.abs(result.error).max()),
+        not bad.any(),
+        failure,
+    )
 
 
 def motor_torques(result: wholebody.WholeBodyResult) -> tuple[np.ndarray, np.ndarray]:
@@ -131,9 +145,17 @@ def motor_torques(result: wholebody.WholeBodyResult) -> tuple[np.ndarray, np.nda
 def wholebody_row(gait_name: str, pattern: str, result: wholebody.WholeBodyResult) -> Row:
     """The :class:`Row` of a whole-body run (:func:`naodyn.sim.wholebody.simulate`)."""
     tau, limit = motor_torques(result)
-    return Row(gait_name, pattern, "nao-h25", float(np.nanmin(result.zmp_margin)), float(np.nanmean(result.zmp_margin)),
-               float((np.abs(tau) / limit).max()), float(np.abs(result.error).max()), bool(result.admissible.all()),
-               None if result.failure is None else str(result.failure))  # fmt: skip
+    return Row(
+        gait_name,
+        pattern,
+        "nao-h25",
+        float(np.nanmin(result.zmp_margin)),
+        float(np.nanmean(result.zmp_margin)),
+        float((np.abs(tau) / limit).max()),
+        float(np.abs(result.error).max()),
+        bool(result.admissible.all()),
+        None if result.failure is None else str(result.failure),
+    )
 
 
 def evaluate(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps: int | None = None) -> Row:
@@ -144,8 +166,16 @@ def evaluate(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps: 
     return chain_row(gait_name, pattern, refs, sim.simulate(model, refs, "pid"))
 
 
-def compare(cases: tuple[tuple[str, str], ...] = (("table6.1", "cycloidal"), ("table7.1", "cycloidal"), ("table6.1", "preview")),
-            models: tuple[str, ...] = MODELS, dt: float = 1e-3, steps: int | None = None) -> list[Row]:  # fmt: skip
+def compare(
+    cases: tuple[tuple[str, str], ...] = (
+        ("table6.1", "cycloidal"),
+        ("table7.1", "cycloidal"),
+        ("table6.1", "preview"),
+    ),
+    models: tuple[str, ...] = MODELS,
+    dt: float = 1e-3,
+    steps: int | None = None,
+) -> list[Row]:
     """The comparison table: every (gait, pattern) of ``cases`` on every model (default: Table 6.1 and 7.1
     cycloidal, preview control on Table 6.1's footsteps; thesis masses, real masses as a chain, whole robot)."""
     return [evaluate(g, p, m, dt, steps) for g, p in cases for m in models]
@@ -156,9 +186,11 @@ def table(rows: list[Row] | list[dict]) -> str:
     head = f"{'gait':9s} {'pattern':9s} {'model':13s} {'ZMP min mm':>10s} {'mean mm':>8s} {'tau/limit':>9s} {'err mrad':>9s} admissible"
     lines = [head]
     for r in (row.as_dict() if isinstance(row, Row) else row for row in rows):
-        lines.append(f"{r['gait']:9s} {r['pattern']:9s} {r['model']:13s} {r['zmp_min_margin_mm']:10.1f} "
-                     f"{r['zmp_mean_margin_mm']:8.1f} {r['peak_tau_to_limit']:9.2f} {1e3 * r['max_tracking_error_rad']:9.2f} "
-                     f"{'yes' if r['admissible'] else 'no'}")  # fmt: skip
+        lines.append(
+            f"{r['gait']:9s} {r['pattern']:9s} {r['model']:13s} {r['zmp_min_margin_mm']:10.1f} "
+            f"{r['zmp_mean_margin_mm']:8.1f} {r['peak_tau_to_limit']:9.2f} {1e3 * r['max_tracking_error_rad']:9.2f} "
+            f"{'yes' if r['admissible'] else 'no'}"
+        )
     return "\n".join(lines)
 
 
@@ -181,7 +213,9 @@ class SearchResult:
     seconds: float
 
 
-def cart_table_margin(params: gait.GaitParameters, offset: np.ndarray, dt: float = 5e-3) -> tuple[np.ndarray, np.ndarray]:
+def cart_table_margin(
+    params: gait.GaitParameters, offset: np.ndarray, dt: float = 5e-3
+) -> tuple[np.ndarray, np.ndarray]:
     """Cart-table ZMP margin (m) of a cycloidal walk every ``dt`` and the step of each sample (module docstring)."""
     t = np.arange(int(np.floor(params.duration / dt + 1e-9)) + 1) * dt
     pat = gait.pattern(params, t)
@@ -207,8 +241,12 @@ def _score(args: tuple[gait.GaitParameters, float, float, np.ndarray]) -> tuple[
     return float(margin[full].min()), float(margin[0])
 
 
-def search(base: gait.GaitParameters = gait.TABLE_6_1, f_c: np.ndarray | None = None, T1: np.ndarray | None = None,
-           processes: int = 2) -> SearchResult:  # fmt: skip
+def search(
+    base: gait.GaitParameters = gait.TABLE_6_1,
+    f_c: np.ndarray | None = None,
+    T1: np.ndarray | None = None,
+    processes: int = 2,
+) -> SearchResult:
     """Grid search over (f_c, T1) of the cycloidal walk maximising the minimum cart-table ZMP margin of the full
     steps (default grid: f_c 12.1 … 82.1 mm — from the smallest shift the gait accepts — × T1 0.4 … 2 s, 15 × 8 = 120
     candidates), on ``processes`` processes."""

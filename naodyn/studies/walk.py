@@ -26,15 +26,15 @@ from pathlib import Path
 
 import numpy as np
 
-from naodyn.studies import balance
-from naodyn.gait import cycloid as gait
-from naodyn.viz import plots
-from naodyn.sim import chain as sim
 from naodyn import validation
-from naodyn.sim import wholebody
 from naodyn.errors import OutOfRange
-from naodyn.models.robots import load
+from naodyn.gait import cycloid as gait
 from naodyn.io.result import Result
+from naodyn.models.robots import load
+from naodyn.sim import chain as sim
+from naodyn.sim import wholebody
+from naodyn.studies import balance
+from naodyn.viz import plots
 
 
 @dataclass(frozen=True)
@@ -60,8 +60,11 @@ def references(settings: WalkSettings) -> gait.References:
     if not (np.isfinite(settings.dt) and 1e-5 <= settings.dt <= 1e-2):
         raise OutOfRange("dt", settings.dt, "1e-5 … 1e-2 s")
     if settings.model == "nao-h25" and (settings.integrator not in ("auto", "implicit-pd") or settings.saturate):
-        raise OutOfRange("integrator / saturate", f"{settings.integrator} / {settings.saturate}",
-                         "auto or implicit-pd, without --saturate, for the whole-body model nao-h25")  # fmt: skip
+        raise OutOfRange(
+            "integrator / saturate",
+            f"{settings.integrator} / {settings.saturate}",
+            "auto or implicit-pd, without --saturate, for the whole-body model nao-h25",
+        )
     params = gait.parameters(settings.gait)
     if settings.steps is not None:
         if settings.steps < 1:
@@ -93,14 +96,16 @@ def summary(result: Result, settings: WalkSettings, wall_seconds: float) -> dict
     duration = float(result.t[-1] - result.t[0])
     joints = []
     for j in range(result.q.shape[1]):
-        joints.append({
-            "joint": f"theta{j + 1}",
-            "max_abs_error_rad": float(np.abs(err[:, j]).max()),
-            "rms_error_rad": float(np.sqrt(np.mean(err[:, j] ** 2))),
-            "peak_abs_tau_Nm": float(np.abs(result.tau[:, j]).max()),
-            "motor_limit_Nm": float(max(limits["right"][j], limits["left"][j])),
-            "peak_tau_to_limit": float(ratio[:, j].max()),
-        })  # fmt: skip
+        joints.append(
+            {
+                "joint": f"theta{j + 1}",
+                "max_abs_error_rad": float(np.abs(err[:, j]).max()),
+                "rms_error_rad": float(np.sqrt(np.mean(err[:, j] ** 2))),
+                "peak_abs_tau_Nm": float(np.abs(result.tau[:, j]).max()),
+                "motor_limit_Nm": float(max(limits["right"][j], limits["left"][j])),
+                "peak_tau_to_limit": float(ratio[:, j].max()),
+            }
+        )
     return {
         "settings": {**settings.__dict__, "controller_used": result.controller},
         "samples": len(result),
@@ -140,8 +145,14 @@ def run(
     if settings.model == "nao-h25":
         report, written = _run_wholebody(settings, out, refs, start, progress)
         return _write_summary(report, written, out, settings, compare)
-    result = sim.simulate(settings.model, refs, settings.controller, integrator=settings.integrator,
-                          saturate=settings.saturate, progress=progress)  # fmt: skip
+    result = sim.simulate(
+        settings.model,
+        refs,
+        settings.controller,
+        integrator=settings.integrator,
+        saturate=settings.saturate,
+        progress=progress,
+    )
     out.mkdir(parents=True, exist_ok=True)
     written = {"result.npz": result.save(out / "result.npz"), "result.csv": result.to_csv(out / "result.csv")}
     limits = load(settings.model, "right").model.upperEffortLimit
@@ -152,15 +163,18 @@ def run(
     plots.zmp_figure(result, written["zmp.png"])
     if html:
         if recorder is None:
-            from naodyn.viz.meshcat_view import record_html as recorder  # meshcat is imported only when a recording is wanted
+            from naodyn.viz.meshcat_view import (
+                record_html as recorder,
+            )  # meshcat is imported only when a recording is wanted
         written["walk.html"] = recorder(result, out / "walk.html")
     report = summary(result, settings, time.perf_counter() - start)
     report["balance"] = balance.chain_row(settings.gait, settings.pattern, refs, result).as_dict()
     return _write_summary(report, written, out, settings, compare)
 
 
-def _write_summary(report: dict, written: dict[str, Path], out: Path, settings: WalkSettings,
-                   compare: bool) -> tuple[dict, dict[str, Path]]:  # fmt: skip
+def _write_summary(
+    report: dict, written: dict[str, Path], out: Path, settings: WalkSettings, compare: bool
+) -> tuple[dict, dict[str, Path]]:
     """Add the comparison (if asked) and the list of files, write ``summary.json``."""
     if compare:
         report["comparison"] = [row.as_dict() for row in balance.compare(dt=settings.dt, steps=settings.steps)]
@@ -182,24 +196,42 @@ def wholebody_summary(result: wholebody.WholeBodyResult, settings: WalkSettings,
         "settings": {**settings.__dict__, "controller_used": f"{settings.controller} (implicit-pd, whole body)"},
         "samples": len(result.t),
         "duration_s": duration,
-        "joints": [{"joint": n, "max_abs_error_rad": float(np.abs(err[:, j]).max()),
-                    "rms_error_rad": float(np.sqrt(np.mean(err[:, j] ** 2)))} for j, n in enumerate(result.joint_names)],
-        "motors": [{"motor": n, "peak_abs_tau_Nm": float(np.abs(tau[:, j]).max()), "motor_limit_Nm": float(limit[j]),
-                    "peak_tau_to_limit": float(np.abs(tau[:, j]).max() / limit[j])} for j, n in enumerate(motors)],
+        "joints": [
+            {
+                "joint": n,
+                "max_abs_error_rad": float(np.abs(err[:, j]).max()),
+                "rms_error_rad": float(np.sqrt(np.mean(err[:, j] ** 2))),
+            }
+            for j, n in enumerate(result.joint_names)
+        ],
+        "motors": [
+            {
+                "motor": n,
+                "peak_abs_tau_Nm": float(np.abs(tau[:, j]).max()),
+                "motor_limit_Nm": float(limit[j]),
+                "peak_tau_to_limit": float(np.abs(tau[:, j]).max() / limit[j]),
+            }
+            for j, n in enumerate(motors)
+        ],
         "hip_yaw_pitch_max_defect_rad": float(np.abs(result.hip_yaw_pitch_defect).max()),
-        "zmp": {"min_margin_mm": float(np.nanmin(result.zmp_margin) * 1e3),
-                "mean_margin_mm": float(np.nanmean(result.zmp_margin) * 1e3),
-                "fraction_inside_support": float((result.zmp_margin > 0).mean())},
+        "zmp": {
+            "min_margin_mm": float(np.nanmin(result.zmp_margin) * 1e3),
+            "mean_margin_mm": float(np.nanmean(result.zmp_margin) * 1e3),
+            "fraction_inside_support": float((result.zmp_margin > 0).mean()),
+        },
         "contact_admissible_fraction": float(result.admissible.mean()),
-        "first_inadmissible": None if result.failure is None else {**result.failure.__dict__, "text": str(result.failure)},
+        "first_inadmissible": None
+        if result.failure is None
+        else {**result.failure.__dict__, "text": str(result.failure)},
         "balance": balance.wholebody_row(settings.gait, settings.pattern, result).as_dict(),
         "wall_time_s": wall_seconds,
         "real_time_factor": duration / wall_seconds if wall_seconds > 0 else None,
-    }  # fmt: skip
+    }
 
 
-def _run_wholebody(settings: WalkSettings, out: Path, refs: gait.References, start: float,
-                   progress: Callable[[int, int], None] | None) -> tuple[dict, dict[str, Path]]:  # fmt: skip
+def _run_wholebody(
+    settings: WalkSettings, out: Path, refs: gait.References, start: float, progress: Callable[[int, int], None] | None
+) -> tuple[dict, dict[str, Path]]:
     """``run`` for ``nao-h25``: the whole-body contact simulation; writes ``wholebody.npz`` (the summary follows)."""
     result = wholebody.simulate(refs, settings.controller, progress=progress)
     out.mkdir(parents=True, exist_ok=True)

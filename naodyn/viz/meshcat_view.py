@@ -51,11 +51,11 @@ import pinocchio as pin
 import zmq
 from pinocchio.visualize import MeshcatVisualizer
 
-from naodyn.models import nao_h25
 from naodyn import validation
 from naodyn.errors import InvalidChoice, InvalidShape, MeshcatError, NonFiniteValue, OutOfRange, OutputNotWritable
-from naodyn.models.robots import joint_map, load
 from naodyn.io.result import Result
+from naodyn.models import nao_h25
+from naodyn.models.robots import joint_map, load
 
 #: Default frame rate of recordings (frames per second); a 1 kHz result is sub-sampled to every 33rd-34th row.
 FPS = 30.0
@@ -476,8 +476,9 @@ def _load_robot(vis: meshcat.Visualizer, display: _Display) -> MeshcatVisualizer
     return viz
 
 
-def _animate(vis: meshcat.Visualizer, viz: MeshcatVisualizer, result: Result, rows: np.ndarray, qs: np.ndarray,
-             fps: float) -> meshcat.animation.Animation:  # fmt: skip
+def _animate(
+    vis: meshcat.Visualizer, viz: MeshcatVisualizer, result: Result, rows: np.ndarray, qs: np.ndarray, fps: float
+) -> meshcat.animation.Animation:
     """One animation frame per row shown (robot, current ZMP, support polygon), and two more keys of the support
     polygon at each support switch so that it jumps to the new foot within 1 ms instead of gliding over a frame."""
     anim = meshcat.animation.Animation(default_framerate=fps)
@@ -620,8 +621,10 @@ def run_view(args: argparse.Namespace) -> int:
         start = time.perf_counter()
         path = record_html(result, args.html, fps=args.fps)
         size = path.stat().st_size / 1e6
-        print(f"wrote {path} ({size:.1f} MB, {len(frame_rows(result.t, args.fps))} frames at {args.fps:g} fps, "
-              f"{time.perf_counter() - start:.1f} s)")  # fmt: skip
+        print(
+            f"wrote {path} ({size:.1f} MB, {len(frame_rows(result.t, args.fps))} frames at {args.fps:g} fps, "
+            f"{time.perf_counter() - start:.1f} s)"
+        )
         return 0
     with show(result, fps=args.fps) as session:
         print(f"meshcat viewer of {args.result}: {session.url}", flush=True)

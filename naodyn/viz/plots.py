@@ -28,10 +28,13 @@ QUANTITIES = {
 
 #: The thesis' figure numbers for (quantity, first joint).
 THESIS_FIGURES = {
-    ("position", 1): "6.3", ("position", 7): "6.4",
-    ("velocity", 1): "6.5", ("velocity", 7): "6.6",
-    ("acceleration", 1): "6.7", ("acceleration", 7): "6.8",
-}  # fmt: skip
+    ("position", 1): "6.3",
+    ("position", 7): "6.4",
+    ("velocity", 1): "6.5",
+    ("velocity", 7): "6.6",
+    ("acceleration", 1): "6.7",
+    ("acceleration", 7): "6.8",
+}
 
 
 def _save(fig: Figure, path: str | Path | None) -> Figure:
@@ -130,7 +133,9 @@ RESULT_FIGURES = {
 }
 
 
-def result_figure(result: object, kind: str, limits: np.ndarray | None = None, path: str | Path | None = None) -> Figure:
+def result_figure(
+    result: object, kind: str, limits: np.ndarray | None = None, path: str | Path | None = None
+) -> Figure:
     """One panel per joint θ1 … θ12 over time (s): ``tracking`` θ_d and θ (rad, figs. 6.9–6.20), ``error``
     θ_d − θ (mrad, figs. 6.21–6.32) or ``torque`` τ (N·m, figs. 6.33–6.44, with the motor ``limits`` as dashed
     lines when given). ``result`` is a :class:`naodyn.io.result.Result`; step switches are grey lines."""
@@ -175,7 +180,9 @@ def zmp_figure(result: object, path: str | Path | None = None) -> Figure:
         ax, ay = result.support_ankle[i0, :2]
         inner, outer = nao_h25.SOLE_INNER, nao_h25.SOLE_OUTER
         y_lo, y_hi = (-outer, inner) if result.support[i0] == "right" else (-inner, outer)
-        xs = ax + np.array([-nao_h25.SOLE_BACK, nao_h25.SOLE_FRONT, nao_h25.SOLE_FRONT, -nao_h25.SOLE_BACK, -nao_h25.SOLE_BACK])
+        xs = ax + np.array(
+            [-nao_h25.SOLE_BACK, nao_h25.SOLE_FRONT, nao_h25.SOLE_FRONT, -nao_h25.SOLE_BACK, -nao_h25.SOLE_BACK]
+        )
         ys = ay + np.array([y_lo, y_lo, y_hi, y_hi, y_lo])
         color = "tab:blue" if result.support[i0] == "right" else "tab:orange"
         top.plot(xs, ys, color=color, linewidth=1)

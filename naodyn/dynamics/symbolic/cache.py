@@ -24,10 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from naodyn import __version__
-from naodyn import validation
-from naodyn.errors import InvalidShape
+from naodyn import __version__, validation
 from naodyn.dynamics.symbolic.lagrange import SerialChain, derive
+from naodyn.errors import InvalidShape
 
 #: Bump when the format of a cache entry changes.
 ENGINE_VERSION = 1
@@ -203,5 +202,7 @@ def load(chain: SerialChain, cache: bool = True) -> LagrangianModel:
     model = _build(chain)
     if cache:
         _write(model, chain, path)
-        model = LagrangianModel(model.name, model.dof, model.source, model.operations, model.build_seconds, False, path, model._ns)
+        model = LagrangianModel(
+            model.name, model.dof, model.source, model.operations, model.build_seconds, False, path, model._ns
+        )
     return model

@@ -20,12 +20,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from pinocchio.robot_wrapper import RobotWrapper
 
-from naodyn import dynamics
-from naodyn.dynamics.symbolic import lagrange
+from naodyn import dynamics, validation
 from naodyn.dynamics.symbolic import cache as lagrange_cache
-from naodyn import validation
-from naodyn.models import robots as model_mod
+from naodyn.dynamics.symbolic import lagrange
 from naodyn.dynamics.symbolic.cache import LagrangianModel
+from naodyn.models import robots as model_mod
 
 QUANTITIES = ("M", "C", "G", "tau")
 
@@ -48,7 +47,9 @@ class States:
 def random_states(count: int, dof: int, seed: int = 0) -> States:
     """``count`` seeded random states (ranges in the module docstring)."""
     rng = np.random.default_rng(seed)
-    return States(rng.uniform(-np.pi, np.pi, (count, dof)), rng.uniform(-2, 2, (count, dof)), rng.uniform(-10, 10, (count, dof)))
+    return States(
+        rng.uniform(-np.pi, np.pi, (count, dof)), rng.uniform(-2, 2, (count, dof)), rng.uniform(-10, 10, (count, dof))
+    )
 
 
 def walk_states(support: str, stride: int = 10) -> States:
@@ -164,6 +165,16 @@ def check(
         for switch, (_, variant) in lagrange.ERRATA.items():
             effects[switch] = compare(lagrange_cache.load(lagrange.thesis_chain(support, variant)), robot, batch)
     along = walk_states(support) if walk else None
-    return CheckReport(name, support, len(batch), seed, tolerance, compare(model, robot, batch), model.build_seconds,
-                       model.loaded_from_cache, effects, compare(model, robot, along) if walk else None,
-                       len(along) if walk else 0)  # fmt: skip
+    return CheckReport(
+        name,
+        support,
+        len(batch),
+        seed,
+        tolerance,
+        compare(model, robot, batch),
+        model.build_seconds,
+        model.loaded_from_cache,
+        effects,
+        compare(model, robot, along) if walk else None,
+        len(along) if walk else 0,
+    )

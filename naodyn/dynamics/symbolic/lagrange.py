@@ -47,11 +47,10 @@ import numpy as np
 import pinocchio as pin
 import sympy as sp
 
-from naodyn.models import dh
-from naodyn.models import params
 from naodyn import validation
-from naodyn.errors import NaodynError
 from naodyn.dynamics.symbolic.program import Program
+from naodyn.errors import NaodynError
+from naodyn.models import dh, params
 
 # ----------------------------------------------------------------------------------------------------------------
 # The chain description the derivation takes
@@ -96,7 +95,10 @@ class SerialChain:
     def fingerprint(self) -> str:
         """Every number of the chain, printed exactly: the key of its derivation (with the engine version)."""
         parts = [self.name, _exact(self.base)] + [_exact(p) for p in self.placements] + [_exact(a) for a in self.axes]
-        parts += list(self.kinds) + [_exact(self.gravity), "none" if self.height_axis is None else _exact(self.height_axis)]
+        parts += list(self.kinds) + [
+            _exact(self.gravity),
+            "none" if self.height_axis is None else _exact(self.height_axis),
+        ]
         for b in self.bodies:
             parts += [str(b.joint), str(b.omega_joint), repr(float(b.mass)), _exact(b.com), _exact(b.inertia)]
         return "|".join(parts)
@@ -141,7 +143,11 @@ def thesis_chain(support: str = "right", variant: Errata = AS_CORRECTED) -> Seri
     validation.support(support)
     geometry = params.GEOMETRY
     if variant.table_3_5_d10_d11:  # E-3: free thigh and tibia lengths as Table 3.5 prints them
-        geometry = replace(geometry, d10=params.TABLE_3_5_PRINTED_MM["d10"] * params.MM, d11=params.TABLE_3_5_PRINTED_MM["d11"] * params.MM)
+        geometry = replace(
+            geometry,
+            d10=params.TABLE_3_5_PRINTED_MM["d10"] * params.MM,
+            d11=params.TABLE_3_5_PRINTED_MM["d11"] * params.MM,
+        )
     chain = dh.leg_chain(support, geometry)
     placements = []
     for joint in chain.joints:
@@ -160,17 +166,35 @@ def thesis_chain(support: str = "right", variant: Errata = AS_CORRECTED) -> Seri
     height = chain.base[:3, 2].copy() if variant.height_along_z0 else None  # E-7: z0 = x_M for the listing's TMO
     name = f"thesis-legs/{support}/{variant.label}"
     n = dh.N_JOINTS
-    return SerialChain(name, chain.base, tuple(placements), tuple(np.array([0.0, 0, 1]) for _ in range(n)),
-                       ("revolute",) * n, tuple(bodies), height_axis=height)  # fmt: skip
+    return SerialChain(
+        name,
+        chain.base,
+        tuple(placements),
+        tuple(np.array([0.0, 0, 1]) for _ in range(n)),
+        ("revolute",) * n,
+        tuple(bodies),
+        height_axis=height,
+    )
 
 
 def dh_chain(
-    name: str, rows: Sequence[dh.DHJoint], bodies: Sequence[Body], base: np.ndarray | None = None, gravity: object = None
+    name: str,
+    rows: Sequence[dh.DHJoint],
+    bodies: Sequence[Body],
+    base: np.ndarray | None = None,
+    gravity: object = None,
 ) -> SerialChain:
     """A chain from any modified-DH table (:class:`naodyn.models.dh.DHJoint` rows, all revolute about z)."""
     g = np.array([0.0, 0.0, -params.GRAVITY]) if gravity is None else np.asarray(gravity, dtype=float)
-    return SerialChain(name, np.eye(4) if base is None else np.asarray(base, dtype=float), tuple(r.placement() for r in rows),
-                       tuple(np.array([0.0, 0, 1]) for _ in rows), ("revolute",) * len(rows), tuple(bodies), g)  # fmt: skip
+    return SerialChain(
+        name,
+        np.eye(4) if base is None else np.asarray(base, dtype=float),
+        tuple(r.placement() for r in rows),
+        tuple(np.array([0.0, 0, 1]) for _ in rows),
+        ("revolute",) * len(rows),
+        tuple(bodies),
+        g,
+    )
 
 
 _AXES = {"X": (1.0, 0, 0), "Y": (0, 1.0, 0), "Z": (0, 0, 1.0)}
@@ -184,8 +208,10 @@ def pinocchio_chain(model: pin.Model, name: str = "") -> SerialChain:
         joint = model.joints[j]
         short = joint.shortname()
         if model.parents[j] != j - 1 or joint.nq != 1 or joint.nv != 1:
-            raise NaodynError(f"joint {model.names[j]!r} ({short}) is not a 1-dof joint of a serial chain; "
-                              "naodyn.dynamics.symbolic.lagrange takes serial chains of revolute or prismatic joints")  # fmt: skip
+            raise NaodynError(
+                f"joint {model.names[j]!r} ({short}) is not a 1-dof joint of a serial chain; "
+                "naodyn.dynamics.symbolic.lagrange takes serial chains of revolute or prismatic joints"
+            )
         if short.startswith("JointModelR") and short[-1] in _AXES and "Unbounded" not in short:
             kind, axis = "revolute", np.array(_AXES[short[-1]])
         elif short == "JointModelRevoluteUnaligned":
@@ -195,14 +221,24 @@ def pinocchio_chain(model: pin.Model, name: str = "") -> SerialChain:
         elif short == "JointModelPrismaticUnaligned":
             kind, axis = "prismatic", np.array(joint.extract().axis)
         else:
-            raise NaodynError(f"joint {model.names[j]!r} has type {short}; naodyn.dynamics.symbolic.lagrange takes revolute and prismatic joints")
+            raise NaodynError(
+                f"joint {model.names[j]!r} has type {short}; naodyn.dynamics.symbolic.lagrange takes revolute and prismatic joints"
+            )
         placements.append(model.jointPlacements[j].homogeneous)
         axes.append(axis)
         kinds.append(kind)
         inertia = model.inertias[j]
         if inertia.mass > 0:
             bodies.append(Body(j, inertia.mass, inertia.lever.copy(), inertia.inertia.copy(), None, model.names[j]))
-    return SerialChain(name or model.name, np.eye(4), tuple(placements), tuple(axes), tuple(kinds), tuple(bodies), model.gravity.linear.copy())
+    return SerialChain(
+        name or model.name,
+        np.eye(4),
+        tuple(placements),
+        tuple(axes),
+        tuple(kinds),
+        tuple(bodies),
+        model.gravity.linear.copy(),
+    )
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -214,7 +250,12 @@ def _exact_number(x: float) -> sp.Expr:
     """A float as a SymPy number, exact where it is a simple multiple of √2/2, 1/2, 0 or 1 (keeps programs sparse)."""
     if abs(x) < 1e-14:
         return sp.Integer(0)
-    for value, exact in ((1.0, sp.Integer(1)), (0.5, sp.Rational(1, 2)), (np.sqrt(0.5), sp.sqrt(2) / 2), (np.sqrt(3) / 2, sp.sqrt(3) / 2)):
+    for value, exact in (
+        (1.0, sp.Integer(1)),
+        (0.5, sp.Rational(1, 2)),
+        (np.sqrt(0.5), sp.sqrt(2) / 2),
+        (np.sqrt(3) / 2, sp.sqrt(3) / 2),
+    ):
         if isclose(abs(x), value, rel_tol=0, abs_tol=1e-15):
             return exact if x > 0 else -exact
     return sp.Float(x, 17)
