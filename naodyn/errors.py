@@ -48,7 +48,7 @@ class NonFiniteValue(NaodynError, ValueError):
 class OutOfRange(NaodynError, ValueError):
     """A scalar parameter outside its valid range."""
 
-    def __init__(self, what: str, value: float, valid: str):
+    def __init__(self, what: str, value: object, valid: str):
         self.what = what
         self.value = value
         self.valid = valid
@@ -188,8 +188,8 @@ class SimulationDiverged(NaodynError, RuntimeError):
     def __init__(self, time: float, joint: int, quantity: str, value: float, limit: float):
         self.time, self.joint, self.quantity, self.value, self.limit = time, joint, quantity, value, limit
         super().__init__(
-            f"simulation diverged at t = {time:.4f} s: joint {joint} {quantity} = {value!r} (limit |{quantity}| <= {limit:g}); "
-            "use a stable integrator (implicit-pd), a smaller dt or softer gains"
+            f"simulation diverged at t = {time:.4f} s: joint {joint} {quantity} = {value!r} "
+            f"(limit |{quantity}| <= {limit:g}); use a stable integrator (implicit-pd), a smaller dt or softer gains"
         )
 
 

@@ -1,7 +1,7 @@
 """Numeric functions of a :func:`naodyn.dynamics.symbolic.lagrange.derive` result, generated once and cached on disk.
 
-:func:`load` returns a :class:`LagrangianModel` for a :class:`naodyn.dynamics.symbolic.lagrange.SerialChain`: it looks for the
-generated code in the cache, keyed by a SHA-256 of every number of the chain, the naodyn version and
+:func:`load` returns a :class:`LagrangianModel` for a :class:`~naodyn.dynamics.symbolic.lagrange.SerialChain`: it
+looks for the generated code in the cache, keyed by a SHA-256 of every number of the chain, the naodyn version and
 :data:`ENGINE_VERSION`; on a miss it derives (about 10 s for the 12-joint thesis chain) and writes the entry.
 The key also covers the source code of the derivation itself, so an entry made by other code is never used.
 An entry is trusted only if it parses, its key matches, the SHA-256 of its code matches the stored one, the code
@@ -87,7 +87,7 @@ class LagrangianModel:
         """
         n = (self.dof,)
         if getattr(q, "shape", None) == n and getattr(dq, "shape", None) == n and getattr(ddq, "shape", None) == n:
-            out = self._ns["tau"](q.tolist(), dq.tolist(), ddq.tolist())  # type: ignore[union-attr]
+            out = self._ns["tau"](q.tolist(), dq.tolist(), ddq.tolist())  # type: ignore[attr-defined]
             if math.isfinite(math.fsum(out)):
                 return np.array(out)
         return np.array(self._ns["tau"](self._vector("q", q), self._vector("dq", dq), self._vector("ddq", ddq)))

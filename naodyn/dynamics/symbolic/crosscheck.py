@@ -1,7 +1,7 @@
 """Torque-for-torque comparison of the symbolic Euler–Lagrange model with Pinocchio (``naodyn check``).
 
-For each state (θ, θ̇, θ̈) the symbolic M, C, G, τ of :mod:`naodyn.dynamics.symbolic.lagrange` are compared with Pinocchio's
-``crba``, ``rnea(θ, θ̇, 0) − g``, ``computeGeneralizedGravity`` and ``rnea`` on the URDF model (through
+For each state (θ, θ̇, θ̈) the symbolic M, C, G, τ of :mod:`naodyn.dynamics.symbolic.lagrange` are compared with
+Pinocchio's ``crba``, ``rnea(θ, θ̇, 0) − g``, ``computeGeneralizedGravity`` and ``rnea`` on the URDF model (through
 :mod:`naodyn.dynamics`). Errors are reported per joint i:
 
 * absolute: max over states of |x_sym,i − x_pin,i| (N·m; kg·m² for the row i of M);
@@ -97,7 +97,7 @@ def compare(model: LagrangianModel, robot: RobotWrapper, states: States) -> dict
     """Per-joint errors of M, C, G, τ of ``model`` against Pinocchio on ``robot`` over ``states``."""
     n = model.dof
     absolute = {k: np.zeros(n) for k in QUANTITIES}
-    scale = dict.fromkeys(QUANTITIES, np.finfo(float).tiny)
+    scale = dict.fromkeys(QUANTITIES, float(np.finfo(float).tiny))
     for i in range(len(states)):
         ours, ref = _symbolic(model, states, i), _pinocchio(robot, states, i)
         for k in QUANTITIES:
@@ -175,6 +175,6 @@ def check(
         model.build_seconds,
         model.loaded_from_cache,
         effects,
-        compare(model, robot, along) if walk else None,
-        len(along) if walk else 0,
+        None if along is None else compare(model, robot, along),
+        0 if along is None else len(along),
     )

@@ -11,9 +11,10 @@ The derivation follows the thesis' own route, eqs. 3.15–3.54, on a :class:`Ser
 5. τ_i = d/dt ∂L/∂θ̇_i − ∂L/∂θ_i (eq. 3.53), written τ = M(θ)θ̈ + C(θ, θ̇) + G(θ) (eq. 3.54) with
    M_ij = ∂²K/∂θ̇_i∂θ̇_j, C = Σ_k (∂²K/∂θ̇∂θ_k) θ̇_k − ∂K/∂θ and G = ∂V/∂θ.
 
-Every intermediate is a symbol of a :class:`naodyn.dynamics.symbolic.program.Program`; the derivatives of step 5 are taken through
-that program (reverse mode for ∂/∂θ and ∂/∂θ̇, forward mode for d/dt), never by expanding whole expressions. The
-result is a :class:`LagrangianModel` of generated Python functions, cached on disk (:mod:`naodyn.dynamics.symbolic.cache`).
+Every intermediate is a symbol of a :class:`~naodyn.dynamics.symbolic.program.Program`; the derivatives of step 5 are
+taken through that program (reverse mode for ∂/∂θ and ∂/∂θ̇, forward mode for d/dt), never by expanding whole
+expressions. The result is a :class:`LagrangianModel` of generated Python functions, cached on disk
+(:mod:`naodyn.dynamics.symbolic.cache`).
 
 **Errata.** ``variant=AS_CORRECTED`` (default) is the model as the digest (§3.4) states it precisely;
 :class:`Errata` switches each dynamics-changing erratum of the printed thesis back on, one switch each
@@ -202,7 +203,8 @@ _AXES = {"X": (1.0, 0, 0), "Y": (0, 1.0, 0), "Z": (0, 0, 1.0)}
 
 def pinocchio_chain(model: pin.Model, name: str = "") -> SerialChain:
     """A chain from a fixed-base serial Pinocchio model (revolute or prismatic joints, each the child of the previous
-    one), e.g. ``example_robot_data.load("ur5").model``. Masses on the universe (the base) are ignored, as in Pinocchio."""
+    one), e.g. ``example_robot_data.load("ur5").model``. Masses on the universe (the base) are ignored, as in
+    Pinocchio."""
     placements, axes, kinds, bodies = [], [], [], []
     for j in range(1, model.njoints):
         joint = model.joints[j]
@@ -222,7 +224,7 @@ def pinocchio_chain(model: pin.Model, name: str = "") -> SerialChain:
             kind, axis = "prismatic", np.array(joint.extract().axis)
         else:
             raise NaodynError(
-                f"joint {model.names[j]!r} has type {short}; naodyn.dynamics.symbolic.lagrange takes revolute and prismatic joints"
+                f"joint {model.names[j]!r} has type {short}; the symbolic model takes revolute and prismatic joints"
             )
         placements.append(model.jointPlacements[j].homogeneous)
         axes.append(axis)

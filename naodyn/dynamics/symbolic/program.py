@@ -21,11 +21,12 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TypeAlias
 
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-Expr = sp.Expr
+Expr: TypeAlias = sp.Expr
 
 
 class Program:
