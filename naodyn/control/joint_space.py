@@ -1,14 +1,12 @@
-"""Joint-space tracking controllers of chapter 5, one interface: (time, state, reference) → τ.
+"""Joint-space tracking controllers of chapter 5, each a :class:`naodyn.control.base.Controller`:
+(time, state, reference) → τ.
 
-Every controller has ``torque(t, q, v, ref)`` with ``ref`` = (θ_d, θ̇_d, θ̈_d) at time t, and three hooks the
-simulator (:mod:`naodyn.sim.chain`) uses:
-
-* ``implicit_gain(dt)`` — the diagonal D = ∂τ/∂a along one semi-implicit step (q⁺ = q + dt·v⁺, v⁺ = v + dt·a):
-  dt·K_v + dt²·K_p for the PD terms. The simulator folds it into the mass matrix, so stiff gains stay stable (see
-  :mod:`naodyn.sim.chain`); 0 for controllers it must integrate explicitly. The PID's integral term stays explicit: its
-  time constant (K_v/K_i ≈ 1 s) is a thousand steps long.
-* ``advance(dt, q, ref)`` — update internal state after a step (the PID's integral of the error);
-* ``reset()`` — clear it (at each support switch, see :mod:`naodyn.sim.chain`).
+Every controller has ``torque(t, q, v, ref)`` with ``ref`` = (θ_d, θ̇_d, θ̈_d) at time t and the hooks of the
+protocol: ``implicit_gain(dt)`` (D = dt·K_v + dt²·K_p for the PD terms, folded into the mass matrix by the
+``implicit-pd`` step, :class:`naodyn.sim.integrators.ImplicitPD`, so stiff gains stay stable; 0 for controllers the
+loop must integrate explicitly — the PID's integral term stays explicit: its time constant K_v/K_i ≈ 1 s is a
+thousand steps long), ``advance(dt, q, ref)`` (the PID's integral of the error) and ``reset()`` (at each support
+switch). :func:`controller_factory` builds them by name (:data:`CONTROLLERS`).
 
 Gains are diagonal, one entry per joint of the chain (thesis order θ1 … θ12); tracking errors are
 θ̃ = θ_d − θ and θ̃̇ = θ̇_d − θ̇ (eq. 5.1).
@@ -20,9 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
-from naodyn.errors import OutOfRange
+from naodyn.control.base import ControllerFactory, Reference
 
 #: The thesis' PID gains (chapter 5, eq. 5.1; digest §6.1), θ1 … θ12; units N·m/rad, N·m·s/rad, N·m/(rad·s).
 THESIS_KP = (3000, 1700, 750, 300, 600, 500, 200, 40, 200, 30, 100, 50)
@@ -30,11 +29,12 @@ THESIS_KV = (3000, 1700, 750, 300, 600, 500, 200, 40, 200, 30, 50, 20)
 THESIS_KI = (3000, 1700, 750, 300, 600, 500, 200, 40, 200, 30, 30, 10)
 
 
-def _gains(what: str, values: object, n: int) -> np.ndarray:
+def _gains(what: str, values: ArrayLike, n: int) -> NDArray[np.float64]:
+    """``values`` as n finite gains ≥ 0 (the first negative one is named: ``Kp[3] = -1.0 is out of range``)."""
     g = validation.vector(what, values, n)
     bad = np.flatnonzero(g < 0)
     if bad.size:
-        raise OutOfRange(f"{what}[{bad[0]}]", float(g[bad[0]]), ">= 0")
+        validation.real(f"{what}[{bad[0]}]", float(g[bad[0]]), low=0.0)
     return g
 
 
@@ -46,9 +46,9 @@ class PID:
     Santibáñez (ref. [45]) that E-16 restores, −1 the printed sign.
     """
 
-    kp: np.ndarray = field(default_factory=lambda: np.array(THESIS_KP, dtype=float))
-    kv: np.ndarray = field(default_factory=lambda: np.array(THESIS_KV, dtype=float))
-    ki: np.ndarray = field(default_factory=lambda: np.array(THESIS_KI, dtype=float))
+    kp: NDArray[np.float64] = field(default_factory=lambda: np.array(THESIS_KP, dtype=float))
+    kv: NDArray[np.float64] = field(default_factory=lambda: np.array(THESIS_KV, dtype=float))
+    ki: NDArray[np.float64] = field(default_factory=lambda: np.array(THESIS_KI, dtype=float))
     integral_sign: float = 1.0
     name: str = "pid"
 
@@ -59,19 +59,17 @@ class PID:
         self._ki_signed = self.integral_sign * self.ki
         self.integral = np.zeros(n)
 
-    def torque(
-        self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]
-    ) -> np.ndarray:
+    def torque(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference) -> NDArray[np.float64]:
         """τ of eq. 5.1 at state (q, v), with the error integral accumulated so far (see :meth:`advance`)."""
         tau = self.kp * (ref[0] - q)
         tau += self.kv * (ref[1] - v)
         tau += self._ki_signed * self.integral
         return tau
 
-    def implicit_gain(self, dt: float) -> np.ndarray:
+    def implicit_gain(self, dt: float) -> NDArray[np.float64]:
         return dt * self.kv + dt**2 * self.kp
 
-    def advance(self, dt: float, q: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+    def advance(self, dt: float, q: NDArray[np.float64], ref: Reference) -> None:
         """∫θ̃ ← ∫θ̃ + dt·θ̃(t⁺) (backward-Euler quadrature of the error integral)."""
         self.integral += dt * (ref[0] - q)
 
@@ -84,8 +82,8 @@ class PDGravity:
     """PD with gravity compensation: τ = G(q) + K_p θ̃ + K_v θ̃̇, G from Pinocchio on ``model``."""
 
     model: pin.Model
-    kp: np.ndarray = field(default_factory=lambda: np.array(THESIS_KP, dtype=float))
-    kv: np.ndarray = field(default_factory=lambda: np.array(THESIS_KV, dtype=float))
+    kp: NDArray[np.float64] = field(default_factory=lambda: np.array(THESIS_KP, dtype=float))
+    kv: NDArray[np.float64] = field(default_factory=lambda: np.array(THESIS_KV, dtype=float))
     name: str = "pd-gravity"
 
     def __post_init__(self) -> None:
@@ -93,15 +91,13 @@ class PDGravity:
         self.kp, self.kv = _gains("Kp", self.kp, n), _gains("Kv", self.kv, n)
         self.data = self.model.createData()
 
-    def torque(
-        self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]
-    ) -> np.ndarray:
+    def torque(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference) -> NDArray[np.float64]:
         return pin.computeGeneralizedGravity(self.model, self.data, q) + self.kp * (ref[0] - q) + self.kv * (ref[1] - v)
 
-    def implicit_gain(self, dt: float) -> np.ndarray:
+    def implicit_gain(self, dt: float) -> NDArray[np.float64]:
         return dt * self.kv + dt**2 * self.kp
 
-    def advance(self, dt: float, q: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+    def advance(self, dt: float, q: NDArray[np.float64], ref: Reference) -> None:
         return None
 
     def reset(self) -> None:
@@ -121,8 +117,8 @@ class ComputedTorque:
     """
 
     model: pin.Model
-    kp: object = CT_KP
-    kv: object = CT_KV
+    kp: ArrayLike = CT_KP
+    kv: ArrayLike = CT_KV
     name: str = "computed-torque"
 
     def __post_init__(self) -> None:
@@ -131,18 +127,16 @@ class ComputedTorque:
         self.kv = _gains("Kv", np.broadcast_to(np.asarray(self.kv, dtype=float), (n,)), n)
         self.data = self.model.createData()
 
-    def torque(
-        self, t: float, q: np.ndarray, v: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]
-    ) -> np.ndarray:
+    def torque(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference) -> NDArray[np.float64]:
         a = self.kv * (ref[1] - v)
         a += ref[2]
         a += self.kp * (ref[0] - q)
         return pin.rnea(self.model, self.data, q, v, a)
 
-    def implicit_gain(self, dt: float) -> np.ndarray:
+    def implicit_gain(self, dt: float) -> NDArray[np.float64]:
         return np.zeros(self.model.nv)
 
-    def advance(self, dt: float, q: np.ndarray, ref: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+    def advance(self, dt: float, q: NDArray[np.float64], ref: Reference) -> None:
         return None
 
     def reset(self) -> None:
@@ -150,3 +144,14 @@ class ComputedTorque:
 
 
 CONTROLLERS = ("pid", "pd-gravity", "computed-torque")
+
+
+def controller_factory(name: str) -> ControllerFactory:
+    """A factory model → controller for ``pid`` (thesis gains), ``pd-gravity`` (thesis K_p, K_v) or
+    ``computed-torque`` (K_p = 100, K_v = 20)."""
+    validation.choice("controller", name, CONTROLLERS)
+    if name == "pid":
+        return lambda model: PID()
+    if name == "pd-gravity":
+        return PDGravity
+    return ComputedTorque
