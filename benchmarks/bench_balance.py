@@ -10,13 +10,13 @@ from _timing import paired_us, per_call_us, save
 
 from naodyn.gait import cycloid as gait
 from naodyn.models import nao_h25
-from naodyn.sim import wholebody
+from naodyn.sim import floating_base, wholebody
 from naodyn.studies import balance
 
 
 def main() -> None:
     refs = gait.references(replace(gait.TABLE_6_1, steps=1), 1e-3, "nao-h25-legs")
-    body = wholebody.WholeBody()
+    body = floating_base.WholeBody()
     legs = wholebody.naoqi_references(refs)[0][0]
     q = body.configuration(legs, "right", pin.SE3(np.eye(3), np.array([0.0, -0.05, -nao_h25.FOOT_HEIGHT])))
     v = np.zeros(body.model.nv)

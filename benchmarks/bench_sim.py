@@ -34,7 +34,7 @@ def loop_us_per_step(refs: gait.References, controller: object, integrator: str,
         t0 = time.perf_counter()
         result = sim.simulate("thesis-legs", refs, controller, integrator=integrator)
         totals.append(time.perf_counter() - t0)
-        chains = {s: sim._chain("thesis-legs", s, lambda m: control.PID()) for s in ("right", "left")}
+        chains = {s: sim._chain("thesis-legs", s, lambda m: control.PID(), 1e-3) for s in ("right", "left")}
         t0 = time.perf_counter()
         for side in ("right", "left"):
             rows = result.support == side

@@ -13,7 +13,7 @@ from naodyn.gait import cycloid as gait
 from naodyn.gait import preview
 from naodyn.models import nao_h25
 from naodyn.sim import chain as sim
-from naodyn.sim import wholebody
+from naodyn.sim import contact, floating_base, wholebody
 from naodyn.studies import balance
 
 
@@ -22,16 +22,16 @@ def short_walk() -> gait.References:
     return gait.references(replace(gait.TABLE_6_1, steps=1), 1e-3, "nao-h25-legs")
 
 
-def _standing(sides: tuple[str, ...]) -> tuple[wholebody.WholeBody, np.ndarray, np.ndarray, float, np.ndarray]:
+def _standing(sides: tuple[str, ...]) -> tuple[floating_base.WholeBody, np.ndarray, np.ndarray, float, np.ndarray]:
     refs = gait.references(replace(gait.TABLE_6_1, steps=1), 0.5, "nao-h25-legs")
-    body = wholebody.WholeBody()
+    body = floating_base.WholeBody()
     legs = wholebody.naoqi_references(refs)[0][0]
     q = body.configuration(legs, "right", pin.SE3(np.eye(3), np.array([0.0, -0.05, -nao_h25.FOOT_HEIGHT])))
     body.set_contacts(q, sides)
     a, f, lam = body.dynamics(q, np.zeros(body.model.nv), body.standing_torques(q, sides))
     placements = np.array([body.sole_placement(q, s).homogeneous for s in sides])
-    total = wholebody.world_wrench(f, placements).sum(axis=0)
-    zmp = wholebody.zmp_on_plane(total, -nao_h25.FOOT_HEIGHT)
+    total = contact.world_wrench(f, placements).sum(axis=0)
+    zmp = contact.zmp_on_plane(total, -nao_h25.FOOT_HEIGHT)
     com = pin.centerOfMass(body.model, body.data, q)
     return body, a, total, lam, zmp[:2] - com[:2]
 
@@ -73,7 +73,7 @@ def test_chain_zmp_agrees_with_whole_body(short_walk):
             ]
         ]
     )
-    rows = (since > 0.02) & ~wholebody.double_support(short_walk)
+    rows = (since > 0.02) & ~contact.double_support(short_walk)
     assert np.abs(chain.zmp[rows, :2] - body.zmp[rows, :2]).max() < 1e-3
 
 
@@ -93,8 +93,10 @@ def test_unbalanced_walk_detected_at_the_start_on_the_support_foot():
 def test_preview_lipm_tracks_zmp_reference_within_5_mm():
     pat = preview.pattern(gait.TABLE_6_1, 1e-3)
     assert np.abs(pat.zmp_lipm - pat.zmp_ref).max() < 5e-3
-    margin = balance.support_polygon_margin(
-        gait.joint_references(pat.pattern, "nao-h25-legs"), np.c_[pat.zmp_ref, np.zeros(len(pat.pattern.t))]
+    refs = gait.joint_references(pat.pattern, "nao-h25-legs")
+    zmp = np.c_[pat.zmp_ref, np.zeros(len(pat.pattern.t))]
+    margin = contact.support_polygon_margin(
+        zmp, refs.support, refs.support_ankle, refs.foot, contact.double_support(refs)
     )
     assert margin.min() > 0.03  # the reference itself stays well inside the support polygon
 
@@ -142,7 +144,7 @@ def test_bad_inputs_raise_naodyn_errors(short_walk):
     with pytest.raises(OutOfRange):
         preview.gains(-0.2)
     with pytest.raises(NaodynError):
-        wholebody.WholeBody().dynamics(np.zeros(19), np.zeros(18), np.zeros(12))
+        floating_base.WholeBody().dynamics(np.zeros(19), np.zeros(18), np.zeros(12))
     with pytest.raises(NaodynError):
         wholebody.simulate(short_walk, controller="bang-bang")
 

@@ -1,4 +1,4 @@
-"""naodyn.sim.chain and naodyn.control.joint_space: the closed loop of fig. 5.1 on the Table 6.1 walk.
+"""naodyn.sim.chain, naodyn.sim.contact and naodyn.control: the closed loop of fig. 5.1 on the Table 6.1 walk.
 
 Tolerances are stated per test; "first step" runs use the walk's first single-support phase only (0 ≤ t < 1 s).
 """
@@ -18,6 +18,7 @@ from naodyn.errors import InvalidChoice, OutOfRange, SimulationDiverged
 from naodyn.gait import cycloid as gait
 from naodyn.models import dh
 from naodyn.sim import chain as sim
+from naodyn.sim import contact
 
 
 @cache
@@ -159,16 +160,16 @@ def test_static_ground_reaction_is_the_weight_at_the_com():
                 np.testing.assert_allclose(force[0], [0, 0, total * 9.81], rtol=0, atol=1e-12 * total * 9.81)
                 pin.centerOfMass(m, d, q)
                 com = (pin.computeTotalMass(m) * d.com[0] + m.inertias[0].mass * m.inertias[0].lever) / total
-                zmp = sim.zero_moment_point(force[0], moment[0], ankle, 0.04519)
+                zmp = contact.zero_moment_point(force[0], moment[0], ankle, 0.04519)
                 np.testing.assert_allclose(zmp[:2], com[:2], atol=1e-12)
                 assert zmp[2] == pytest.approx(-0.04519)
 
 
 def test_sole_margin():
-    assert sim.sole_margin("right", np.array(0.0), np.array(0.0)) == pytest.approx(0.038)  # inner edge 38 mm
-    assert sim.sole_margin("left", np.array(0.1), np.array(0.0)) == pytest.approx(0.01)  # 10 mm from the toe
-    assert sim.sole_margin("right", np.array(0.13), np.array(0.0)) == pytest.approx(-0.02)  # 20 mm past the toe
-    assert sim.sole_margin("left", np.array(-0.047), np.array(0.05)) == pytest.approx(0.0)
+    assert contact.sole_margin("right", np.array(0.0), np.array(0.0)) == pytest.approx(0.038)  # inner edge 38 mm
+    assert contact.sole_margin("left", np.array(0.1), np.array(0.0)) == pytest.approx(0.01)  # 10 mm from the toe
+    assert contact.sole_margin("right", np.array(0.13), np.array(0.0)) == pytest.approx(-0.02)  # 20 mm past the toe
+    assert contact.sole_margin("left", np.array(-0.047), np.array(0.05)) == pytest.approx(0.0)
 
 
 def test_the_thesis_walk_is_not_balanced_on_the_fixed_foot():

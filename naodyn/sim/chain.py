@@ -4,21 +4,18 @@
 
 **Integrators** (fixed step ``dt``):
 
-* ``implicit-pd`` (default for the PID and PD + gravity): semi-implicit Euler, v⁺ = v + dt·a, q⁺ = q + dt·v⁺, with
-  the controller's PD terms taken at the new state. Since q⁺ = q + dt·v + dt²·a, the torque at the new state is
-  τ(q + dt·v, v) − D·a with D = dt·K_v + dt²·K_p (diagonal), so the step solves (M(q) + D)·a = τ(q + dt·v, v) − n(q, v).
-  D enters as Pinocchio's joint *armature* of a simulation copy of the model, so ``pin.aba`` does the solve in O(n)
-  and the thesis gains (K_v = 3000 N·m·s/rad against joint inertias of ~1e-3 kg·m², dt·K_v/M ≈ 2000 ≫ 2) stay
-  stable at 1 ms, where explicit and plain semi-implicit Euler diverge. It is first-order accurate; the tests show
-  its convergence in dt and its agreement with RK4 where RK4 is stable.
+* ``implicit-pd`` (default for the PID and PD + gravity): semi-implicit Euler with the controller's PD terms taken
+  at the new state, D = dt·K_v + dt²·K_p folded into the joint armature of a simulation copy of the model, so
+  ``pin.aba`` solves (M(q) + D)·a = τ(q + dt·v, v) − n(q, v) — :class:`naodyn.sim.integrators.ImplicitPD`, the step
+  the whole-body loop uses too. Stable at 1 ms for the thesis gains; first-order accurate.
 * ``semi-implicit``: the same step with the torque at the current state, D = 0 — the cheapest loop.
 * ``explicit-euler``: q⁺ = q + dt·v, v⁺ = v + dt·a.
 * ``rk4`` (default for computed torque): classical Runge–Kutta on (q, v); the reference at the half step is the
   quintic Hermite interpolation of the two samples (:func:`_hermite_midpoint`).
 
 **Support switching.** At the first sample of each step the free foot has landed: the state (θ, θ̇) of the old
-chain is mapped to the new chain by :func:`naodyn.kinematics.ik.change_support` — positions by FK/IK, velocities by the leg
-Jacobians — so the world poses of the pelvis and both feet are continuous. The new chain's world is placed where
+chain is mapped to the new chain by :func:`naodyn.kinematics.ik.change_support` — positions by FK/IK, velocities by
+the leg Jacobians — so the world poses of the pelvis and both feet are continuous. The new chain's world is placed where
 the foot actually landed (the product of the switches' transforms), and its gravity vector is expressed in that
 frame, so a landing error of a few mrad of tilt is carried exactly, not rounded away. The thesis does not say how
 it switched (digest §6.2, "each step probably a separate single-support episode"); naodyn follows that reading for
@@ -30,9 +27,9 @@ with :class:`naodyn.errors.SimulationDiverged`, naming the time, joint and value
 
 **Support wrench and ZMP.** After the run, RNEA on the fixed-base chain gives the spatial force the support foot
 transmits to link 1 (Pinocchio's ``data.f[1]``); adding the support foot's own weight (``nao-h25-legs``; the thesis
-model has no foot mass) gives the ground reaction, its moment about the support ankle, and the zero-moment point
-on the sole plane (FootHeight below the ankle, nao-facts §1), with its signed margin to the sole rectangle
-(nao-facts §5.2, > 0 inside).
+model has no foot mass) gives the ground reaction and its moment about the support ankle (:func:`support_wrench`);
+the contact model (:mod:`naodyn.sim.contact`) gives the zero-moment point on the sole plane (FootHeight below the
+ankle, nao-facts §1) and its signed margin to the sole rectangle (nao-facts §5.2, > 0 inside).
 """
 
 from __future__ import annotations
@@ -42,63 +39,54 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
 from naodyn.control import joint_space as control
+from naodyn.control.base import Controller, ControllerFactory, Reference
 from naodyn.errors import OutOfRange, SimulationDiverged
 from naodyn.gait.cycloid import References
 from naodyn.io.result import Result
 from naodyn.kinematics import ik
 from naodyn.models import nao_h25
 from naodyn.models.robots import load
+from naodyn.sim import contact
+from naodyn.sim.integrators import ImplicitPD
 
 INTEGRATORS = ("implicit-pd", "semi-implicit", "explicit-euler", "rk4")
-
-Reference = tuple[np.ndarray, np.ndarray, np.ndarray]
-ControllerFactory = Callable[[pin.Model], object]
-
-
-def controller_factory(name: str) -> ControllerFactory:
-    """A factory model → controller for ``pid`` (thesis gains), ``pd-gravity`` (thesis K_p, K_v) or
-    ``computed-torque`` (K_p = 100, K_v = 20)."""
-    validation.choice("controller", name, control.CONTROLLERS)
-    if name == "pid":
-        return lambda model: control.PID()
-    if name == "pd-gravity":
-        return control.PDGravity
-    return control.ComputedTorque
 
 
 @dataclass(eq=False)
 class _Chain:
-    """The models of one support side: a simulation copy (with the implicit armature), one for the controller and
-    one for the wrench analysis, all with the gravity of the current step's world."""
+    """The models of one support side: a simulation copy (with the implicit armature of ``step``), one for the
+    controller and one for the wrench analysis, all with the gravity of the current step's world."""
 
     side: str
     sim: pin.Model
     sim_data: pin.Data
     analysis: pin.Model
     analysis_data: pin.Data
-    controller: object
-    ankle: np.ndarray  # the support ankle in the chain's own world (0, ∓d7, 0)
+    controller: Controller
+    ankle: NDArray[np.float64]  # the support ankle in the chain's own world (0, ∓d7, 0)
+    step: ImplicitPD  # the implicit-pd step on ``sim`` (armature zero for the other integrators)
 
-    def set_gravity(self, world_rotation: np.ndarray) -> None:
+    def set_gravity(self, world_rotation: NDArray[np.float64]) -> None:
         g = world_rotation.T @ np.array([0.0, 0.0, -9.81])
         for m in (self.sim, self.analysis, getattr(self.controller, "model", None)):
             if m is not None:
                 m.gravity = pin.Motion(g, np.zeros(3))
 
 
-def _chain(model: str, side: str, factory: ControllerFactory) -> _Chain:
+def _chain(model: str, side: str, factory: ControllerFactory, dt: float) -> _Chain:
     sim, analysis, ctrl_model = (load(model, side).model for _ in range(3))
     controller = factory(ctrl_model)
     data = analysis.createData()
     pin.framesForwardKinematics(analysis, data, np.zeros(analysis.nq))
     ankle = data.oMf[analysis.getFrameId("support_ankle")].translation.copy()
-    return _Chain(side, sim, sim.createData(), analysis, data, controller, ankle)
+    return _Chain(side, sim, sim.createData(), analysis, data, controller, ankle, ImplicitPD(sim, dt))
 
 
-def _default_integrator(controller: object) -> str:
+def _default_integrator(controller: Controller) -> str:
     """implicit-pd where the controller has stiff PD terms, else rk4."""
     return "rk4" if np.all(controller.implicit_gain(1e-3) == 0) else "implicit-pd"
 
@@ -114,19 +102,19 @@ def simulate(
     progress: Callable[[int, int], None] | None = None,
 ) -> Result:
     """Track ``references`` (sampled every ``dt``, from :func:`naodyn.gait.cycloid.references`) on ``model``
-    ("thesis-legs" or "nao-h25-legs") with ``controller`` (a name of :data:`naodyn.control.joint_space.CONTROLLERS` or a factory
-    model → controller); see the module docstring. ``saturate`` clips τ at the NAO effort limits (off, as in the
-    thesis). ``progress(done, total)`` is called every 200 steps. Returns a :class:`naodyn.io.result.Result`."""
+    ("thesis-legs" or "nao-h25-legs") with ``controller`` (a name of :data:`naodyn.control.joint_space.CONTROLLERS`
+    or a factory model → :class:`naodyn.control.base.Controller`); see the module docstring. ``saturate`` clips τ at
+    the NAO effort limits (off, as in the thesis). ``progress(done, total)`` is called every 200 steps. Returns a
+    :class:`naodyn.io.result.Result`."""
     validation.choice("model", model, ("thesis-legs", "nao-h25-legs"))
     t = np.asarray(references.t)
-    n = t.shape[0]
-    if n < 2:
-        raise OutOfRange("number of reference samples", n, ">= 2")
+    n = validation.integer("number of reference samples", t.shape[0], low=2)
     step_dt = float(t[1] - t[0])
-    if dt is not None and abs(dt - step_dt) > 1e-12:
+    if dt is not None and abs(validation.real("dt", dt, unit="s") - step_dt) > 1e-12:
         raise OutOfRange("dt", dt, f"the references' sampling step, {step_dt:g} s")
-    factory = controller_factory(controller) if isinstance(controller, str) else controller
-    chains = {side: _chain(model, side, factory) for side in ("right", "left")}
+    validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
+    factory = control.controller_factory(controller) if isinstance(controller, str) else controller
+    chains = {side: _chain(model, side, factory, step_dt) for side in validation.SUPPORTS}
     first = chains[str(references.support[0])]
     if integrator == "auto":
         integrator = _default_integrator(first.controller)
@@ -145,7 +133,10 @@ def simulate(
         chain = chains[str(references.support[k0])]
         chain.set_gravity(world[:3, :3])
         chain.controller.reset()
-        chain.sim.armature = chain.controller.implicit_gain(step_dt) if integrator == "implicit-pd" else np.zeros(nj)
+        if integrator == "implicit-pd":
+            chain.step.engage(chain.controller)
+        else:
+            chain.step.release()
         last = int(k1) == n - 1
         end = (
             tuple(x[k1] for x in (references.q_ref, references.v_ref, references.a_ref))
@@ -168,8 +159,9 @@ def simulate(
 
 def _end_of_step_reference(references: References, k1: int, model: str) -> Reference:
     """The reference at the switch time t_{k1} in the chain of the step that ends there (sample k1 already belongs
-    to the next step's chain): the next chain's first reference mapped back by :func:`naodyn.kinematics.ik.change_support`
-    (exact θ_d, θ̇_d); θ̈_d extrapolated linearly from the last two samples (O(dt²), used by one step only)."""
+    to the next step's chain): the next chain's first reference mapped back by
+    :func:`naodyn.kinematics.ik.change_support` (exact θ_d, θ̇_d); θ̈_d extrapolated linearly from the last two
+    samples (O(dt²), used by one step only)."""
     back = ik.change_support(references.q_ref[k1], references.v_ref[k1], str(references.support[k1]), model=model)
     a = 2.0 * references.a_ref[k1 - 1] - references.a_ref[k1 - 2]
     return back.theta, back.theta_dot, a
@@ -182,7 +174,7 @@ def _reference_after(references: References, k: int, k1: int, end: Reference) ->
     return end
 
 
-def _diverged(t: float, v: np.ndarray, limit: float) -> None:
+def _diverged(t: float, v: NDArray[np.float64], limit: float) -> None:
     j = int(np.argmax(~np.isfinite(v) | (np.abs(v) > limit)))
     raise SimulationDiverged(t, j + 1, "velocity (rad/s)", float(v[j]), limit)
 
@@ -193,52 +185,48 @@ def _euler_steps(
     k0: int,
     k1: int,
     end: Reference,
-    q: np.ndarray,
-    v: np.ndarray,
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
     dt: float,
-    out: dict[str, np.ndarray],
+    out: dict[str, NDArray[np.float64]],
     saturate: bool,
     max_velocity: float,
     mode: str,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Steps k0 … k1−1 of one support phase with an Euler-type integrator; fills ``out`` rows k0 … k1−1."""
-    m, d, ctrl = chain.sim, chain.sim_data, chain.controller
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Steps k0 … k1−1 of one support phase with an Euler-type integrator; fills ``out`` rows k0 … k1−1.
+
+    ``implicit-pd`` and ``semi-implicit`` advance with :meth:`ImplicitPD.advance` (the armature engaged or zero);
+    ``implicit-pd`` evaluates the controller at :meth:`ImplicitPD.predict` and applies :meth:`ImplicitPD.torque`."""
+    m, d, ctrl, step = chain.sim, chain.sim_data, chain.controller, chain.step
     t, qr, vr, ar = refs.t, refs.q_ref, refs.v_ref, refs.a_ref
-    full_damping = m.armature.copy()
-    damping = full_damping
+    implicit = mode == "implicit-pd"
     limit = m.upperEffortLimit
     aba, limit2 = pin.aba, max_velocity**2
+    torque, predict, applied, clip, advance = ctrl.torque, step.predict, step.torque, step.clip, step.advance
     oq, ov, oa, otau = out["q"], out["v"], out["a"], out["tau"]
     for k in range(k0, k1):
         oq[k], ov[k] = q, v
         nxt = _reference_after(refs, k, k1, end)
-        if mode == "implicit-pd":
-            tau = ctrl.torque(t[k] + dt, q + dt * v, v, nxt)
+        if implicit:
+            tau = torque(t[k] + dt, predict(q, v), v, nxt)
         else:
-            tau = ctrl.torque(t[k], q, v, (qr[k], vr[k], ar[k]))
-        if saturate:  # a clipped joint's torque no longer depends on its acceleration: drop its implicit damping
-            clipped = np.abs(tau) > limit
-            wanted = np.where(clipped, 0.0, full_damping)
-            if not np.array_equal(wanted, damping):
-                damping = wanted
-                m.armature = damping
-            tau = np.clip(tau, -limit, limit)
+            tau = torque(t[k], q, v, (qr[k], vr[k], ar[k]))
+        if saturate:
+            tau = clip(tau, limit)
         a = aba(m, d, q, v, tau)
-        if mode == "implicit-pd":
-            tau -= damping * a
+        if implicit:
+            tau = applied(tau, a)
             if saturate:
                 tau = np.clip(tau, -limit, limit)
         if mode == "explicit-euler":
             q = q + dt * v
             v = v + dt * a
         else:
-            v = v + dt * a
-            q = q + dt * v
+            q, v = advance(q, v, a)
         ctrl.advance(dt, q, nxt)
         if not v.dot(v) < limit2:
             _diverged(float(t[k] + dt), v, max_velocity)
         oa[k], otau[k] = a, tau
-    m.armature = full_damping
     return q, v
 
 
@@ -248,19 +236,21 @@ def _rk4_steps(
     k0: int,
     k1: int,
     end: Reference,
-    q: np.ndarray,
-    v: np.ndarray,
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
     dt: float,
-    out: dict[str, np.ndarray],
+    out: dict[str, NDArray[np.float64]],
     saturate: bool,
     max_velocity: float,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Classical RK4 on (q, v) for steps k0 … k1−1 (half-step reference: see the module docstring)."""
     m, d, ctrl = chain.sim, chain.sim_data, chain.controller
     t, qr, vr, ar = refs.t, refs.q_ref, refs.v_ref, refs.a_ref
     limit = m.upperEffortLimit
 
-    def accel(time: float, q: np.ndarray, v: np.ndarray, ref: Reference) -> tuple[np.ndarray, np.ndarray]:
+    def accel(
+        time: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         tau = ctrl.torque(time, q, v, ref)
         if saturate:
             tau = np.clip(tau, -limit, limit)
@@ -307,22 +297,9 @@ _STEPPERS = {
 # ----------------------------------------------------------------------------------------------------------------
 
 
-def sole_margin(support: str, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Signed distance (m) from points (x, y) — relative to the support ankle, foot axes — to the edge of the sole
-    rectangle (nao-facts §5.2, S1c): > 0 inside (distance to the nearest edge), < 0 outside (distance to it)."""
-    validation.support(support)
-    inner, outer = nao_h25.SOLE_INNER, nao_h25.SOLE_OUTER
-    y_lo, y_hi = (-outer, inner) if support == "right" else (-inner, outer)
-    dx = np.maximum(-nao_h25.SOLE_BACK - x, x - nao_h25.SOLE_FRONT)
-    dy = np.maximum(y_lo - y, y - y_hi)
-    inside = np.minimum(-dx, -dy)
-    outside = np.hypot(np.maximum(dx, 0.0), np.maximum(dy, 0.0))
-    return np.where((dx <= 0) & (dy <= 0), inside, -outside)
-
-
 def support_wrench(
-    chain_model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray, ankle: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+    chain_model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike, a: ArrayLike, ankle: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Ground reaction on the support foot (force N, moment N·m about the support ankle), chain-world axes, for
     states (N, n) — the rows of one support phase.
 
@@ -343,25 +320,14 @@ def support_wrench(
     return force, moment
 
 
-def zero_moment_point(force: np.ndarray, moment: np.ndarray, ankle: np.ndarray, height: float) -> np.ndarray:
-    """The ZMP on the plane ``height`` below the ankle, from the ground reaction (force, moment about the ankle):
-    the point p of that plane about which the horizontal moment vanishes, p = ankle − r with
-    r_x = (M_y + h F_x)/F_z, r_y = (h F_y − M_x)/F_z (NaN where F_z ≤ 0: no contact force to place)."""
-    fx, fy, fz = force[..., 0], force[..., 1], force[..., 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rx = np.where(fz > 0, (moment[..., 1] + height * fx) / fz, np.nan)
-        ry = np.where(fz > 0, (height * fy - moment[..., 0]) / fz, np.nan)
-    return np.stack([ankle[..., 0] - rx, ankle[..., 1] - ry, ankle[..., 2] - height + 0 * rx], axis=-1)
-
-
 def _result(
     model: str,
     factory: ControllerFactory,
     integrator: str,
     dt: float,
     refs: References,
-    out: dict[str, np.ndarray],
-    worlds: np.ndarray,
+    out: dict[str, NDArray[np.float64]],
+    worlds: NDArray[np.float64],
     chains: dict[str, _Chain],
 ) -> Result:
     n = worlds.shape[0]
@@ -375,12 +341,12 @@ def _result(
             chain.analysis, chain.analysis_data, out["q"][i0:i1], out["v"][i0:i1], out["a"][i0:i1], chain.ankle
         )
         ankle[i0:i1] = chain.ankle
-        zmp_local[i0:i1] = zero_moment_point(force[i0:i1], moment[i0:i1], ankle[i0:i1], nao_h25.FOOT_HEIGHT)
+        zmp_local[i0:i1] = contact.zero_moment_point(force[i0:i1], moment[i0:i1], ankle[i0:i1], nao_h25.FOOT_HEIGHT)
         rel = zmp_local[i0:i1] - chain.ankle
-        margin[i0:i1] = np.where(np.isfinite(rel[:, 0]), sole_margin(chain.side, rel[:, 0], rel[:, 1]), np.nan)
+        margin[i0:i1] = np.where(np.isfinite(rel[:, 0]), contact.sole_margin(chain.side, rel[:, 0], rel[:, 1]), np.nan)
     rot, pos = worlds[:, :3, :3], worlds[:, :3, 3]
 
-    def to_world(x: np.ndarray) -> np.ndarray:
+    def to_world(x: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.einsum("nij,nj->ni", rot, x)
 
     name = getattr(chains["right"].controller, "name", type(chains["right"].controller).__name__)

@@ -4,8 +4,9 @@
 (min, mean), peak |τ| / motor limit, max tracking error, and contact admissibility (normal force > 0, ZMP/CoP in
 the support polygon, friction μ = 0.7, S11). ``nao-h25`` is the whole robot on its soles (:mod:`naodyn.sim.wholebody`);
 the chains (``thesis-legs``: the thesis' 3.33 kg, ``nao-h25-legs``: the real 5.31 kg) report the ZMP of their
-fixed-base support wrench (:mod:`naodyn.sim.chain`), with the support polygon of the references (both soles in double
-support) and the same three admissibility conditions on that wrench. :func:`compare` makes the table.
+fixed-base support wrench (:mod:`naodyn.sim.chain`), with the support polygon of the references (both soles in
+double support) and the same three admissibility conditions on that wrench (both from the contact model,
+:mod:`naodyn.sim.contact`). :func:`compare` makes the table.
 
 :func:`search` is the thesis' "second study" (ch. 8): a grid over the lateral shift f_c and the step duration T1
 of the cycloidal walk, scored by the minimum ZMP margin of a cheap model — the cart-table ZMP
@@ -23,14 +24,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from naodyn.errors import InvalidChoice
+from naodyn import validation
 from naodyn.gait import cycloid as gait
 from naodyn.gait import preview
 from naodyn.io.result import Result
 from naodyn.models import nao_h25
 from naodyn.models.robots import load
 from naodyn.sim import chain as sim
-from naodyn.sim import wholebody
+from naodyn.sim import contact, wholebody
 
 PATTERNS = ("cycloidal", "preview")
 MODELS = ("thesis-legs", "nao-h25-legs", "nao-h25")
@@ -75,49 +76,31 @@ def references(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps
 
 def pattern_references(params: gait.GaitParameters, pattern: str, model: str, dt: float = 1e-3) -> gait.References:
     """:func:`references` for given gait parameters."""
-    if pattern not in PATTERNS:
-        raise InvalidChoice("pattern", pattern, PATTERNS)
-    if model not in MODELS:
-        raise InvalidChoice("model", model, MODELS)
+    validation.choice("pattern", pattern, PATTERNS)
+    validation.choice("model", model, MODELS)
     chain = "nao-h25-legs" if model == "nao-h25" else model
     if pattern == "cycloidal":
         return gait.references(params, dt, chain)
     return preview.references(params, dt, chain)[0]
 
 
-def support_polygon_margin(refs: gait.References, zmp: np.ndarray) -> np.ndarray:
-    """Margin (m, > 0 inside) of world ZMPs (N, ≥2) to the reference support polygon: the support sole, or the
-    convex hull of both soles where the free foot rests on the ground (:func:`naodyn.sim.wholebody.double_support`)."""
-    double = wholebody.double_support(refs)
-    rel = zmp[:, :2] - np.asarray(refs.support_ankle)[:, :2]
-    out = np.empty(len(refs.t))
-    for side in ("right", "left"):
-        rows = (np.asarray(refs.support) == side) & ~double
-        out[rows] = sim.sole_margin(side, rel[rows, 0], rel[rows, 1])
-    other = {"right": "left", "left": "right"}
-    for k in np.flatnonzero(double):
-        corners = []
-        for side, point in ((refs.support[k], refs.support_ankle[k]), (other[str(refs.support[k])], refs.foot[k])):
-            placement = np.eye(4)
-            placement[:2, 3] = np.asarray(point)[:2]
-            corners.append(wholebody.sole_corners(str(side), placement))
-        out[k] = wholebody.polygon_margin(zmp[k : k + 1, :2], np.vstack(corners))[0]
-    return out
-
-
 def chain_row(gait_name: str, pattern: str, refs: gait.References, result: Result) -> Row:
     """The :class:`Row` of a chain run (:func:`naodyn.sim.chain.simulate` on ``refs``)."""
     model = result.model
-    margin = support_polygon_margin(refs, result.zmp)
-    limits = {side: load(model, side).model.upperEffortLimit for side in ("right", "left")}
+    double = contact.double_support(refs)
+    margin = contact.support_polygon_margin(result.zmp, refs.support, refs.support_ankle, refs.foot, double)
+    limits = {side: load(model, side).model.upperEffortLimit for side in validation.SUPPORTS}
     limit = np.where((result.support == "right")[:, None], limits["right"], limits["left"])
     force = result.wrench[:, :3]
     fz = force[:, 2]
-    bad = ~(fz > 0) | ~(margin >= 0) | ~(np.hypot(force[:, 0], force[:, 1]) <= nao_h25.SOLE_FRICTION * fz)
+    bad = np.logical_or.reduce(list(contact.violations(fz, contact.tangential_force(force), margin).values()))
     failure = None
     if bad.any():
         k = int(np.argmax(bad))
-        failure = f"t = {result.t[k]:.3f} s (step {result.step[k]}), {result.support[k]} foot: ZMP margin {1e3 * margin[k]:.2f} mm, f_z {fz[k]:.2f} N"
+        failure = (
+            f"t = {result.t[k]:.3f} s (step {result.step[k]}), {result.support[k]} foot: "
+            f"ZMP margin {1e3 * margin[k]:.2f} mm, f_z {fz[k]:.2f} N"
+        )
     return Row(
         gait_name,
         pattern,
@@ -183,7 +166,10 @@ def compare(
 
 def table(rows: list[Row] | list[dict]) -> str:
     """The rows (or their :meth:`Row.as_dict` forms, as in ``summary.json``) as a fixed-width text table."""
-    head = f"{'gait':9s} {'pattern':9s} {'model':13s} {'ZMP min mm':>10s} {'mean mm':>8s} {'tau/limit':>9s} {'err mrad':>9s} admissible"
+    head = (
+        f"{'gait':9s} {'pattern':9s} {'model':13s} {'ZMP min mm':>10s} {'mean mm':>8s} {'tau/limit':>9s} "
+        f"{'err mrad':>9s} admissible"
+    )
     lines = [head]
     for r in (row.as_dict() if isinstance(row, Row) else row for row in rows):
         lines.append(
@@ -222,11 +208,7 @@ def cart_table_margin(
     z_c = params.z_ci + offset[2] + nao_h25.FOOT_HEIGHT
     c = np.asarray(pat.pelvis) + offset
     p = c - (z_c / preview.GRAVITY) * np.asarray(pat.pelvis_acceleration)
-    rel = p[:, :2] - np.asarray(pat.support_ankle)[:, :2]
-    margin = np.empty(len(t))
-    for side in ("right", "left"):
-        rows = np.asarray(pat.support) == side
-        margin[rows] = sim.sole_margin(side, rel[rows, 0], rel[rows, 1])
+    margin = contact.support_polygon_margin(p, pat.support, pat.support_ankle)  # the support sole: no double support
     return margin, np.asarray(pat.step)
 
 

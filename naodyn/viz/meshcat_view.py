@@ -56,6 +56,7 @@ from naodyn.errors import InvalidChoice, InvalidShape, MeshcatError, NonFiniteVa
 from naodyn.io.result import Result
 from naodyn.models import nao_h25
 from naodyn.models.robots import joint_map, load
+from naodyn.sim import contact
 
 #: Default frame rate of recordings (frames per second); a 1 kHz result is sub-sampled to every 33rd-34th row.
 FPS = 30.0
@@ -402,8 +403,7 @@ def _draw_support_polygon(vis: meshcat.Visualizer) -> None:
     Its node is moved to the support ankle at each switch; a rotation by π about x mirrors it into the right sole
     (the plate is symmetric in z), see :func:`_support_pose`.
     """
-    x0, x1 = -nao_h25.SOLE_BACK, nao_h25.SOLE_FRONT
-    y0, y1 = -nao_h25.SOLE_INNER, nao_h25.SOLE_OUTER
+    x0, x1, y0, y1 = contact.sole_rectangle("left")
     corners = np.array([[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]], dtype=np.float32)
     color = _COLORS["support_polygon"]
     node = vis[f"{OVERLAY_NODE}/support_polygon"]

@@ -171,18 +171,15 @@ def result_figure(
 def zmp_figure(result: object, path: str | Path | None = None) -> Figure:
     """The ZMP on the floor (x, y in m, world) with the sole rectangle of every support phase (nao-facts §5.2), and
     its signed margin to the sole's edge over time (mm, > 0 inside)."""
-    from naodyn.models import nao_h25
+    from naodyn.sim import contact
 
     fig = Figure(figsize=(11, 4.5), layout="constrained")
     top, bottom = fig.subplots(1, 2, width_ratios=[1.3, 1])
     bounds = np.r_[0, np.flatnonzero(np.diff(result.step)) + 1, len(result.t)]
     for i0, i1 in zip(bounds[:-1], bounds[1:]):
         ax, ay = result.support_ankle[i0, :2]
-        inner, outer = nao_h25.SOLE_INNER, nao_h25.SOLE_OUTER
-        y_lo, y_hi = (-outer, inner) if result.support[i0] == "right" else (-inner, outer)
-        xs = ax + np.array(
-            [-nao_h25.SOLE_BACK, nao_h25.SOLE_FRONT, nao_h25.SOLE_FRONT, -nao_h25.SOLE_BACK, -nao_h25.SOLE_BACK]
-        )
+        x_lo, x_hi, y_lo, y_hi = contact.sole_rectangle(str(result.support[i0]))
+        xs = ax + np.array([x_lo, x_hi, x_hi, x_lo, x_lo])
         ys = ay + np.array([y_lo, y_lo, y_hi, y_hi, y_lo])
         color = "tab:blue" if result.support[i0] == "right" else "tab:orange"
         top.plot(xs, ys, color=color, linewidth=1)
