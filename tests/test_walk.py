@@ -73,7 +73,7 @@ def test_walk_prints_the_table_and_the_paths(tmp_path, capsys):
         (["walk", "--pattern", "zigzag"], "unknown pattern 'zigzag'; valid choices: 'cycloidal', 'preview'"),
         (["walk", "--model", "nao-h25", "--integrator", "rk4"], "for the whole-body model nao-h25"),
         (["walk", "--gait", "table9"], "unknown gait 'table9'"),
-        (["walk", "--dt", "0.5"], "dt = 0.5 is out of range; valid: 1e-5 … 1e-2 s"),
+        (["walk", "--dt", "0.5"], "dt = 0.5 is out of range; valid: [1e-05, 0.01] s"),
         (["walk", "--steps", "0"], "steps = 0 is out of range"),
         (["walk", "--integrator", "euler"], "unknown integrator 'euler'"),
     ],

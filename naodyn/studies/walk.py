@@ -1,11 +1,11 @@
 """``naodyn walk``: the thesis' chapter 5–6 experiment end to end — pattern → IK → controller → dynamics.
 
-:func:`run` builds the joint references of a gait (:mod:`naodyn.gait.cycloid`), closes the loop with a controller on a leg
-model (:mod:`naodyn.sim.chain`), and writes into one folder:
+:func:`run` builds the joint references of a gait (:mod:`naodyn.gait.cycloid`), closes the loop with a controller on
+a leg model (:mod:`naodyn.sim.chain`), and writes into one folder:
 
 * ``summary.json`` — per joint θ1 … θ12: max and RMS tracking error, peak |τ| and its ratio to the NAO motor limit;
-  the hip yaw-pitch defect max |θ6 + θ7| (one motor: θ7 = −θ6, erratum E-11); the ZMP margin; wall time and
-  real-time factor; the settings;
+  the hip yaw-pitch defect max |θ6 + θ7| (:func:`naodyn.kinematics.ik.hip_yaw_pitch_defect`; one motor: θ7 = −θ6,
+  erratum E-11); the ZMP margin; wall time and real-time factor; the settings;
 * ``tracking.png``, ``error.png``, ``torque.png`` (thesis figs. 6.9–6.44, one panel per joint) and ``zmp.png``;
 * ``result.npz`` (:class:`naodyn.io.result.Result`) and ``result.csv`` (the same rows as a table);
 * ``walk.html`` — a standalone, offline Meshcat recording (:mod:`naodyn.viz.meshcat_view`), unless ``html=False``.
@@ -30,6 +30,7 @@ from naodyn import validation
 from naodyn.errors import OutOfRange
 from naodyn.gait import cycloid as gait
 from naodyn.io.result import Result
+from naodyn.kinematics import ik
 from naodyn.models.robots import load
 from naodyn.sim import chain as sim
 from naodyn.sim import wholebody
@@ -41,7 +42,8 @@ from naodyn.viz import plots
 class WalkSettings:
     """What to simulate: gait name or TOML path, model, controller, integrator, step dt (s), number of steps (None:
     the gait's own), effort saturation, an optional random initial-state perturbation (rad, seeded), and the pelvis
-    pattern (``cycloidal``: the thesis' chapter 4; ``preview``: Kajita's ZMP preview control, :mod:`naodyn.gait.preview`)."""
+    pattern (``cycloidal``: the thesis' chapter 4; ``preview``: Kajita's ZMP preview control,
+    :mod:`naodyn.gait.preview`)."""
 
     gait: str = "table6.1"
     model: str = "thesis-legs"
@@ -57,8 +59,7 @@ class WalkSettings:
 
 def references(settings: WalkSettings) -> gait.References:
     """The joint references of the settings' gait (with ``steps`` overridden when given), sampled every dt."""
-    if not (np.isfinite(settings.dt) and 1e-5 <= settings.dt <= 1e-2):
-        raise OutOfRange("dt", settings.dt, "1e-5 … 1e-2 s")
+    validation.real("dt", settings.dt, low=1e-5, high=1e-2, unit="s")
     if settings.model == "nao-h25" and (settings.integrator not in ("auto", "implicit-pd") or settings.saturate):
         raise OutOfRange(
             "integrator / saturate",
@@ -67,9 +68,7 @@ def references(settings: WalkSettings) -> gait.References:
         )
     params = gait.parameters(settings.gait)
     if settings.steps is not None:
-        if settings.steps < 1:
-            raise OutOfRange("steps", settings.steps, "an integer >= 1")
-        params = replace(params, steps=settings.steps)
+        params = replace(params, steps=validation.integer("steps", settings.steps, low=1))
     return balance.pattern_references(params, settings.pattern, settings.model, settings.dt)
 
 
@@ -78,16 +77,16 @@ def _perturbed(refs: gait.References, settings: WalkSettings) -> gait.References
     simulation starts: the loop then has to recover from an initial error."""
     if settings.perturb == 0.0:
         return refs
-    if not (np.isfinite(settings.perturb) and 0 < settings.perturb <= 0.1):
-        raise OutOfRange("perturb", settings.perturb, "0 … 0.1 rad")
+    perturb = validation.real("perturb", settings.perturb, low=0.0, high=0.1, low_open=True, unit="rad")
+    seed = validation.integer("seed", settings.seed, low=0)
     q = np.array(refs.q_ref)
-    q[0] += np.random.default_rng(settings.seed).uniform(-settings.perturb, settings.perturb, q.shape[1])
+    q[0] += np.random.default_rng(seed).uniform(-perturb, perturb, q.shape[1])
     return replace(refs, q_ref=q)  # the simulation starts from the first sample: a perturbed initial posture
 
 
 def summary(result: Result, settings: WalkSettings, wall_seconds: float) -> dict:
     """The numbers of ``summary.json`` (SI units, angles in rad; margins also in mm)."""
-    limits = {side: load(result.model, side).model.upperEffortLimit for side in ("right", "left")}
+    limits = {side: load(result.model, side).model.upperEffortLimit for side in validation.SUPPORTS}
     limit = np.where((result.support == "right")[:, None], limits["right"], limits["left"])
     ratio = np.abs(result.tau) / limit
     err = result.error
@@ -111,7 +110,7 @@ def summary(result: Result, settings: WalkSettings, wall_seconds: float) -> dict
         "samples": len(result),
         "duration_s": duration,
         "joints": joints,
-        "hip_yaw_pitch_max_defect_rad": float(np.abs(result.q[:, 5] + result.q[:, 6]).max()),
+        "hip_yaw_pitch_max_defect_rad": float(np.abs(ik.hip_yaw_pitch_defect(result.q)).max()),
         "zmp": {
             "min_margin_mm": float(np.nanmin(margin) * 1e3),
             "mean_margin_mm": float(np.nanmean(margin) * 1e3),
@@ -134,10 +133,11 @@ def run(
 ) -> tuple[dict, dict[str, Path]]:
     """Simulate the walk and write every output file into ``out``; return (summary, name → path written).
 
-    ``recorder(result, path)`` writes the HTML recording (default: :func:`naodyn.viz.meshcat_view.record_html`); ``refs`` are
-    the settings' references when already computed (:func:`references`). ``compare`` adds the balance comparison
-    (:func:`naodyn.studies.balance.compare`: Table 6.1 and 7.1 cycloidal against preview control, on the thesis masses, the
-    real masses as a chain and the whole robot, with the settings' dt and steps) as ``comparison`` in the summary.
+    ``recorder(result, path)`` writes the HTML recording (default: :func:`naodyn.viz.meshcat_view.record_html`);
+    ``refs`` are the settings' references when already computed (:func:`references`). ``compare`` adds the balance
+    comparison (:func:`naodyn.studies.balance.compare`: Table 6.1 and 7.1 cycloidal against preview control, on the
+    thesis masses, the real masses as a chain and the whole robot, with the settings' dt and steps) as
+    ``comparison`` in the summary.
     """
     validation.choice("model", settings.model, balance.MODELS)
     start = time.perf_counter()
