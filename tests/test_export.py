@@ -1,4 +1,4 @@
-"""naodyn.io.export: NAOqi / Webots / CSV / NPZ round trips, key thinning, NAO's limits, sign map, the NAO script, CLI.
+"""naodyn.io: NAOqi / Webots / CSV / NPZ round trips, key thinning, NAO's limits, sign map, the NAO script, CLI.
 
 Tolerances: NAOqi JSON stores floats exactly (round trip to 0); Webots and CSV write angles to 1e-9 rad and
 times to 1 ms / 1 µs; thinned keys must reproduce the dense motion within the export tolerance (0.5 mrad) under
@@ -20,8 +20,9 @@ import pytest
 from conftest import REPO
 
 from naodyn import errors
+from naodyn import io as export  # the export API (naodyn.io re-exports it)
+from naodyn.cli import export as export_command
 from naodyn.gait import cycloid as gait
-from naodyn.io import export
 from naodyn.io.result import Result
 
 TOL = export.DEFAULT_TOLERANCE
@@ -49,7 +50,10 @@ def walk71(refs71, tmp_path_factory):
 
 def make_result(t: np.ndarray, theta: np.ndarray, support: object) -> Result:
     n = len(t)
-    z = lambda *shape: np.zeros((n, *shape))
+
+    def z(*shape: int) -> np.ndarray:
+        return np.zeros((n, *shape))
+
     return Result(
         model="thesis-legs",
         controller="test",
@@ -427,7 +431,7 @@ def test_parsers_reject_other_files(walk71, tmp_path):
 
 def cli(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="naodyn")
-    export.add_export_parser(parser.add_subparsers(dest="command"))
+    export_command.add_parser(parser.add_subparsers(dest="command"))
     args = parser.parse_args(argv)
     return args.run(args)
 

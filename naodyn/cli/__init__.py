@@ -16,7 +16,7 @@ import pinocchio as pin
 
 from naodyn import __version__, validation
 from naodyn.errors import NaodynError, OutOfRange
-from naodyn.io.export import add_export_parser
+from naodyn.cli.export import add_parser as add_export_parser
 from naodyn.models import robots as model
 from naodyn.models.urdfgen import OPERATIONAL_LINKS
 

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from naodyn.errors import NaodynError
+from naodyn.io.files import read_arrays
 
 #: Format version written into every result file.
 FORMAT = 1
@@ -20,15 +21,6 @@ FORMAT = 1
 
 class InvalidResultFile(NaodynError, ValueError):
     """A file that is not a naodyn walk result (missing array, wrong shape, other format version)."""
-
-
-def read_arrays(path: Path, error: type[NaodynError]) -> dict[str, np.ndarray]:
-    """Every array of an ``.npz`` file (no pickles); an unreadable file raises ``error`` naming it."""
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            return {k: data[k] for k in data.files}
-    except (OSError, ValueError) as exc:
-        raise error(f"{path}: not a readable .npz file ({exc})") from exc
 
 
 @dataclass(frozen=True, eq=False)
