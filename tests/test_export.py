@@ -18,6 +18,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from conftest import REPO
+from numpy.typing import ArrayLike
 
 from naodyn import errors
 from naodyn import io as export  # the export API (naodyn.io re-exports it)
@@ -48,7 +49,7 @@ def walk71(refs71, tmp_path_factory):
     return motion, export.play(motion), naoqi, webots
 
 
-def make_result(t: np.ndarray, theta: np.ndarray, support: object) -> Result:
+def make_result(t: np.ndarray, theta: np.ndarray, support: ArrayLike) -> Result:
     n = len(t)
 
     def z(*shape: int) -> np.ndarray:

@@ -1,0 +1,48 @@
+"""``naodyn view``: a saved walk in a live meshcat viewer (until Ctrl-C), or its offline HTML recording."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import time
+from pathlib import Path
+from typing import Any
+
+from naodyn.io.result import Result
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``view RESULT [--html FILE] [--fps FPS]``."""
+    p = subparsers.add_parser("view", help="show a saved walk in a live meshcat viewer, or write its HTML recording")
+    p.add_argument("result", type=Path, help="a walk result (.npz) written by naodyn walk")
+    p.add_argument("--html", type=Path, metavar="FILE", help="write the offline HTML recording instead of serving it")
+    p.add_argument("--fps", type=float, help="frame rate of the animation (default 30)")
+    p.set_defaults(run=run)
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Write the recording (``--html``), or serve the live viewer until Ctrl-C.
+
+    ``--fps`` is checked by the viewer against the result's sample rate."""
+    from naodyn.viz import meshcat_view as viz  # meshcat (and IPython) load only for this command
+
+    fps = viz.FPS if args.fps is None else args.fps
+    result = Result.load(args.result)
+    if args.html is not None:
+        start = time.perf_counter()
+        path = viz.record_html(result, args.html, fps=fps)
+        size = path.stat().st_size / 1e6
+        print(
+            f"wrote {path} ({size:.1f} MB, {len(viz.frame_rows(result.t, fps))} frames at {fps:g} fps, "
+            f"{time.perf_counter() - start:.1f} s)"
+        )
+        return 0
+    with viz.show(result, fps=fps) as session:
+        print(f"meshcat viewer of {args.result}: {session.url}", flush=True)
+        print("press Ctrl-C to stop", flush=True)
+        with contextlib.suppress(KeyboardInterrupt):
+            while True:
+                time.sleep(3600)
+    print("viewer stopped")
+    return 0
