@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 from _timing import paired_us, per_call_us, save
 
-from naodyn.gait import cycloid as gait
+from naodyn import gait
 from naodyn.models import nao_h25
 from naodyn.sim import wholebody
 from naodyn.studies import balance

@@ -21,8 +21,8 @@ import pinocchio as pin
 from _timing import per_call_us, save
 
 import naodyn
+from naodyn import gait
 from naodyn.control import joint_space as control
-from naodyn.gait import cycloid as gait
 from naodyn.sim import chain as sim
 from naodyn.studies import walk
 

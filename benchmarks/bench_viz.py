@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from _timing import save, seconds
 
-from naodyn.gait import cycloid as gait
+from naodyn import gait
 from naodyn.io.result import Result
 from naodyn.models import nao_h25
 from naodyn.viz import meshcat_view as viz

@@ -8,8 +8,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from naodyn import gait
 from naodyn.errors import InvalidChoice, NaodynError, OutOfRange
-from naodyn.gait import cycloid as gait
 from naodyn.gait import preview
 from naodyn.models import nao_h25
 from naodyn.sim import chain as sim

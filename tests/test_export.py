@@ -19,8 +19,7 @@ import numpy as np
 import pytest
 from conftest import REPO
 
-from naodyn import errors
-from naodyn.gait import cycloid as gait
+from naodyn import errors, gait
 from naodyn.io import export
 from naodyn.io.result import Result
 

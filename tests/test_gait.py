@@ -1,4 +1,4 @@
-"""naodyn.gait.cycloid: the cycloidal laws, the walk, the parameter sets and the joint references along both walks."""
+"""naodyn.gait: the cycloidal laws, the walk, the parameter sets and the joint references along both walks."""
 
 from __future__ import annotations
 
@@ -8,9 +8,8 @@ from functools import cache
 import numpy as np
 import pytest
 
+from naodyn import gait, kinematics
 from naodyn.errors import InvalidChoice, OutOfRange
-from naodyn.gait import cycloid as gait
-from naodyn.kinematics import ik
 from naodyn.models import params
 from naodyn.models.robots import joint_map
 
@@ -97,14 +96,17 @@ def test_pattern_derivatives_match_finite_differences(table):
         tau = np.linspace(0.004, 0.996, 97) * p.T1
         tau = tau[np.abs(tau - p.T1 / 2) > 0.004 * p.T1]  # B''' jumps at T1/2
         h = 1e-5 * p.T1
-        at = lambda t: gait.step_pattern(p, k, t)  # noqa: E731
+
+        def at(t, k=k):
+            return gait.step_pattern(p, k, t)
+
         for pos, vel, acc in (
             ("pelvis", "pelvis_velocity", "pelvis_acceleration"),
             ("foot", "foot_velocity", "foot_acceleration"),
         ):
             exact_v, exact_a = getattr(at(tau), vel), getattr(at(tau), acc)
-            fd_v = central(lambda t: getattr(at(t), pos), tau, h)
-            fd_a = central(lambda t: getattr(at(t), vel), tau, h)
+            fd_v = central(lambda t, at=at, pos=pos: getattr(at(t), pos), tau, h)
+            fd_a = central(lambda t, at=at, vel=vel: getattr(at(t), vel), tau, h)
             for i in range(3):
                 if np.abs(exact_v[:, i]).max() > 0:
                     assert_relative(fd_v[:, i], exact_v[:, i])
@@ -309,11 +311,11 @@ def test_fk_of_the_references_reaches_the_pattern(table):
     refs = walk_refs(table)
     worst = 0.0
     for side in ("right", "left"):
-        rob = ik.robot("thesis-legs", side)
+        rob = kinematics.LegChain("thesis-legs", side)
         rows = np.flatnonzero(refs.support == side)
-        pa, pl = ik.targets(side, refs.pelvis[rows], refs.foot[rows], support_ankle=refs.support_ankle[rows])
+        pa, pl = kinematics.targets(side, refs.pelvis[rows], refs.foot[rows], support_ankle=refs.support_ankle[rows])
         for i, row in enumerate(rows):
-            worst = max(worst, ik.residual(rob, refs.q_ref[row], pa[i], pl[i]))
+            worst = max(worst, kinematics.residual(rob, refs.q_ref[row], pa[i], pl[i]))
     assert worst <= 1e-10
 
 
@@ -325,7 +327,10 @@ def test_joint_velocities_and_accelerations_match_finite_differences_of_ik_posit
     h = 1e-5 * p.T1
     for k in range(p.steps + 1):
         tau = np.linspace(0.01, 0.99, 22) * p.T1  # not T1/2, where the third derivative of B jumps
-        at = lambda t: gait.joint_references(gait.step_pattern(p, k, t))  # noqa: E731
+
+        def at(t, k=k):
+            return gait.joint_references(gait.step_pattern(p, k, t))
+
         refs, plus, minus = at(tau), at(tau + h), at(tau - h)
         v_fd = (plus.q_ref - minus.q_ref) / (2 * h)
         a_fd = (plus.v_ref - minus.v_ref) / (2 * h)
@@ -335,13 +340,13 @@ def test_joint_velocities_and_accelerations_match_finite_differences_of_ik_posit
 
 @pytest.mark.parametrize("table", TABLES)
 def test_references_are_continuous_across_every_step_switch(table):
-    """At each switch instant, the state of the ending step mapped by ik.change_support equals the state of the
+    """At each switch instant, the state of the ending step mapped by kinematics.change_support equals the state of the
     starting step (q to 1e-12 rad, v to 1e-12 rad/s): continuity after mapping between the support chains."""
     p = TABLES[table]
     for k in range(p.steps):
         end = gait.joint_references(gait.step_pattern(p, k, [p.period]))
         start = gait.joint_references(gait.step_pattern(p, k + 1, [0.0]))
-        change = ik.change_support(end.q_ref[0], end.v_ref[0], end.support[0])
+        change = kinematics.change_support(end.q_ref[0], end.v_ref[0], end.support[0])
         assert change.support == start.support[0]
         np.testing.assert_allclose(change.theta, start.q_ref[0], atol=1e-12)
         np.testing.assert_allclose(change.theta_dot, start.v_ref[0], atol=1e-12)
@@ -353,7 +358,7 @@ def test_hip_yaw_pitch_coupling_along_the_walk(table):
     """E-11: the one-motor relation is θ7 = −θ6. Along the thesis' pure-translation walk both are 0 (< 1e-12 rad),
     so max|θ6 + θ7| < 1e-12 and the thesis' "θ6 = θ7" (figs. 6.3–6.4) holds too, trivially."""
     refs = walk_refs(table)
-    assert np.abs(ik.hip_yaw_pitch_defect(refs.q_ref)).max() < 1e-12
+    assert np.abs(kinematics.hip_yaw_pitch_defect(refs.q_ref)).max() < 1e-12
     assert np.abs(refs.q_ref[:, 5:7]).max() < 1e-12
     assert np.abs(refs.v_ref[:, 5:7]).max() < 1e-10
 
@@ -367,7 +372,7 @@ def test_walks_stay_inside_nao_joint_limits(table):
     margins = []
     for side in ("right", "left"):
         rows = refs.support == side
-        m = ik.robot("thesis-legs", side).model
+        m = kinematics.LegChain("thesis-legs", side).model
         margins.append(
             np.minimum(refs.q_ref[rows] - m.lowerPositionLimit, m.upperPositionLimit - refs.q_ref[rows]).min()
         )

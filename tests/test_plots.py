@@ -7,8 +7,8 @@ from functools import lru_cache
 import pytest
 from matplotlib.figure import Figure
 
+from naodyn import gait
 from naodyn.errors import InvalidChoice
-from naodyn.gait import cycloid as gait
 from naodyn.viz import plots
 
 

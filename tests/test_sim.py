@@ -13,9 +13,9 @@ import pinocchio as pin
 import pytest
 from conftest import robot
 
+from naodyn import gait
 from naodyn.control import joint_space as control
 from naodyn.errors import InvalidChoice, OutOfRange, SimulationDiverged
-from naodyn.gait import cycloid as gait
 from naodyn.models import dh
 from naodyn.sim import chain as sim
 

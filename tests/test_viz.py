@@ -27,8 +27,8 @@ import umsgpack
 from PIL import Image
 
 import naodyn
+from naodyn import gait
 from naodyn.errors import InvalidChoice, NaodynError, NonFiniteValue, OutOfRange, OutputNotWritable
-from naodyn.gait import cycloid as gait
 from naodyn.io.result import InvalidResultFile, Result
 from naodyn.models import nao_h25, urdfgen
 from naodyn.viz import meshcat_view as viz

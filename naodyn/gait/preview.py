@@ -12,7 +12,7 @@ equation (``scipy.linalg.solve_discrete_are``) of the augmented system (e, Δx),
 
     u_k = −G_I Σᵢ e_i − G_x x_k − Σ_{j=1..N} G_p(j) p_ref(k + j).
 
-**Footsteps** are the cycloidal walk's (:func:`naodyn.gait.cycloid.walk`): same support sequence, support ankles, step
+**Footsteps** are the cycloidal walk's (:func:`naodyn.gait.walk`): same support sequence, support ankles, step
 length and free-ankle cycloid of duration T1. Two changes make the walk feasible for *any* pattern, not only this
 one: (i) a double support of ``double_support`` seconds after each swing (the ZMP cannot jump from one sole to the
 other, and the soles' inner edges are 24 mm apart, nao-facts §5.2), and (ii) a ``prologue`` of double support
@@ -23,12 +23,13 @@ along the cycloidal ramp in double support; it starts and ends midway between th
 
 **Pelvis from the CoM.** The pelvis point P = c − δ, δ = CoM − P of the model's masses in the walk's initial
 posture (constant: the legs' motion changes δ by a few mm, which the multi-body simulation then measures); P's
-height is z_ci − crouch, so z_c = z_ci − crouch + δ_z + FootHeight above the ground. The pattern is sampled at the walk's ``dt`` by
-the exact piecewise-cubic CoM of the constant-jerk samples.
+height is z_ci − crouch, so z_c = z_ci − crouch + δ_z + FootHeight above the ground. The pattern is sampled at the
+walk's ``dt`` by the exact piecewise-cubic CoM of the constant-jerk samples.
 
 Defaults (:class:`PreviewSettings`): Δ = 10 ms, horizon 1.6 s, Q = 1, R = 1e-6 (m⁻², Kajita's values are
-Δ = 5 ms, 1.6 s, Q = 1, R = 1e-6 on HRP-2P), double support 0.2 s, prologue 2 s, epilogue 1 s, crouch 10 mm. On Table 6.1's footsteps the LIPM ZMP
-then tracks its reference within 1.7 mm (x 0.5 mm, y 1.7 mm; tests/test_balance.py bounds it by 5 mm).
+Δ = 5 ms, 1.6 s, Q = 1, R = 1e-6 on HRP-2P), double support 0.2 s, prologue 2 s, epilogue 1 s, crouch 10 mm. On
+Table 6.1's footsteps the LIPM ZMP then tracks its reference within 1.7 mm (x 0.5 mm, y 1.7 mm;
+tests/test_balance.py bounds it by 5 mm).
 """
 
 from __future__ import annotations
@@ -39,10 +40,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import solve_discrete_are
 
-from naodyn import validation
+from naodyn import gait, kinematics, validation
 from naodyn.errors import OutOfRange
-from naodyn.gait import cycloid as gait
-from naodyn.kinematics import ik
 from naodyn.models import nao_h25
 from naodyn.models.params import GEOMETRY
 from naodyn.models.robots import load
@@ -160,7 +159,7 @@ def sole_centre(side: str) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class PreviewPattern:
-    """The balanced pattern: the Cartesian :class:`naodyn.gait.cycloid.Pattern` plus the ZMP reference and LIPM ZMP (N, 2),
+    """The balanced pattern: the Cartesian :class:`naodyn.gait.Pattern` plus the ZMP reference and LIPM ZMP (N, 2),
     world (m), the CoM (N, 3) and its height z_c (m), the CoM–pelvis offset δ (m) and the settings."""
 
     pattern: gait.Pattern
@@ -179,12 +178,12 @@ def com_offset(params: gait.GaitParameters, model: str) -> np.ndarray:
     first = gait.step_pattern(params, 0, [0.0])
     side = str(first.support[0])
     rob = load(model, side)
-    pa, pl = ik.targets(side, first.pelvis, first.foot, support_ankle=first.support_ankle)
-    theta = ik.closed_form(pa, pl, side)[0]
+    pa, pl = kinematics.targets(side, first.pelvis, first.foot, support_ankle=first.support_ankle)
+    theta = kinematics.closed_form(pa, pl, side)[0]
     data = rob.model.createData()
     com = pin.centerOfMass(rob.model, data, theta)
     pin.framesForwardKinematics(rob.model, data, theta)
-    frames = ik.operational_frames(rob.model)
+    frames = kinematics.operational_frames(rob.model)
     return com - data.oMf[frames.pelvis].translation
 
 
@@ -292,7 +291,7 @@ def _sample(states: np.ndarray, h: float, t: np.ndarray) -> tuple[np.ndarray, np
 def references(
     params: gait.GaitParameters, dt: float, model: str = "nao-h25-legs", settings: PreviewSettings = PreviewSettings()
 ) -> tuple[gait.References, PreviewPattern]:
-    """Joint references of the preview walk (:func:`naodyn.gait.cycloid.joint_references` on :func:`pattern`) and the
+    """Joint references of the preview walk (:func:`naodyn.gait.joint_references` on :func:`pattern`) and the
     pattern itself. ``model``: ``thesis-legs`` or ``nao-h25-legs`` (the CoM offset δ uses its masses)."""
     pat = pattern(params, dt, model, settings)
     return gait.joint_references(pat.pattern, model), pat

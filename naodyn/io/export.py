@@ -62,7 +62,7 @@ from typing import Any
 
 import numpy as np
 
-from naodyn import __version__, validation
+from naodyn import __version__, gait, validation
 from naodyn.errors import (
     HipYawPitchConflict,
     InvalidExportFile,
@@ -72,7 +72,6 @@ from naodyn.errors import (
     OutOfRange,
     VelocityLimitViolation,
 )
-from naodyn.gait import cycloid as gait
 from naodyn.io.result import Result, read_arrays
 from naodyn.models import nao_h25
 from naodyn.models.robots import joint_map
@@ -160,7 +159,7 @@ class Motion:
 
     @classmethod
     def from_references(cls, refs: gait.References, source: str = "gait references") -> Motion:
-        """The joint references of a walk (:func:`naodyn.gait.cycloid.references`)."""
+        """The joint references of a walk (:func:`naodyn.gait.references`)."""
         return cls.from_theta(refs.t, refs.q_ref, refs.support, source)
 
     @classmethod

@@ -17,7 +17,7 @@
   quintic Hermite interpolation of the two samples (:func:`_hermite_midpoint`).
 
 **Support switching.** At the first sample of each step the free foot has landed: the state (θ, θ̇) of the old
-chain is mapped to the new chain by :func:`naodyn.kinematics.ik.change_support` — positions by FK/IK, velocities by the leg
+chain is mapped to the new chain by :func:`naodyn.kinematics.change_support` — positions by FK/IK, velocities by the leg
 Jacobians — so the world poses of the pelvis and both feet are continuous. The new chain's world is placed where
 the foot actually landed (the product of the switches' transforms), and its gravity vector is expressed in that
 frame, so a landing error of a few mrad of tilt is carried exactly, not rounded away. The thesis does not say how
@@ -43,12 +43,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from naodyn import validation
+from naodyn import kinematics, validation
 from naodyn.control import joint_space as control
 from naodyn.errors import OutOfRange, SimulationDiverged
-from naodyn.gait.cycloid import References
+from naodyn.gait import References
 from naodyn.io.result import Result
-from naodyn.kinematics import ik
 from naodyn.models import nao_h25
 from naodyn.models.robots import load
 
@@ -113,7 +112,7 @@ def simulate(
     max_velocity: float = 1000.0,
     progress: Callable[[int, int], None] | None = None,
 ) -> Result:
-    """Track ``references`` (sampled every ``dt``, from :func:`naodyn.gait.cycloid.references`) on ``model``
+    """Track ``references`` (sampled every ``dt``, from :func:`naodyn.gait.references`) on ``model``
     ("thesis-legs" or "nao-h25-legs") with ``controller`` (a name of :data:`naodyn.control.joint_space.CONTROLLERS` or a factory
     model → controller); see the module docstring. ``saturate`` clips τ at the NAO effort limits (off, as in the
     thesis). ``progress(done, total)`` is called every 200 steps. Returns a :class:`naodyn.io.result.Result`."""
@@ -155,7 +154,7 @@ def simulate(
         q, v = stepper(chain, references, int(k0), int(k1), end, q, v, step_dt, out, saturate, max_velocity)
         worlds[k0:k1] = world
         if k1 < n - 1:
-            change = ik.change_support(q, v, chain.side, model=model)
+            change = kinematics.change_support(q, v, chain.side, model=model)
             world = world @ change.world
             q, v = change.theta, change.theta_dot
         if progress is not None:
@@ -168,9 +167,11 @@ def simulate(
 
 def _end_of_step_reference(references: References, k1: int, model: str) -> Reference:
     """The reference at the switch time t_{k1} in the chain of the step that ends there (sample k1 already belongs
-    to the next step's chain): the next chain's first reference mapped back by :func:`naodyn.kinematics.ik.change_support`
+    to the next step's chain): the next chain's first reference mapped back by :func:`naodyn.kinematics.change_support`
     (exact θ_d, θ̇_d); θ̈_d extrapolated linearly from the last two samples (O(dt²), used by one step only)."""
-    back = ik.change_support(references.q_ref[k1], references.v_ref[k1], str(references.support[k1]), model=model)
+    back = kinematics.change_support(
+        references.q_ref[k1], references.v_ref[k1], str(references.support[k1]), model=model
+    )
     a = 2.0 * references.a_ref[k1 - 1] - references.a_ref[k1 - 2]
     return back.theta, back.theta_dot, a
 

@@ -44,7 +44,7 @@ import pinocchio as pin
 
 from naodyn import validation
 from naodyn.errors import OutOfRange, SimulationDiverged
-from naodyn.gait.cycloid import References
+from naodyn.gait import References
 from naodyn.models import nao_h25
 from naodyn.models import robots as models
 from naodyn.sim import chain as sim
@@ -356,7 +356,7 @@ def simulate(
     max_velocity: float = 1000.0,
     progress: Callable[[int, int], None] | None = None,
 ) -> WholeBodyResult:
-    """Track ``references`` (:func:`naodyn.gait.cycloid.references` or :func:`naodyn.gait.preview.references`) with the whole
+    """Track ``references`` (:func:`naodyn.gait.references` or :func:`naodyn.gait.preview.references`) with the whole
     NAO on its soles, ``controller`` a name of :data:`naodyn.control.joint_space.CONTROLLERS` or a factory chain model →
     controller (module docstring). ``progress(done, total)`` is called every 500 steps."""
     t = np.asarray(references.t, dtype=float)

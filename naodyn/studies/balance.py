@@ -23,8 +23,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from naodyn import gait
 from naodyn.errors import InvalidChoice
-from naodyn.gait import cycloid as gait
 from naodyn.gait import preview
 from naodyn.io.result import Result
 from naodyn.models import nao_h25

@@ -1,6 +1,6 @@
 """``naodyn walk``: the thesis' chapter 5–6 experiment end to end — pattern → IK → controller → dynamics.
 
-:func:`run` builds the joint references of a gait (:mod:`naodyn.gait.cycloid`), closes the loop with a controller on a leg
+:func:`run` builds the joint references of a gait (:mod:`naodyn.gait`), closes the loop with a controller on a leg
 model (:mod:`naodyn.sim.chain`), and writes into one folder:
 
 * ``summary.json`` — per joint θ1 … θ12: max and RMS tracking error, peak |τ| and its ratio to the NAO motor limit;
@@ -26,9 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from naodyn import validation
+from naodyn import gait, validation
 from naodyn.errors import OutOfRange
-from naodyn.gait import cycloid as gait
 from naodyn.io.result import Result
 from naodyn.models.robots import load
 from naodyn.sim import chain as sim

@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from naodyn import validation
-from naodyn.gait.cycloid import Pattern, References
+from naodyn.gait import Pattern, References
 
 #: Quantity name → (References attribute, axis label with unit).
 QUANTITIES = {

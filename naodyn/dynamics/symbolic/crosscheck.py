@@ -54,7 +54,7 @@ def random_states(count: int, dof: int, seed: int = 0) -> States:
 
 def walk_states(support: str, stride: int = 10) -> States:
     """The default walk's reference states (Table 6.1, 1 kHz) of one support side, every ``stride``-th sample."""
-    from naodyn.gait import cycloid as gait
+    from naodyn import gait
 
     refs = gait.references(gait.TABLE_6_1, dt=1e-3)
     rows = np.flatnonzero(refs.support == support)[::stride]
