@@ -278,7 +278,7 @@ def test_reach_ranges_are_tight():
 
 
 def test_bad_sampling_and_times():
-    with pytest.raises(OutOfRange, match=r"dt = 0.0 is out of range; valid: \(0, 1.0\] s"):
+    with pytest.raises(OutOfRange, match=r"dt = 0.0 is out of range; valid: \(0, 1\] s"):
         gait.references(gait.TABLE_6_1, 0.0)
     with pytest.raises(OutOfRange, match=r"t = 6.0 is out of range; valid: \[0, 5.0\] s"):
         gait.pattern(gait.TABLE_6_1, [0.0, 6.0])

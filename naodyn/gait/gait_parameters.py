@@ -11,11 +11,8 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass, fields, replace
-from math import isfinite
 from pathlib import Path
 from typing import NamedTuple
-
-import numpy as np
 
 from naodyn import validation
 from naodyn.errors import InvalidChoice, InvalidGaitFile, OutOfRange
@@ -34,7 +31,8 @@ class GaitParameters:
     """Parameters of the cycloidal walk, the names of Tables 6.1/7.1 (SI units; the tables print mm and mm/s).
 
     Attributes:
-        steps: n_A (Table 6.1) or n_s (Table 7.1): steps before the closing step that brings the feet together.
+        steps: n_A (Table 6.1) or n_s (Table 7.1): steps before the closing step that brings the feet together
+            (an integer ≥ 1; an integral float such as ``4.0``, as TOML or JSON may give it, is stored as ``4``).
         x_ci: pelvis x relative to the support ankle at t = 0 (m): −s/4 (free foot behind, ch. 6) or 0 (feet
             together, ch. 7); any other value is rejected.
         T1: single-support time of one step (s). The tables give v_c instead: T1 = s/(2 v_c) (:attr:`v_c`).
@@ -64,7 +62,7 @@ class GaitParameters:
     first_support: str = "right"
 
     def __post_init__(self) -> None:
-        _validate(self._raw())
+        object.__setattr__(self, "steps", _validate(self._raw()).steps)
 
     def _raw(self) -> RawParameters:
         """The same values as an unvalidated :data:`RawParameters`."""
@@ -96,43 +94,31 @@ class GaitParameters:
 RawParameters = NamedTuple("RawParameters", [(f.name, f.type) for f in fields(GaitParameters)])
 
 
-def _positive(name: str, value: float, unit: str) -> None:
-    if not value > 0:
-        raise OutOfRange(name, value, f"> 0 {unit}")
-
-
-def _validate(p: RawParameters) -> None:
-    """Check every parameter; raise OutOfRange / InvalidChoice naming the first bad one and its valid range."""
-    if isinstance(p.steps, bool) or not isinstance(p.steps, (int, np.integer)) or p.steps < 1:
-        raise OutOfRange("steps", p.steps, "an integer >= 1")
+def _validate(p: RawParameters) -> RawParameters:
+    """Check every parameter; raise OutOfRange / InvalidChoice naming the first bad one and its valid range. Returns
+    p with ``steps`` as an int."""
+    p = p._replace(steps=validation.integer("steps", p.steps, low=1))
     validation.choice("first_support", p.first_support, validation.SUPPORTS)
     for name in ("x_ci", "T1", "z_ci", "h_c", "y_ci", "f_c", "s", "h_p", "T"):
         value = getattr(p, name)
         if value is None and name == "T":
             continue
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float, np.floating, np.integer))
-            or not isfinite(value)
-        ):
-            raise OutOfRange(name, value, "a finite real number")
-    _positive("T1", p.T1, "s")
+        validation.real(name, value)
+    validation.real("T1", p.T1, low=0, low_open=True, unit="s")
     if p.T is not None:
-        _positive("T", p.T, "s")
+        validation.real("T", p.T, low=0, low_open=True, unit="s")
         if p.T < p.T1:
             raise OutOfRange("T", p.T, f">= T1 = {p.T1!r} s (T1 > T: the single support cannot outlast the step)")
-    if p.s < 0:
-        raise OutOfRange("s", p.s, ">= 0 m")
-    if p.h_p < 0:
-        raise OutOfRange("h_p", p.h_p, ">= 0 m")
-    if p.f_c < 0:
-        raise OutOfRange("f_c", p.f_c, ">= 0 m (the shift toward the support foot)")
+    validation.real("s", p.s, low=0, unit="m")
+    validation.real("h_p", p.h_p, low=0, unit="m")
+    validation.real("f_c", p.f_c, low=0, unit="m (the shift toward the support foot)")
     if not (abs(p.x_ci) <= 1e-12 or abs(p.x_ci + p.s / 4) <= 1e-12):
         raise OutOfRange(
             "x_ci", p.x_ci, f"-s/4 = {-p.s / 4!r} m (free foot behind, ch. 6) or 0 m (feet together, ch. 7)"
         )
     _validate_lateral(p)
     validate_reach(p)
+    return p
 
 
 def _validate_lateral(p: RawParameters) -> None:
@@ -140,15 +126,10 @@ def _validate_lateral(p: RawParameters) -> None:
     |y_ci| ≤ (inner + outer)/2 and d7 − inner + |y_ci| ≤ f_c ≤ d7 + outer − |y_ci|."""
     d7, inner, outer = params.GEOMETRY.d7, nao_h25.SOLE_INNER, nao_h25.SOLE_OUTER
     half = (inner + outer) / 2
-    if abs(p.y_ci) > half:
-        raise OutOfRange("y_ci", p.y_ci, f"[{-half!r}, {half!r}] m (both support soles must be reachable by f_c)")
+    validation.real("y_ci", p.y_ci, low=-half, high=half, unit="m (both support soles must be reachable by f_c)")
     lo, hi = d7 - inner + abs(p.y_ci), d7 + outer - abs(p.y_ci)
-    if not lo <= p.f_c <= hi:
-        raise OutOfRange(
-            "f_c",
-            p.f_c,
-            f"[{lo:.6g}, {hi:.6g}] m for y_ci = {p.y_ci!r} m: the pelvis must pass over the support sole at mid-step",
-        )
+    where = f"m for y_ci = {p.y_ci!r} m: the pelvis must pass over the support sole at mid-step"
+    validation.real("f_c", p.f_c, low=lo, high=hi, unit=where)
 
 
 def load_parameters(path: str | Path) -> GaitParameters:
@@ -179,8 +160,7 @@ def load_parameters(path: str | Path) -> GaitParameters:
         if "T1" in data:
             raise OutOfRange("v_c", data["v_c"], "omitted when T1 is given (T1 = s/(2 v_c))")
         v_c = data.pop("v_c")
-        if isinstance(v_c, bool) or not isinstance(v_c, (int, float)) or not (isfinite(v_c) and v_c > 0):
-            raise OutOfRange("v_c", v_c, "a finite speed > 0 m/s")
+        validation.real("v_c", v_c, low=0, low_open=True, unit="m/s")
         s = data.get("s", TABLES[base].s if base in TABLES else None)
         if s is None:
             raise InvalidChoice("missing gait parameter", "s", names)

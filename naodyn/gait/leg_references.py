@@ -5,7 +5,6 @@ the velocity model (eqs. 3.11–3.14, digest §5), and the NAO joint-limit repor
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from math import isfinite
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -13,7 +12,6 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from naodyn import kinematics, validation
-from naodyn.errors import OutOfRange
 from naodyn.gait.walking_pattern import Pattern, pattern
 from naodyn.models import nao_h25
 from naodyn.models.robots import joint_map
@@ -135,8 +133,7 @@ def references(p: GaitParameters, dt: float, model: str = "thesis-legs") -> Refe
         dt: sampling period (s), > 0 and at most the step period.
         model: Pinocchio model for the Jacobians (``thesis-legs`` or ``nao-h25-legs``: same kinematics).
     """
-    if isinstance(dt, bool) or not (isinstance(dt, (int, float)) and isfinite(dt) and 0 < dt <= p.period):
-        raise OutOfRange("dt", dt, f"(0, {p.period!r}] s")
+    validation.real("dt", dt, low=0, high=p.period, low_open=True, unit="s")
     validation.choice("model", model, ("thesis-legs", "nao-h25-legs"))
     count = int(np.floor(p.duration / dt + 1e-9)) + 1
     return joint_references(pattern(p, np.arange(count) * dt), model)

@@ -77,11 +77,8 @@ class PreviewSettings:
             "crouch": (0.0, 0.1),
         }
         for name, (lo, hi) in checks.items():
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and lo <= value <= hi):
-                raise OutOfRange(name, value, f"[{lo:g}, {hi:g}]")
-        if self.horizon < 10 * self.dt:
-            raise OutOfRange("horizon", self.horizon, f">= 10 samples of dt = {self.dt:g} s")
+            validation.real(name, getattr(self, name), low=lo, high=hi)
+        validation.real("horizon", self.horizon, low=10 * self.dt, unit=f"s (10 samples of dt = {self.dt:g} s)")
 
 
 @dataclass(frozen=True)
@@ -99,8 +96,7 @@ class Gains:
 def gains(z_c: float, settings: PreviewSettings = PreviewSettings()) -> Gains:
     """Kajita's preview gains for CoM height ``z_c`` (m) from the DARE of the augmented system
     x̃ = (e, Δx): Ã = [[1, CA], [0, A]], B̃ = (CB, B), Q̃ = diag(Q, 0, 0, 0)."""
-    if not (np.isfinite(z_c) and 0.05 <= z_c <= 2.0):
-        raise OutOfRange("CoM height z_c", z_c, "[0.05, 2] m")
+    validation.real("CoM height z_c", z_c, low=0.05, high=2.0, unit="m")
     h = settings.dt
     a = np.array([[1.0, h, h * h / 2], [0.0, 1.0, h], [0.0, 0.0, 1.0]])
     b = np.array([[h**3 / 6], [h * h / 2], [h]])
@@ -197,8 +193,7 @@ def pattern(
         raise OutOfRange("h_c", params.h_c, "0 (the linear inverted pendulum keeps the CoM height constant)")
     if params.T is not None:
         raise OutOfRange("T", params.T, "None (the preview walk sets its own double support)")
-    if not (isinstance(dt, (int, float)) and np.isfinite(dt) and 1e-4 <= dt <= settings.dt):
-        raise OutOfRange("dt", dt, f"[1e-4, {settings.dt:g}] s (at most the preview sampling)")
+    validation.real("dt", dt, low=1e-4, high=settings.dt, unit="s (at most the preview sampling)")
     offset = com_offset(params, model)
     height = params.z_ci - settings.crouch
     z_c = height + offset[2] + nao_h25.FOOT_HEIGHT
@@ -258,8 +253,8 @@ def zmp_reference(params: gait.GaitParameters, settings: PreviewSettings, t: np.
     centres = [np.array([st.support_x, -d7 if st.support == "right" else d7]) + sole_centre(st.support) for st in steps]
     first = gait.step_pattern(params, 0, [0.0])
     last = gait.step_pattern(params, len(steps) - 1, [params.T1])
-    start = (centres[0] + (np.asarray(first.foot)[0, :2] + sole_centre(_other(steps[0].support)))) / 2
-    end = (centres[-1] + (np.asarray(last.foot)[0, :2] + sole_centre(_other(steps[-1].support)))) / 2
+    start = (centres[0] + (np.asarray(first.foot)[0, :2] + sole_centre(validation.other_side(steps[0].support)))) / 2
+    end = (centres[-1] + (np.asarray(last.foot)[0, :2] + sole_centre(validation.other_side(steps[-1].support)))) / 2
     feet = [start] + centres + [end]
     period = params.T1 + settings.double_support
     # knots: (time the ramp to the next point starts, its duration)
@@ -270,10 +265,6 @@ def zmp_reference(params: gait.GaitParameters, settings: PreviewSettings, t: np.
         c, _, _ = gait.ramp(t - t0[i], length[i])
         out = np.where((t >= t0[i])[:, None], feet[i] + np.asarray(c)[:, None] * (feet[i + 1] - feet[i]), out)
     return out
-
-
-def _other(side: str) -> str:
-    return "left" if side == "right" else "right"
 
 
 def _sample(states: np.ndarray, h: float, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -72,7 +72,6 @@ class Step:
 
 
 def _steps(p: GaitParameters | RawParameters) -> tuple[Step, ...]:
-    other = {"right": "left", "left": "right"}
     period = p.T1 if p.T is None else p.T
     side, out = p.first_support, []
     s = p.s
@@ -84,7 +83,7 @@ def _steps(p: GaitParameters | RawParameters) -> tuple[Step, ...]:
         else:
             laws = (-s / 4, s / 2, "cruise", -s / 2, s)
         out.append(Step(k, side, k * period, k * s / 2, *laws))
-        side = other[side]
+        side = validation.other_side(side)
     return tuple(out)
 
 

@@ -59,7 +59,7 @@ def change_support(
     objects of this call.
     """
     validation.support(support)
-    new_side = "left" if support == "right" else "right"
+    new_side = validation.other_side(support)
     old, new = LegChain(model, support), LegChain(model, new_side)
     m, d = old.model, old.data
     q = validation.vector("theta", theta, m.nq)
