@@ -20,10 +20,9 @@ import pytest
 from conftest import REPO
 from numpy.typing import ArrayLike
 
-from naodyn import errors
+from naodyn import errors, gait
 from naodyn import io as export  # the export API (naodyn.io re-exports it)
 from naodyn.cli import export as export_command
-from naodyn.gait import cycloid as gait
 from naodyn.io.result import Result
 
 TOL = export.DEFAULT_TOLERANCE

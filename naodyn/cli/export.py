@@ -7,9 +7,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from naodyn import validation
+from naodyn import gait, validation
 from naodyn.errors import OutOfRange
-from naodyn.gait import cycloid as gait
 from naodyn.io import (
     DEFAULT_TOLERANCE,
     FORMATS,

@@ -30,7 +30,7 @@ from naodyn.models import nao_h25
 from naodyn.models.robots import joint_map
 
 if TYPE_CHECKING:
-    from naodyn.gait.cycloid import References
+    from naodyn.gait import References
 
 #: The 12 leg joints by NAOqi name, the column order of every joint array of :mod:`naodyn.io`.
 NAMES = nao_h25.LEG_JOINTS
@@ -93,7 +93,7 @@ class Motion:
 
     @classmethod
     def from_references(cls, refs: References, source: str = "gait references") -> Motion:
-        """The joint references of a walk (:func:`naodyn.gait.cycloid.references`)."""
+        """The joint references of a walk (:func:`naodyn.gait.references`)."""
         return cls.from_theta(refs.t, refs.q_ref, refs.support, source)
 
     @classmethod

@@ -33,7 +33,7 @@ from naodyn import validation
 from naodyn.models import nao_h25
 
 if TYPE_CHECKING:
-    from naodyn.gait.cycloid import References
+    from naodyn.gait import References
 
 #: Admissibility conditions, in the order they are checked.
 CONDITIONS = ("normal force", "centre of pressure", "friction")

@@ -39,7 +39,7 @@ from naodyn import validation
 from naodyn.control import joint_space as control
 from naodyn.control.base import ControllerFactory
 from naodyn.errors import SimulationDiverged
-from naodyn.gait.cycloid import References
+from naodyn.gait import References
 from naodyn.models import nao_h25
 from naodyn.models import robots as models
 from naodyn.sim import contact
@@ -122,7 +122,7 @@ def simulate(
     max_velocity: float = 1000.0,
     progress: Callable[[int, int], None] | None = None,
 ) -> WholeBodyResult:
-    """Track ``references`` (:func:`naodyn.gait.cycloid.references` or :func:`naodyn.gait.preview.references`) with
+    """Track ``references`` (:func:`naodyn.gait.references` or :func:`naodyn.gait.preview.references`) with
     the whole NAO on its soles, ``controller`` a name of :data:`naodyn.control.joint_space.CONTROLLERS` or a factory
     chain model → :class:`naodyn.control.base.Controller` (module docstring). ``progress(done, total)`` is called
     every 500 steps."""

@@ -24,8 +24,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from naodyn import validation
-from naodyn.gait import cycloid as gait
+from naodyn import gait, validation
 from naodyn.gait import preview
 from naodyn.io.result import Result
 from naodyn.models import nao_h25

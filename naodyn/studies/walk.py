@@ -1,10 +1,10 @@
 """``naodyn walk``: the thesis' chapter 5–6 experiment end to end — pattern → IK → controller → dynamics.
 
-:func:`run` builds the joint references of a gait (:mod:`naodyn.gait.cycloid`), closes the loop with a controller on
-a leg model (:mod:`naodyn.sim.chain`), and writes into one folder:
+:func:`run` builds the joint references of a gait (:mod:`naodyn.gait`), closes the loop with a controller on a leg
+model (:mod:`naodyn.sim.chain`), and writes into one folder:
 
 * ``summary.json`` — per joint θ1 … θ12: max and RMS tracking error, peak |τ| and its ratio to the NAO motor limit;
-  the hip yaw-pitch defect max |θ6 + θ7| (:func:`naodyn.kinematics.ik.hip_yaw_pitch_defect`; one motor: θ7 = −θ6,
+  the hip yaw-pitch defect max |θ6 + θ7| (:func:`naodyn.kinematics.hip_yaw_pitch_defect`; one motor: θ7 = −θ6,
   erratum E-11); the ZMP margin; wall time and real-time factor; the settings;
 * ``tracking.png``, ``error.png``, ``torque.png`` (thesis figs. 6.9–6.44, one panel per joint) and ``zmp.png``;
 * ``result.npz`` (:class:`naodyn.io.result.Result`) and ``result.csv`` (the same rows as a table);
@@ -26,11 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from naodyn import validation
+from naodyn import gait, kinematics, validation
 from naodyn.errors import OutOfRange
-from naodyn.gait import cycloid as gait
 from naodyn.io.result import Result
-from naodyn.kinematics import ik
 from naodyn.models.robots import load
 from naodyn.sim import chain as sim
 from naodyn.sim import wholebody
@@ -110,7 +108,7 @@ def summary(result: Result, settings: WalkSettings, wall_seconds: float) -> dict
         "samples": len(result),
         "duration_s": duration,
         "joints": joints,
-        "hip_yaw_pitch_max_defect_rad": float(np.abs(ik.hip_yaw_pitch_defect(result.q)).max()),
+        "hip_yaw_pitch_max_defect_rad": float(np.abs(kinematics.hip_yaw_pitch_defect(result.q)).max()),
         "zmp": {
             "min_margin_mm": float(np.nanmin(margin) * 1e3),
             "mean_margin_mm": float(np.nanmean(margin) * 1e3),
