@@ -195,3 +195,18 @@ class SimulationDiverged(NaodynError, RuntimeError):
 
 class InvalidGaitFile(NaodynError, ValueError):
     """A gait parameter file that cannot be read or is not valid TOML."""
+
+
+class UnsupportedMimicJoint(NaodynError, ValueError):
+    """A mimic joint whose uncoupled twin naodyn cannot derive (it handles 1-dof revolute and prismatic joints).
+
+    ``joint`` is the mimicking joint's name and ``reason`` says what is unsupported.
+    """
+
+    def __init__(self, joint: str, reason: str):
+        self.joint = joint
+        self.reason = reason
+        super().__init__(
+            f"mimic joint {joint!r}: {reason}; naodyn's dynamics of mimic models need a 1-dof revolute or prismatic "
+            "mimicking joint (Pinocchio 4.1's crba, computeCoriolisMatrix and aba are wrong or refused on mimic models)"
+        )

@@ -11,8 +11,7 @@ import pytest
 from naodyn.errors import InvalidChoice, OutOfRange
 from naodyn.gait import cycloid as gait
 from naodyn.kinematics import ik
-from naodyn.models import params
-from naodyn.models.robots import joint_map
+from naodyn.models import joint_map, params
 
 TABLES = {"6.1": gait.TABLE_6_1, "7.1": gait.TABLE_7_1}
 #: Sampling of the walks in the tests: Table 6.1 at 1 kHz (5 s), Table 7.1 (100 s) at 50 Hz.

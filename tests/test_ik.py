@@ -262,7 +262,7 @@ def test_limit_report_refuses_bad_labels_shapes_and_nan():
 def test_ik_solves_a_yawed_pose_that_one_hip_motor_can_make(side):
     """theta7 = -theta6 = 0.2 (the one-motor relation, E-11): IK of the FK targets returns it, defect < 1e-10, and
     the NAOqi map gives LHipYawPitch == RHipYawPitch."""
-    from naodyn.models.robots import joint_map
+    from naodyn.models import joint_map
 
     rob = ik.robot("thesis-legs", side)
     theta = np.array([0.05, -0.3, 0.6, -0.3, 0.05, -0.2, 0.2, -0.05, -0.3, 0.6, -0.3, 0.05])

@@ -8,10 +8,10 @@ import pytest
 from conftest import MODEL_CASES, random_configuration, robot
 
 import naodyn
+import naodyn.models as naodyn_models
 from naodyn import dynamics
-from naodyn.errors import InvalidChoice, InvalidShape
-from naodyn.models import dh, nao_h25, params
-from naodyn.models import robots as models
+from naodyn.errors import InvalidChoice, InvalidShape, UnsupportedMimicJoint
+from naodyn.models import coupling, dh, nao_h25, params, urdf_path
 
 
 def full_com(m: pin.Model, d: pin.Data, q: np.ndarray) -> tuple[float, np.ndarray]:
@@ -28,7 +28,7 @@ def test_load_returns_a_robot_wrapper(name, support):
     assert isinstance(r, pin.RobotWrapper)
     assert (r.model.nq, r.model.nv) == ((18, 17) if name == "nao-h25" else (12, 12))
     assert r.visual_model.ngeoms > 10
-    assert models.urdf_path(name, support).is_file()
+    assert urdf_path(name, support).is_file()
 
 
 def test_bad_model_or_support_names_the_value_and_the_choices():
@@ -150,7 +150,7 @@ def test_coupled_models_honour_one_hip_yaw_pitch_motor(name, rng):
     full = naodyn.load(name, coupled=False)
     cm, cd, fm, fd = coupled.model, coupled.data, full.model, full.data
     assert cm.nv == fm.nv - 1
-    record = models.coupling(cm)
+    record = coupling.of(cm)
     g = record.selection
     for _ in range(50):
         q = random_configuration(cm, rng)
@@ -200,3 +200,74 @@ def test_the_hip_yaw_pitch_coupling_sign_is_the_mirror_symmetric_one():
 
     assert mirror_defect(0.3, -0.3) < 1e-15
     assert mirror_defect(0.3, +0.3) > 0.02
+
+
+def test_naoqi_arrays_are_the_joint_map_row_by_row(rng):
+    """to_naoqi_array / from_naoqi_array / naoqi_names: each row through the joint map of its own support side."""
+    n = 40
+    theta = rng.uniform(-np.pi, np.pi, (n, 12))
+    sides = rng.choice(["right", "left"], n)
+    angles = naodyn_models.to_naoqi_array(theta, sides)
+    names = naodyn_models.naoqi_names(sides)
+    for i in range(n):
+        by_name = naodyn.joint_map(sides[i]).to_naoqi(theta[i])
+        np.testing.assert_array_equal(angles[i], [by_name[j] for j in nao_h25.LEG_JOINTS])
+        assert tuple(names[i]) == naodyn.joint_map(sides[i]).names
+    np.testing.assert_array_equal(naodyn_models.from_naoqi_array(angles, sides), theta)
+    cols, signs = naodyn_models.naoqi_columns("left")
+    np.testing.assert_array_equal(naodyn_models.to_naoqi_array(theta, "left")[:, cols], theta * signs)
+    with pytest.raises(InvalidChoice, match="unknown support side 'up'"):
+        naodyn_models.to_naoqi_array(theta, np.where(np.arange(n) == 3, "up", sides))
+    with pytest.raises(InvalidShape, match=r"theta has shape \(40, 11\)"):
+        naodyn_models.to_naoqi_array(theta[:, :11], sides)
+    with pytest.raises(InvalidShape, match="supports"):
+        naodyn_models.to_naoqi_array(theta, sides[:5])
+
+
+def test_the_coupling_comes_from_any_mimic_model_and_stays_on_it(rng):
+    """A mimic model not made by naodyn.load (the nao-h25 URDF parsed with mimic=True) gets the same twin; the
+    coupling is kept on the model object, a copy of the model derives its own."""
+    path = urdf_path("nao-h25")
+    model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer(), mimic=True)
+    data = model.createData()
+    loaded = robot("nao-h25")
+    assert coupling.of(model) is coupling.of(model)
+    assert coupling.of(loaded.model) is not coupling.of(model)
+    assert coupling.of(robot("thesis-legs").model) is None
+    copy = model.copy()
+    assert coupling.of(copy) is not coupling.of(model)
+    np.testing.assert_array_equal(coupling.of(copy).selection, coupling.of(model).selection)
+    for _ in range(10):
+        q = random_configuration(model, rng)
+        v = rng.normal(size=model.nv)
+        m_loaded = dynamics.mass_matrix(loaded.model, loaded.data, q)
+        np.testing.assert_array_equal(dynamics.mass_matrix(model, data, q), m_loaded)
+        c_loaded = dynamics.coriolis_matrix(loaded.model, loaded.data, q, v)
+        np.testing.assert_array_equal(dynamics.coriolis_matrix(model, data, q, v), c_loaded)
+
+
+def test_a_mimic_joint_naodyn_cannot_twin_is_refused():
+    """A helical mimicking joint (translation and rotation): a naodyn error naming the joint, not wrong numbers."""
+    pin.seed(3)
+    model = pin.Model()
+    a = model.addJoint(0, pin.JointModelRY(), pin.SE3.Identity(), "a")
+    model.appendBodyToJoint(a, pin.Inertia.Random(), pin.SE3.Identity())
+    b = model.addJoint(a, pin.JointModelHZ(0.1), pin.SE3.Random(), "b")
+    model.appendBodyToJoint(b, pin.Inertia.Random(), pin.SE3.Identity())
+    mimic = pin.transformJointIntoMimic(model, a, b, 2.0, 0.1)
+    with pytest.raises(UnsupportedMimicJoint, match="mimic joint 'b'"):
+        dynamics.mass_matrix(mimic, mimic.createData(), np.zeros(1))
+
+
+def test_armature_of_a_coupled_model_enters_m_as_in_rnea(rng):
+    """tau = M a + C v + G (eq. 3.54) with joint armature on a coupled model: M carries it like pin.rnea does."""
+    r = naodyn.load("thesis-legs", coupled=True)
+    m, d = r.model, r.data
+    m.armature = rng.uniform(0.0, 0.01, m.nv)
+    q, v, a = rng.uniform(-np.pi, np.pi, m.nq), rng.normal(size=m.nv), rng.normal(size=m.nv)
+    tau = dynamics.inverse_dynamics(m, d, q, v, a)
+    mass = dynamics.mass_matrix(m, d, q)
+    np.testing.assert_allclose(
+        tau, mass @ a + dynamics.coriolis_matrix(m, d, q, v) @ v + dynamics.gravity(m, d, q), atol=1e-9
+    )
+    np.testing.assert_allclose(dynamics.forward_dynamics(m, d, q, v, tau), a, atol=1e-8)

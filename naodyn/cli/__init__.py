@@ -17,7 +17,7 @@ import pinocchio as pin
 from naodyn import __version__, validation
 from naodyn.errors import NaodynError, OutOfRange
 from naodyn.io.export import add_export_parser
-from naodyn.models import robots as model
+from naodyn.models import loader as model
 from naodyn.models.urdfgen import OPERATIONAL_LINKS
 
 
@@ -287,7 +287,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         if getattr(args, "model", None) is not None:
-            valid = ("thesis-legs", "nao-h25-legs") if args.command == "check" else model.MODELS
+            valid = model.CHAIN_MODELS if args.command == "check" else model.MODELS
             validation.choice("model", args.model, valid)
         if args.command == "walk":
             from naodyn.sim import chain as sim

@@ -1,5 +1,6 @@
 """Rigid-body dynamics of naodyn's models: checked Pinocchio wrappers for M, C, G, RNEA and ABA (eq. 3.54), and
-in :mod:`naodyn.dynamics.symbolic` the thesis' Euler–Lagrange model derived symbolically to cross-check them."""
+in :mod:`naodyn.dynamics.symbolic` the thesis' Euler–Lagrange model (eqs. 3.52–3.53) derived symbolically to
+cross-check them."""
 
 from naodyn.dynamics.rigid_body import coriolis_matrix, forward_dynamics, gravity, inverse_dynamics, mass_matrix
 

@@ -5,13 +5,13 @@ and raises a :mod:`naodyn.errors` type naming the bad argument for a wrong lengt
 The checks stay off the hot path: the Pinocchio call runs first, and the arguments are examined only when it fails
 or when its result is not finite.
 
-Coupled models (mimic joints, see :mod:`naodyn.models.robots`) are handled where Pinocchio 4.1 does not:
+Coupled models (mimic joints, see :mod:`naodyn.models.coupling`) are handled where Pinocchio 4.1 does not:
 
 * ``crba`` on a mimic model returns a wrong M from its second call on the same ``Data`` on (the error grows by a
-  constant amount per call — found here, not in the notes), and ``computeCoriolisMatrix`` is wrong for mimic
-  models without any error (pinocchio-notes P1). :func:`mass_matrix` and :func:`coriolis_matrix` therefore form
-  Gᵀ·M_full(q_full)·G and Gᵀ·C_full(q_full, G·v)·G on the model's uncoupled twin, G being the constant velocity map
-  v_full = G·v; this keeps C·v = n − g and the skew symmetry of Ṁ − 2C.
+  constant amount per call), and ``computeCoriolisMatrix`` is wrong for mimic models without any error.
+  :func:`mass_matrix` and :func:`coriolis_matrix` therefore form Gᵀ·M_full(q_full)·G and Gᵀ·C_full(q_full, G·v)·G
+  on the model's uncoupled twin (:func:`naodyn.models.coupling.of`, derived from the mimic model itself), G being
+  the constant velocity map v_full = G·v; this keeps C·v = n − g and the skew symmetry of Ṁ − 2C.
 * ``aba`` refuses mimic models, so :func:`forward_dynamics` solves M·a = τ − n(q, v) (n from
   ``pin.nonLinearEffects``, which is correct for mimic models, as are ``rnea`` and ``computeGeneralizedGravity``).
 """
@@ -22,10 +22,11 @@ from math import isfinite
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
 from naodyn.errors import NaodynError, NonFiniteValue
-from naodyn.models import robots as models
+from naodyn.models import coupling
 
 _crba = pin.crba
 _rnea = pin.rnea
@@ -35,19 +36,22 @@ _coriolis = pin.computeCoriolisMatrix
 _nle = pin.nonLinearEffects
 
 
-def _checked(model: pin.Model, **arrays: object) -> list[np.ndarray]:
-    """Validate named arguments (``q`` has nq entries, every other one nv); raise the naodyn error for the first bad one."""
+def _checked(model: pin.Model, **arrays: ArrayLike) -> list[NDArray[np.float64]]:
+    """Validate named arguments (``q`` has nq entries, every other one nv); raise the error of the first bad one."""
     return [validation.vector(name, x, model.nq if name == "q" else model.nv) for name, x in arrays.items()]
 
 
-def _non_finite_result(what: str, result: np.ndarray) -> NonFiniteValue:
+def _non_finite_result(what: str, result: NDArray[np.float64]) -> NonFiniteValue:
     flat = np.ravel(result)
     i = int(np.flatnonzero(~np.isfinite(flat))[0])
     return NonFiniteValue(what, i, float(flat[i]))
 
 
-def mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
-    """Joint-space inertia matrix M(q) of eq. (3.54), kg·m² (nv × nv, symmetric), by CRBA (``pin.crba``)."""
+def mass_matrix(model: pin.Model, data: pin.Data, q: ArrayLike) -> NDArray[np.float64]:
+    """Joint-space inertia matrix M(q) of eq. (3.54), kg·m² (nv × nv, symmetric), by CRBA (``pin.crba``).
+
+    K = ½·θ̇ᵀ·M(θ)·θ̇ is the kinetic energy of eq. 3.42 (inertias rotated by eq. 3.43); M includes the armature.
+    """
     if model.nv != model.nvExtended:
         return _coupled_mass_matrix(model, q)
     try:
@@ -59,8 +63,11 @@ def mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
     return _crba(model, data, q)
 
 
-def gravity(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
-    """Generalized gravity G(q) of eq. (3.54), in N·m, one entry per joint (``pin.computeGeneralizedGravity``)."""
+def gravity(model: pin.Model, data: pin.Data, q: ArrayLike) -> NDArray[np.float64]:
+    """Generalized gravity G(q) = ∂V/∂q of eq. (3.54), N·m, one entry per joint (``pin.computeGeneralizedGravity``).
+
+    V = Σ_c m_c·g·h_c(q) is the potential energy of eq. 3.51 (heights h_c of eqs. 3.45–3.50, g = ``model.gravity``).
+    """
     try:
         g = _gravity(model, data, q)
         if isfinite(g.dot(g)):
@@ -75,9 +82,14 @@ def gravity(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
 
 
 def inverse_dynamics(
-    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray, fext: list[pin.Force] | None = None
-) -> np.ndarray:
-    """τ = M(q)·a + C(q, v)·v + G(q) − Σ Jᵀf_ext (eq. 3.54), N·m, by the recursive Newton–Euler algorithm (``pin.rnea``).
+    model: pin.Model,
+    data: pin.Data,
+    q: ArrayLike,
+    v: ArrayLike,
+    a: ArrayLike,
+    fext: list[pin.Force] | None = None,
+) -> NDArray[np.float64]:
+    """τ = M(q)·a + C(q, v)·v + G(q) − Σ Jᵀf_ext (eq. 3.54), N·m, by recursive Newton–Euler (``pin.rnea``).
 
     ``fext``: optional list of ``pin.Force`` (one per joint, in the joint's local frame).
     """
@@ -95,8 +107,13 @@ def inverse_dynamics(
 
 
 def forward_dynamics(
-    model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, tau: np.ndarray, fext: list[pin.Force] | None = None
-) -> np.ndarray:
+    model: pin.Model,
+    data: pin.Data,
+    q: ArrayLike,
+    v: ArrayLike,
+    tau: ArrayLike,
+    fext: list[pin.Force] | None = None,
+) -> NDArray[np.float64]:
     """Joint accelerations a = M(q)⁻¹·(τ − C(q, v)·v − G(q)) of eq. (3.54), rad/s², by ABA (``pin.aba``).
 
     For a coupled (mimic) model, which ABA does not support, a = solve(M(q), τ − n(q, v)) with n from
@@ -118,8 +135,8 @@ def forward_dynamics(
 
 
 def _coupled_forward_dynamics(
-    model: pin.Model, data: pin.Data, q: object, v: object, tau: object, fext: list[pin.Force] | None
-) -> np.ndarray:
+    model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike, tau: ArrayLike, fext: list[pin.Force] | None
+) -> NDArray[np.float64]:
     if fext is not None:
         raise NaodynError("forward_dynamics with external forces is not available for a coupled (mimic) model")
     q, v, tau = _checked(model, q=q, v=v, tau=tau)
@@ -129,7 +146,7 @@ def _coupled_forward_dynamics(
     return a
 
 
-def coriolis_matrix(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+def coriolis_matrix(model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
     """Coriolis–centrifugal matrix C(q, v), N·m·s (nv × nv): C·v is the vector C(θ, θ̇) of eq. (3.54), Ṁ − 2C is skew.
 
     By ``pin.computeCoriolisMatrix`` (Christoffel-consistent factorisation); for coupled models Gᵀ·C_full·G.
@@ -145,24 +162,24 @@ def coriolis_matrix(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarr
     return _coriolis(model, data, q, v)
 
 
-def _coupling(model: pin.Model) -> models.Coupling:
-    record = models.coupling(model)
-    if record is None:
-        raise NaodynError(
-            "this model has mimic joints but was not made by naodyn.load(..., coupled=True), so its uncoupled twin "
-            "is unknown; Pinocchio 4.1's crba and computeCoriolisMatrix are wrong for mimic models"
-        )
+def _coupling(model: pin.Model) -> coupling.Coupling:
+    record = coupling.of(model)
+    if record is None:  # not reached: callers check nv != nvExtended first
+        raise NaodynError("this model has no mimic joints, so it has no coupling")
     return record
 
 
-def _coupled_mass_matrix(model: pin.Model, q: object) -> np.ndarray:
+def _coupled_mass_matrix(model: pin.Model, q: ArrayLike) -> NDArray[np.float64]:
+    """M = Gᵀ·M_full(q_full)·G, with the model's armature on the joints that own each velocity."""
     record = _coupling(model)
     (q,) = _checked(model, q=q)
     g = record.selection
+    record.full.armature = record.full_armature(model.armature)
     return g.T @ _crba(record.full, record.full_data, record.full_configuration(q)) @ g
 
 
-def _coupled_coriolis_matrix(model: pin.Model, q: object, v: object) -> np.ndarray:
+def _coupled_coriolis_matrix(model: pin.Model, q: ArrayLike, v: ArrayLike) -> NDArray[np.float64]:
+    """C = Gᵀ·C_full(q_full, G·v)·G."""
     record = _coupling(model)
     q, v = _checked(model, q=q, v=v)
     g = record.selection

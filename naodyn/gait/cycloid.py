@@ -53,8 +53,7 @@ import numpy as np
 from naodyn import validation
 from naodyn.errors import InvalidChoice, InvalidGaitFile, OutOfRange
 from naodyn.kinematics import ik
-from naodyn.models import dh, nao_h25, params
-from naodyn.models.robots import joint_map
+from naodyn.models import CHAIN_MODELS, dh, nao_h25, params, to_naoqi_array
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -608,20 +607,13 @@ def joint_references(pat: Pattern, model: str = "thesis-legs") -> References:
         rows = np.flatnonzero(pat.support == side)
         if rows.size:
             q[rows], v[rows], a[rows] = _leg_references(pat, rows, side, model)
-    names = nao_h25.LEG_JOINTS
-    q_naoqi = np.empty((n, 12))
-    for side in validation.SUPPORTS:
-        rows = pat.support == side
-        jm = joint_map(side)
-        cols = [names.index(nm) for nm in jm.names]
-        q_naoqi[np.ix_(rows, cols)] = q[rows] * np.asarray(jm.signs)
     refs = References(
         **{f.name: getattr(pat, f.name) for f in fields(Pattern)},
         q_ref=q,
         v_ref=v,
         a_ref=a,
-        naoqi_names=names,
-        q_naoqi=q_naoqi,
+        naoqi_names=nao_h25.LEG_JOINTS,
+        q_naoqi=to_naoqi_array(q, pat.support),
         model=model,
     )
     for f in fields(refs):
@@ -678,7 +670,7 @@ def references(p: GaitParameters, dt: float, model: str = "thesis-legs") -> Refe
     """
     if isinstance(dt, bool) or not (isinstance(dt, (int, float)) and isfinite(dt) and 0 < dt <= p.period):
         raise OutOfRange("dt", dt, f"(0, {p.period!r}] s")
-    validation.choice("model", model, ("thesis-legs", "nao-h25-legs"))
+    validation.choice("model", model, CHAIN_MODELS)
     count = int(np.floor(p.duration / dt + 1e-9)) + 1
     return joint_references(pattern(p, np.arange(count) * dt), model)
 

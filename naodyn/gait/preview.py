@@ -43,11 +43,8 @@ from naodyn import validation
 from naodyn.errors import OutOfRange
 from naodyn.gait import cycloid as gait
 from naodyn.kinematics import ik
-from naodyn.models import nao_h25
-from naodyn.models.params import GEOMETRY
-from naodyn.models.robots import load
-
-GRAVITY = 9.81
+from naodyn.models import CHAIN_MODELS, load, nao_h25
+from naodyn.models.params import GEOMETRY, GRAVITY
 
 
 @dataclass(frozen=True)
@@ -175,7 +172,7 @@ class PreviewPattern:
 def com_offset(params: gait.GaitParameters, model: str) -> np.ndarray:
     """δ = CoM − P (m, world axes) of a chain model's masses (``thesis-legs`` or ``nao-h25-legs``, the latter the
     whole NAO's masses) in the walk's first posture (``pin.centerOfMass`` and the chain's pelvis frame)."""
-    validation.choice("model", model, ("thesis-legs", "nao-h25-legs"))
+    validation.choice("model", model, CHAIN_MODELS)
     first = gait.step_pattern(params, 0, [0.0])
     side = str(first.support[0])
     rob = load(model, side)

@@ -74,8 +74,7 @@ from naodyn.errors import (
 )
 from naodyn.gait import cycloid as gait
 from naodyn.io.result import Result, read_arrays
-from naodyn.models import nao_h25
-from naodyn.models.robots import joint_map
+from naodyn.models import nao_h25, to_naoqi_array
 
 #: The 12 leg joints by NAOqi name, the column order of every joint array here.
 NAMES = nao_h25.LEG_JOINTS
@@ -151,12 +150,7 @@ class Motion:
         if theta.shape != (len(t), len(NAMES)):
             raise InvalidShape("theta", theta.shape, (len(t), len(NAMES)))
         sides = np.broadcast_to(np.asarray(support, dtype=str), t.shape)
-        angles = np.empty_like(theta)
-        for side in np.unique(sides):
-            jm = joint_map(validation.support(str(side)))
-            rows = sides == side
-            angles[np.ix_(rows, [NAMES.index(n) for n in jm.names])] = theta[rows] * np.asarray(jm.signs)
-        return cls(t, sides, angles, source)
+        return cls(t, sides, to_naoqi_array(theta, sides), source)
 
     @classmethod
     def from_references(cls, refs: gait.References, source: str = "gait references") -> Motion:

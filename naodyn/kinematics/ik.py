@@ -68,8 +68,7 @@ from pinocchio.robot_wrapper import RobotWrapper
 
 from naodyn import validation
 from naodyn.errors import InvalidShape, NearSingular, NonFiniteValue, NotConverged, UnreachablePose
-from naodyn.models import dh, params
-from naodyn.models.robots import joint_map, load
+from naodyn.models import dh, load, naoqi_names, params
 
 #: Smallest knee bend (rad) accepted by the IK before it reports a near-singular (stretched-knee) solution: 2°.
 MIN_KNEE = np.deg2rad(2.0)
@@ -616,13 +615,12 @@ def limit_excursions(
         if bad.size:
             i, j = bad[0]
             raise NonFiniteValue(f"{what}[{i}]", int(j), float(x[i, j]))
-    lower, upper, names = np.empty_like(q), np.empty_like(q), np.empty(q.shape, dtype=object)
+    lower, upper, names = np.empty_like(q), np.empty_like(q), naoqi_names(sides)
     vmax = np.empty_like(q)
     for side in validation.SUPPORTS:
         rows = sides == side
         m = robot(model, side).model
         lower[rows], upper[rows], vmax[rows] = m.lowerPositionLimit, m.upperPositionLimit, m.upperVelocityLimit
-        names[rows] = joint_map(side).names
     checks = [("position", q, lower, upper)]
     if v is not None:
         checks.append(("velocity", np.atleast_2d(np.asarray(v, dtype=float)), -vmax, vmax))

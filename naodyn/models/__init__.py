@@ -1,2 +1,34 @@
-"""The robot models: the thesis' tables (``params``), the real NAO H25's figures (``nao_h25``), the modified-DH leg
-chain (``dh``), the URDF generator (``urdfgen``) and the Pinocchio models loaded from it (``robots``)."""
+"""The robot models: the thesis' numbers and the real NAO H25's, the leg chain, its URDFs and their Pinocchio models.
+
+Modules: ``params`` (the thesis' Tables 3.5 and 3.8–3.10), ``nao_h25`` (the real NAO H25 V5's figures), ``dh`` (the
+modified-DH leg chain of Table 3.1 and eq. 3.1), ``urdfgen`` and ``visuals`` (the URDFs under ``urdf/``),
+``loader`` (:func:`load`, :data:`MODELS`), ``coupling`` (the hip yaw-pitch mimic joint and its uncoupled twin) and
+``naoqi_map`` (θ ↔ NAOqi joint angles).
+"""
+
+from naodyn.models.coupling import Coupling
+from naodyn.models.loader import CHAIN_MODELS, MODELS, load, urdf_path
+from naodyn.models.naoqi_map import (
+    JointMap,
+    from_naoqi_array,
+    joint_map,
+    naoqi_columns,
+    naoqi_names,
+    to_naoqi_array,
+)
+from naodyn.models.params import GRAVITY
+
+__all__ = [
+    "CHAIN_MODELS",
+    "GRAVITY",
+    "MODELS",
+    "Coupling",
+    "JointMap",
+    "from_naoqi_array",
+    "joint_map",
+    "load",
+    "naoqi_columns",
+    "naoqi_names",
+    "to_naoqi_array",
+    "urdf_path",
+]

@@ -49,8 +49,7 @@ from naodyn.errors import OutOfRange, SimulationDiverged
 from naodyn.gait.cycloid import References
 from naodyn.io.result import Result
 from naodyn.kinematics import ik
-from naodyn.models import nao_h25
-from naodyn.models.robots import load
+from naodyn.models import CHAIN_MODELS, load, nao_h25, params
 
 INTEGRATORS = ("implicit-pd", "semi-implicit", "explicit-euler", "rk4")
 
@@ -83,7 +82,7 @@ class _Chain:
     ankle: np.ndarray  # the support ankle in the chain's own world (0, ∓d7, 0)
 
     def set_gravity(self, world_rotation: np.ndarray) -> None:
-        g = world_rotation.T @ np.array([0.0, 0.0, -9.81])
+        g = world_rotation.T @ np.array([0.0, 0.0, -params.GRAVITY])
         for m in (self.sim, self.analysis, getattr(self.controller, "model", None)):
             if m is not None:
                 m.gravity = pin.Motion(g, np.zeros(3))
@@ -117,7 +116,7 @@ def simulate(
     ("thesis-legs" or "nao-h25-legs") with ``controller`` (a name of :data:`naodyn.control.joint_space.CONTROLLERS` or a factory
     model → controller); see the module docstring. ``saturate`` clips τ at the NAO effort limits (off, as in the
     thesis). ``progress(done, total)`` is called every 200 steps. Returns a :class:`naodyn.io.result.Result`."""
-    validation.choice("model", model, ("thesis-legs", "nao-h25-legs"))
+    validation.choice("model", model, CHAIN_MODELS)
     t = np.asarray(references.t)
     n = t.shape[0]
     if n < 2:

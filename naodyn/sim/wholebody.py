@@ -28,7 +28,7 @@ hull of both soles). The first failure names time, foot, condition and amount.
 
 **Closed loop.** The joint torques come from naodyn's controllers (:func:`naodyn.sim.chain.controller_factory`) exactly
 as on the chain: each sample's state is mapped to the thesis vector θ of that sample's support chain
-(:func:`naodyn.models.robots.joint_map`, θ = sign·q_NAOqi), the controller built on the ``nao-h25-legs`` chain of that side
+(:func:`naodyn.joint_map`, θ = sign·q_NAOqi), the controller built on the ``nao-h25-legs`` chain of that side
 gives τ_θ, mapped back, τ_NAOqi = sign·τ_θ. The integrator is the ``implicit-pd`` step of :mod:`naodyn.sim.chain`
 (semi-implicit Euler with the controller's D = ∂τ/∂a as joint armature, which ``constraintDynamics`` honours), so
 the thesis' stiff gains are stable at 1 ms. The controller's error integral restarts at every support switch.
@@ -42,11 +42,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from naodyn import validation
+from naodyn import models, validation
 from naodyn.errors import OutOfRange, SimulationDiverged
 from naodyn.gait.cycloid import References
 from naodyn.models import nao_h25
-from naodyn.models import robots as models
 from naodyn.sim import chain as sim
 
 #: The sole frames of ``nao-h25`` by side.
@@ -329,19 +328,8 @@ class WholeBodyResult:
 
 def naoqi_references(refs: References) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The references' (q, v, a) in NAOqi order (rad, rad/s, rad/s²): each row's θ through its support's map."""
-    out = [np.empty_like(np.asarray(refs.q_ref)) for _ in range(3)]
-    for side in validation.SUPPORTS:
-        rows = np.asarray(refs.support) == side
-        cols, signs = _map(side)
-        for o, x in zip(out, (refs.q_ref, refs.v_ref, refs.a_ref)):
-            o[np.ix_(rows, cols)] = np.asarray(x)[rows] * signs
-    return out[0], out[1], out[2]
-
-
-def _map(side: str) -> tuple[np.ndarray, np.ndarray]:
-    """Columns (NAOqi order) of θ1 … θ12 of a support side's chain, and their signs."""
-    jm = models.joint_map(side)
-    return np.array([nao_h25.LEG_JOINTS.index(n) for n in jm.names]), np.asarray(jm.signs)
+    q, v, a = (models.to_naoqi_array(x, refs.support) for x in (refs.q_ref, refs.v_ref, refs.a_ref))
+    return q, v, a
 
 
 def double_support(refs: References) -> np.ndarray:
@@ -366,7 +354,7 @@ def simulate(
     dt = float(t[1] - t[0])
     factory = sim.controller_factory(controller) if isinstance(controller, str) else controller
     ctrls = {side: factory(models.load("nao-h25-legs", side).model) for side in validation.SUPPORTS}
-    maps = {side: _map(side) for side in validation.SUPPORTS}
+    maps = {side: models.naoqi_columns(side) for side in validation.SUPPORTS}
     body = WholeBody(coupled)
     m = body.model
     qr, vr, _ = naoqi_references(references)

@@ -27,13 +27,12 @@ from naodyn.errors import InvalidChoice
 from naodyn.gait import cycloid as gait
 from naodyn.gait import preview
 from naodyn.io.result import Result
-from naodyn.models import nao_h25
-from naodyn.models.robots import load
+from naodyn.models import MODELS, load, nao_h25
+from naodyn.models.params import GRAVITY
 from naodyn.sim import chain as sim
 from naodyn.sim import wholebody
 
 PATTERNS = ("cycloidal", "preview")
-MODELS = ("thesis-legs", "nao-h25-legs", "nao-h25")
 
 
 @dataclass(frozen=True)
@@ -221,7 +220,7 @@ def cart_table_margin(
     pat = gait.pattern(params, t)
     z_c = params.z_ci + offset[2] + nao_h25.FOOT_HEIGHT
     c = np.asarray(pat.pelvis) + offset
-    p = c - (z_c / preview.GRAVITY) * np.asarray(pat.pelvis_acceleration)
+    p = c - (z_c / GRAVITY) * np.asarray(pat.pelvis_acceleration)
     rel = p[:, :2] - np.asarray(pat.support_ankle)[:, :2]
     margin = np.empty(len(t))
     for side in ("right", "left"):

@@ -30,7 +30,7 @@ from naodyn import validation
 from naodyn.errors import OutOfRange
 from naodyn.gait import cycloid as gait
 from naodyn.io.result import Result
-from naodyn.models.robots import load
+from naodyn.models import load
 from naodyn.sim import chain as sim
 from naodyn.sim import wholebody
 from naodyn.studies import balance

@@ -54,8 +54,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from naodyn import validation
 from naodyn.errors import InvalidChoice, InvalidShape, MeshcatError, NonFiniteValue, OutOfRange, OutputNotWritable
 from naodyn.io.result import Result
-from naodyn.models import nao_h25
-from naodyn.models.robots import joint_map, load
+from naodyn.models import joint_map, load, nao_h25
 
 #: Default frame rate of recordings (frames per second); a 1 kHz result is sub-sampled to every 33rd-34th row.
 FPS = 30.0

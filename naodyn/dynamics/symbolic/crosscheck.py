@@ -24,7 +24,7 @@ from naodyn import dynamics, validation
 from naodyn.dynamics.symbolic import cache as lagrange_cache
 from naodyn.dynamics.symbolic import lagrange
 from naodyn.dynamics.symbolic.cache import LagrangianModel
-from naodyn.models import robots as model_mod
+from naodyn.models import loader as model_mod
 
 QUANTITIES = ("M", "C", "G", "tau")
 
@@ -137,7 +137,7 @@ class CheckReport:
 def symbolic_chain(name: str, support: str, robot: RobotWrapper):
     """The chain the symbolic derivation takes for a naodyn model: the thesis chain from params + dh for
     ``thesis-legs``; the URDF's own joints and inertias for ``nao-h25-legs``."""
-    validation.choice("model", name, ("thesis-legs", "nao-h25-legs"))
+    validation.choice("model", name, model_mod.CHAIN_MODELS)
     if name == "thesis-legs":
         return lagrange.thesis_chain(support)
     return lagrange.pinocchio_chain(robot.model, name=f"nao-h25-legs/{support}")

@@ -1,0 +1,86 @@
+"""naodyn's robot models loaded into Pinocchio, each from a URDF written by :mod:`naodyn.models.urdfgen`.
+
+=================  ===========================================================================================
+``thesis-legs``    the thesis chain (Table 3.1): fixed base at the support ankle, θ1 … θ12, the six lumped masses
+                   of Tables 3.8–3.10 (3.33 kg)
+``nao-h25-legs``   the same chain and joint frames with the real NAO H25 V5 masses (5.31 kg with the base foot)
+``nao-h25``        the whole NAO H25 V5 on a free-flyer root joint at the torso, joint values = NAOqi angles
+=================  ===========================================================================================
+
+**The hip yaw-pitch motor.** NAO drives LHipYawPitch and RHipYawPitch with one motor. The chain models keep θ6 and
+θ7 as two joints by default (``coupled=False``, 12 joints, as the thesis does); ``coupled=True`` turns θ7 into a
+Pinocchio mimic joint of θ6 (``pin.transformJointIntoMimic``, θ7 = −θ6, erratum E-11): 11 joints. ``nao-h25`` is
+coupled by default: its URDF declares RHipYawPitch ``<mimic>`` of LHipYawPitch and is parsed with ``mimic=True``
+(nq = 18, nv = 17). :mod:`naodyn.models.coupling` derives what the dynamics of a mimic model need from the model.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from pinocchio.robot_wrapper import RobotWrapper
+
+from naodyn import validation
+from naodyn.models import dh
+from naodyn.models.files import URDF_DIR
+from naodyn.models.params import GRAVITY
+
+#: The models :func:`load` knows.
+MODELS = ("thesis-legs", "nao-h25-legs", "nao-h25")
+
+#: The 12-joint leg chains among :data:`MODELS` (fixed base at the support ankle, joint values θ1 … θ12).
+CHAIN_MODELS = ("thesis-legs", "nao-h25-legs")
+
+_FILES = {
+    "thesis-legs": "nao_legs_thesis_{support}_support.urdf",
+    "nao-h25-legs": "nao_h25_legs_{support}_support.urdf",
+    "nao-h25": "nao_h25.urdf",
+}
+
+
+def urdf_path(name: str, support: str = "right") -> Path:
+    """Path of the URDF of model ``name`` for a support side (``nao-h25`` has one file for both)."""
+    validation.choice("model", name, MODELS)
+    validation.support(support)
+    return URDF_DIR / _FILES[name].format(support=support)
+
+
+def _finish(model: pin.Model) -> None:
+    """Gravity g = GRAVITY along −z (eq. 3.51); symmetric velocity limits (Pinocchio 4.1's addJoint sets the lower
+    limit to +max_velocity)."""
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -GRAVITY]), np.zeros(3))
+    model.lowerVelocityLimit = -model.upperVelocityLimit
+
+
+def load(name: str, support: str = "right", coupled: bool | None = None) -> RobotWrapper:
+    """Load a naodyn model into Pinocchio, the way ``example_robot_data.load`` does.
+
+    Args:
+        name: one of :data:`MODELS`.
+        support: ``"right"`` or ``"left"``: the foot that carries the fixed base of the leg chains. ``nao-h25`` has
+            a free-flyer base, so it is the same model for both values.
+        coupled: honour the single hip yaw-pitch motor with a mimic joint (see the module docstring). Default:
+            False for the chains (the thesis' 12 joints), True for ``nao-h25``.
+
+    Returns:
+        A new ``pinocchio.RobotWrapper`` (its own model and data) with visual and collision models (primitive
+        geometry).
+    """
+    path = urdf_path(name, support)
+    if coupled is None:
+        coupled = name == "nao-h25"
+    validation.choice("coupled", coupled, (True, False))
+    if name == "nao-h25":
+        robot = RobotWrapper.BuildFromURDF(str(path), root_joint=pin.JointModelFreeFlyer(), mimic=bool(coupled))
+        _finish(robot.model)
+        return robot
+    robot = RobotWrapper.BuildFromURDF(str(path))
+    _finish(robot.model)
+    if not coupled:
+        return robot
+    j6, j7, scaling = dh.HIP_YAW_PITCH_COUPLING
+    model = pin.transformJointIntoMimic(robot.model, j6, j7, scaling, 0.0)
+    _finish(model)
+    return RobotWrapper(model, robot.collision_model, robot.visual_model)
