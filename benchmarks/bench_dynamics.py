@@ -59,8 +59,8 @@ def main() -> None:
     )[0]
     print(f"{'nao-h25 coupled fwd dyn':26s} {t_fd:10.2f}   (solve(M, tau - nle), nv = 17)")
     print(
-        f"naodyn.load('thesis-legs'): cold {cold * 1e3:.1f} ms (first call, includes imports), warm {warm * 1e3:.1f} ms; "
-        f"naodyn.load('nao-h25') warm {warm_h25 * 1e3:.1f} ms"
+        f"naodyn.load('thesis-legs'): cold {cold * 1e3:.1f} ms (first call, includes imports), "
+        f"warm {warm * 1e3:.1f} ms; naodyn.load('nao-h25') warm {warm_h25 * 1e3:.1f} ms"
     )
     save(
         "dynamics",

@@ -2,10 +2,10 @@
 
 The thesis models both legs as one serial chain of 12 revolute joints, from the support ankle (frame 0) up to the
 pelvis and down the free leg to the free ankle (frame 12) — section 3.1, Table 3.1, eq. 3.1. naodyn uses the chain
-as the thesis' MATLAB code builds it (digest §1.4): Table 3.1's α, d, r with constant angle offsets that make
+as the thesis' MATLAB listing builds it: Table 3.1's α, d, r with constant angle offsets that make
 **θ = 0 the NAO standing zero pose** (legs straight, torso upright), which is also NAOqi's zero.
 
-Right-foot support (digest §1.4; offsets in the RotZ factor):
+Right-foot support (Table 3.1 as the listing codes it; offsets in the RotZ factor):
 
 ====  =====  =====  =====  =====  ===========  =============================================
  j     α      d      r      b      offset       joint (NAOqi name, sign s_j with q_NAOqi = s_j θ_j)
@@ -31,7 +31,7 @@ trees): joint 7 starts at the pelvis point P, r67 above the support hip centre a
 joint 12 uses α = +90° (E-9). Frame 0 sits at the support ankle with x0 = y_M, y0 = z_M, z0 = x_M (the listing's
 ``TMO``).
 
-Left-foot support is the mirror image of right-foot support in the sagittal plane (digest §1.6, E-14): with
+Left-foot support is the mirror image of right-foot support in the sagittal plane (E-14): with
 S = diag(1, −1, 1) and D = diag(1, 1, −1), every frame of the left chain is ``S·T_j·D``. In DH terms α, r and b
 change sign and the offsets stay; a mirrored posture then has the **same** θ, and in NAOqi terms (names L ↔ R
 swapped) pitch and yaw-pitch angles stay equal while roll angles change sign.
@@ -43,6 +43,7 @@ from dataclasses import dataclass, replace
 from math import cos, pi, sin
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
 from naodyn.models import params
@@ -54,26 +55,26 @@ MIRROR_Y = np.diag([1.0, -1.0, 1.0])
 FLIP_Z = np.diag([1.0, 1.0, -1.0])
 
 
-def rot_x(a: float) -> np.ndarray:
+def rot_x(a: float) -> NDArray[np.float64]:
     """Homogeneous rotation about x by ``a`` rad."""
     c, s = cos(a), sin(a)
     return np.array([[1.0, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
 
 
-def rot_z(a: float) -> np.ndarray:
+def rot_z(a: float) -> NDArray[np.float64]:
     """Homogeneous rotation about z by ``a`` rad."""
     c, s = cos(a), sin(a)
     return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1.0, 0], [0, 0, 0, 1]])
 
 
-def trans(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
+def trans(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> NDArray[np.float64]:
     """Homogeneous translation (m)."""
     t = np.eye(4)
     t[:3, 3] = (x, y, z)
     return t
 
 
-def transform(alpha: float, d: float, theta: float, r: float, b: float = 0.0) -> np.ndarray:
+def transform(alpha: float, d: float, theta: float, r: float, b: float = 0.0) -> NDArray[np.float64]:
     """Elementary transform T_j^{j−1} of eq. (3.1), Khalil–Kleinfinger modified DH.
 
     T = TransZ(b) · RotX(α) · TransX(d) · RotZ(θ) · TransZ(r)::
@@ -98,8 +99,11 @@ class DHJoint:
     offset: float
     b: float = 0.0
 
-    def placement(self) -> np.ndarray:
-        """Constant part of T_j^{j−1}: TransZ(b)·RotX(α)·TransX(d)·TransZ(r)·RotZ(offset); T_j^{j−1}(θ) = this · RotZ(θ)."""
+    def placement(self) -> NDArray[np.float64]:
+        """Constant part of T_j^{j−1} (eq. 3.1): TransZ(b)·RotX(α)·TransX(d)·TransZ(r)·RotZ(offset).
+
+        T_j^{j−1}(θ) = this · RotZ(θ).
+        """
         return transform(self.alpha, self.d, self.offset, self.r, self.b)
 
     def mirrored(self) -> DHJoint:
@@ -116,12 +120,12 @@ class LegChain:
     """
 
     support: str
-    base: np.ndarray
+    base: NDArray[np.float64]
     joints: tuple[DHJoint, ...]
     pelvis_joint: int
     pelvis_offset: float
 
-    def forward_kinematics(self, theta: object) -> np.ndarray:
+    def forward_kinematics(self, theta: ArrayLike) -> NDArray[np.float64]:
         """Frames 0 … 12 in the world frame M for the joint vector θ (rad, thesis order): array (13, 4, 4).
 
         Eq. 3.4 without its extra pelvis factor: T_j^M = T_0^M · Π_{k=1..j} T_k^{k−1}(θ_k).
@@ -133,11 +137,11 @@ class LegChain:
             frames[j] = frames[j - 1] @ joint.placement() @ rot_z(qj)
         return frames
 
-    def pelvis(self, theta: object) -> np.ndarray:
+    def pelvis(self, theta: ArrayLike) -> NDArray[np.float64]:
         """Pose of the pelvis frame Σ_P in M (the listing's T6 · TP6P): origin at the point P."""
         return self.forward_kinematics(theta)[self.pelvis_joint] @ trans(z=self.pelvis_offset)
 
-    def rest_frames(self) -> np.ndarray:
+    def rest_frames(self) -> NDArray[np.float64]:
         """Frames 0 … 12 at θ = 0 (the NAO standing zero pose)."""
         return self.forward_kinematics(np.zeros(N_JOINTS))
 
@@ -165,7 +169,7 @@ def _right_chain(geometry: params.LegGeometry) -> LegChain:
 
 
 def leg_chain(support: str = "right", geometry: params.LegGeometry = params.GEOMETRY) -> LegChain:
-    """The thesis leg chain for right or left support (left by sagittal mirroring, digest §1.6)."""
+    """The thesis leg chain (Table 3.1) for right or left support (left by sagittal mirroring, E-14)."""
     validation.support(support)
     right = _right_chain(geometry)
     if support == "right":
@@ -179,7 +183,7 @@ def leg_chain(support: str = "right", geometry: params.LegGeometry = params.GEOM
     )
 
 
-def mirror_frames(frames: np.ndarray) -> np.ndarray:
+def mirror_frames(frames: NDArray[np.float64]) -> NDArray[np.float64]:
     """Mirror a stack of frames (…, 4, 4) in the sagittal plane: S·T·D for each (the right ↔ left support map)."""
     s, d = np.eye(4), np.eye(4)
     s[:3, :3], d[:3, :3] = MIRROR_Y, FLIP_Z
@@ -187,7 +191,7 @@ def mirror_frames(frames: np.ndarray) -> np.ndarray:
 
 
 def lumped_masses(support: str = "right") -> tuple[params.LumpedMass, ...]:
-    """The six masses with Table 3.8/3.10 mirrored (y → −y) for left support (digest §3.1)."""
+    """The six masses of eqs. 3.17–3.22 with Tables 3.8/3.10 mirrored (y → −y) for left support."""
     validation.support(support)
     if support == "right":
         return params.LUMPED_MASSES
@@ -196,7 +200,7 @@ def lumped_masses(support: str = "right") -> tuple[params.LumpedMass, ...]:
     )
 
 
-def mass_in_frame(chain: LegChain, mass: params.LumpedMass) -> tuple[np.ndarray, np.ndarray]:
+def mass_in_frame(chain: LegChain, mass: params.LumpedMass) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """CoM ^n l_c and inertia ^n I_c of a lumped mass in the axes of its DH frame n (eqs. 3.15 and 3.43–3.44).
 
     ^n l_c = (R^M_n(0))ᵀ · ^b l_c and ^n I_c = (R^M_n(0))ᵀ · I_c · R^M_n(0), where R^M_n(0) is the orientation of
@@ -206,8 +210,8 @@ def mass_in_frame(chain: LegChain, mass: params.LumpedMass) -> tuple[np.ndarray,
     return r0.T @ mass.com_b, r0.T @ mass.inertia_b @ r0
 
 
-#: NAOqi names of θ1 … θ12 for right-foot support (digest §1.2 with L and R swapped, since its ch. 7 order is for
-#: left support): support leg from the ankle up, then the free leg from the hip down.
+#: NAOqi names of θ1 … θ12 for right-foot support (Table 3.1's joints; the thesis' chapter 7 lists them for left
+#: support, i.e. with L and R swapped): support leg from the ankle up, then the free leg from the hip down.
 _NAOQI_NAMES_RIGHT = (
     "RAnkleRoll",
     "RAnklePitch",
@@ -223,7 +227,7 @@ _NAOQI_NAMES_RIGHT = (
     "LAnkleRoll",
 )
 
-#: Signs s_j with q_NAOqi = s_j · θ_j (digest §1.6, right support). A support-leg joint whose DH axis points along
+#: Signs s_j with q_NAOqi = s_j · θ_j (right support). A support-leg joint whose DH axis points along
 #: NAO's axis gets −1 (the chain runs foot → torso, against NAO's torso → foot); for left support the mirror
 #: flips the axes of the roll joints (1, 5, 8, 12), so their signs change.
 _SIGNS = {
@@ -245,7 +249,7 @@ def naoqi_names(support: str = "right") -> tuple[str, ...]:
     return tuple(swap[n[0]] + n[1:] for n in _NAOQI_NAMES_RIGHT)
 
 
-def naoqi_signs(support: str = "right") -> np.ndarray:
+def naoqi_signs(support: str = "right") -> NDArray[np.float64]:
     """Signs s_j (q_NAOqi = s_j θ_j) of θ1 … θ12 for the given support side."""
     validation.support(support)
     return np.array(_SIGNS[support], dtype=float)

@@ -1,6 +1,6 @@
 """Rigid-body figures of the real NAO H25 (V5), SI units, each with its source.
 
-Source IDs are those of ``shared/nao-facts.md`` §0:
+Sources:
 
 * **S1** ros-naoqi ``nao_description`` V5 generated URDF figures (link masses, CoM, inertia about the CoM, joint
   origins, axes, velocity and effort limits) — numbers only; naodyn's URDFs are written by :mod:`naodyn.models.urdfgen`.
@@ -11,9 +11,9 @@ Source IDs are those of ``shared/nao-facts.md`` §0:
 * **S1c** ros-naoqi footstep clipping foot box (sole rectangle).
 
 V5 rather than V4: V5 is the newest H25 for which per-link figures are public (S1, S4, S5 agree on them); V4
-differs only by +10 g on hip, tibia and foot, +14 g neck and +18 g shoulder (nao-facts §2.1).
+differs only by +10 g on hip, tibia and foot, +14 g neck and +18 g shoulder.
 
-Frames (S1, nao-facts §7): every link frame is parallel to the torso frame at q = 0 (standing, straight legs, arms
+Frames (S1): every link frame is parallel to the torso frame at q = 0 (standing, straight legs, arms
 forward), x forward, y left, z up (REP-103). Inertia tensors are about the CoM in the link frame.
 """
 
@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from math import pi
 
 import numpy as np
+from numpy.typing import NDArray
 
 MM = 1e-3
 
@@ -55,14 +56,14 @@ class LinkInertial:
     izz: float
 
     @property
-    def inertia(self) -> np.ndarray:
+    def inertia(self) -> NDArray[np.float64]:
         """The 3×3 inertia tensor about the CoM."""
         return np.array(
             [[self.ixx, self.ixy, self.ixz], [self.ixy, self.iyy, self.iyz], [self.ixz, self.iyz, self.izz]]
         )
 
 
-#: Per-link figures of S1, V5 (nao-facts §2.2). The 26 dummy links of 2e-6 kg (FSR frames, grippers, fingers)
+#: Per-link figures of S1, V5. The 26 dummy links of 2e-6 kg (FSR frames, grippers, fingers)
 #: are left out (5.2e-5 kg in all).
 LINKS: dict[str, LinkInertial] = {
     "torso": LinkInertial(

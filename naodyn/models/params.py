@@ -4,8 +4,7 @@ The thesis (G. M. Ruiz López, "Control de marcha del robot humanoide NAO", 2015
 Table 3.5 (mm), its centres of mass in Table 3.8 (mm, in frames parallel to the world frame at q = 0), its masses in
 Table 3.9 (g) and its inertia tensors in Table 3.10 (units not stated; read as kg·m² about the centre of mass,
 world-oriented at q = 0). The printed values are kept here verbatim (``*_PRINTED``); the SI values used everywhere
-else are derived from them once, in this module. Each erratum of the thesis digest (§9) that changes a number is
-named where it does.
+else are derived from them once, in this module. Each erratum (E-n) that changes a number is named where it does.
 
 World frame M: x forward, **y left**, z up (erratum E-1: the thesis text says "y to the right", but its Table 3.8
 signs and its code only fit y left); origin between the feet at ankle height at the start of the walk.
@@ -17,12 +16,14 @@ from dataclasses import dataclass, field
 from math import sqrt
 
 import numpy as np
+from numpy.typing import NDArray
 
 #: One millimetre and one gram, in SI units; the only place the thesis' units are converted.
 MM = 1e-3
 G = 1e-3
 
-#: Gravitational acceleration used by the thesis' code (m/s²); gravity acts along −z of the world frame M.
+#: Gravitational acceleration g of eq. 3.51, the value of the thesis' code (m/s²); gravity acts along −z of the world
+#: frame M. naodyn's one gravity constant (models of :func:`naodyn.load`, preview control, simulation).
 GRAVITY = 9.81
 
 # --------------------------------------------------------------------------------------------------------------
@@ -55,7 +56,7 @@ class LegGeometry:
 
     @property
     def pelvis_height(self) -> float:
-        """Height of the pelvis point P above the ankles at q = 0 (m): d3 + d4 + r67/√2 (digest §2: 252.9 mm)."""
+        """Height of the pelvis point P above the ankles at q = 0 (m): d3 + d4 + r67/√2 (Table 3.5: 252.9 mm)."""
         return self.d3 + self.d4 + self.r67 / sqrt(2.0)
 
 
@@ -107,7 +108,7 @@ TABLE_3_8_PRINTED_MM = {
 }
 
 #: Table 3.10 as printed: diagonal inertia tensors (Ixx, Iyy, Izz) about the CoM, world-oriented at q = 0. The
-#: units are not stated; read as kg·m² (digest §3.1). I6 = I1 looks copied (E-12); kept as printed.
+#: units are not stated; read as kg·m². I6 = I1 looks copied (E-12); kept as printed.
 TABLE_3_10_PRINTED = {
     1: (0.0012, 0.0012, 0.0006),
     2: (0.0018, 0.0018, 0.0010),
@@ -137,8 +138,8 @@ class LumpedMass:
     name: str
     frame: int
     mass: float
-    com_b: np.ndarray = field(repr=False)
-    inertia_b: np.ndarray = field(repr=False)
+    com_b: NDArray[np.float64] = field(repr=False)
+    inertia_b: NDArray[np.float64] = field(repr=False)
 
 
 def _lumped_mass(c: int) -> LumpedMass:

@@ -1,11 +1,13 @@
-"""Writes naodyn's URDF models (``urdf/``) from :mod:`naodyn.models.params`, :mod:`naodyn.models.nao_h25` and :mod:`naodyn.models.dh`.
+"""Writes naodyn's URDF models (``urdf/``) from :mod:`~naodyn.models.params`, :mod:`~naodyn.models.nao_h25` and
+:mod:`~naodyn.models.dh`.
 
-Five files, all generated here (run ``python -m naodyn.models.urdfgen`` to rewrite them; a test checks that the committed
-files equal what this module writes):
+Five files, all generated here (run ``python -m naodyn.models.urdfgen`` to rewrite them; a test checks that the
+committed files equal what this module writes):
 
 * ``nao_legs_thesis_{right,left}_support.urdf`` — the thesis chain (``thesis-legs``): fixed base at the support
-  ankle, 12 revolute joints θ1 … θ12 in thesis order, whose joint frames **are** the DH frames of :mod:`naodyn.models.dh`
-  (``data.oMi[j]`` = T_j^M, and the URDF's joint value is the thesis' θ_j), and the six lumped masses of Tables
+  ankle, 12 revolute joints θ1 … θ12 in thesis order (Table 3.1), whose joint frames **are** the DH frames of
+  :mod:`naodyn.models.dh` (``data.oMi[j]`` = T_j^M of eq. 3.4, and the URDF's joint value is the thesis' θ_j), and
+  the six lumped masses of Tables
   3.8–3.10 on frames 2, 3, 6, 9, 10, 12 (eqs. 3.15–3.22).
 * ``nao_h25_legs_{right,left}_support.urdf`` — the same chain and joint frames with the real NAO H25 V5 masses
   (``nao-h25-legs``): every link of the legs, and the torso with head and arms fixed at
@@ -16,37 +18,30 @@ files equal what this module writes):
 World frame M of the chains: x forward, y left, z up, origin between the ankles at ankle height; the support ankle
 sits at y = −d7 (right support) or +d7 (left support). The floor is at z = −FootHeight.
 
-Visuals are primitives only (boxes, spheres, cylinders, capsules — URDF version 1.1 for the capsules), drawn from a
-NAO-sized description in the NAO link frames so every model looks the same in a viewer; the same primitives are
-written as collision geometry. Support-leg links are blue,
-free-leg links orange (right blue / left orange for ``nao-h25``); head and arms on the thesis chain are visual only.
+Visuals are primitives only (boxes, spheres, cylinders, capsules — URDF version 1.1 for the capsules), drawn by
+:mod:`naodyn.models.visuals` in the NAO link frames so every model looks the same in a viewer; the same primitives
+are written as collision geometry. Support-leg links are blue, free-leg links orange (right blue / left orange for
+``nao-h25``); head and arms on the thesis chain are visual only.
 """
 
 from __future__ import annotations
 
 import argparse
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
-from math import pi
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from naodyn import validation
 from naodyn.errors import GeneratedFileMismatch
 from naodyn.models import dh, nao_h25
 from naodyn.models.files import URDF_DIR
+from naodyn.models.visuals import COLORS, Visual, at, nao_visuals
 
 #: Links that carry no mass: the world link and the operational frames (pelvis point, ankles, soles).
 OPERATIONAL_LINKS = ("world", "pelvis", "support_ankle", "support_sole", "free_ankle", "free_sole", "l_sole", "r_sole")
-
-COLORS = {
-    "support": (0.16, 0.38, 0.85, 1.0),
-    "free": (0.95, 0.52, 0.10, 1.0),
-    "body": (0.92, 0.92, 0.90, 1.0),
-    "joint": (0.35, 0.35, 0.38, 1.0),
-}
 
 #: Chain link names, frame 0 … 12, for right-foot support (left support swaps the L/R prefixes).
 _CHAIN_LINKS_RIGHT = (
@@ -119,74 +114,6 @@ def chain_bodies(support: str) -> tuple[tuple[str, ...], ...]:
     return tuple(tuple(_swap_side(b) for b in bodies) for bodies in _CHAIN_BODIES_RIGHT)
 
 
-# ----------------------------------------------------------------------------------------------------------------
-# Primitive visuals, in NAO link frames (x forward, y left, z up at the zero pose)
-# ----------------------------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Visual:
-    """A primitive: ``kind`` in box/sphere/cylinder/capsule, ``size`` as URDF wants it, pose in the link frame."""
-
-    kind: str
-    size: tuple[float, ...]
-    pose: pin.SE3
-    role: str  # "leg", "body" or "joint": leg visuals take the support/free colour
-
-
-def _at(x: float, y: float, z: float, rot: np.ndarray | None = None) -> pin.SE3:
-    return pin.SE3(np.eye(3) if rot is None else rot, np.array([x, y, z], dtype=float))
-
-
-def _nao_visuals(body: str) -> tuple[Visual, ...]:
-    """Primitive shapes of one NAO link, in its own frame (NAO-sized: sole box of nao-facts §5.2, S1c)."""
-    side = 1.0 if body[:1] in "Ll" else -1.0
-    ry90 = pin.utils.rotate("y", pi / 2)
-    if body in ("l_ankle", "r_ankle"):
-        width = nao_h25.SOLE_INNER + nao_h25.SOLE_OUTER
-        length = nao_h25.SOLE_FRONT + nao_h25.SOLE_BACK
-        cx = (nao_h25.SOLE_FRONT - nao_h25.SOLE_BACK) / 2
-        cy = side * (nao_h25.SOLE_OUTER - nao_h25.SOLE_INNER) / 2
-        return (
-            Visual("box", (length, width, 0.02), _at(cx, cy, -nao_h25.FOOT_HEIGHT + 0.01), "leg"),
-            Visual("box", (0.07, 0.05, 0.03), _at(0.005, 0.0, -0.02), "leg"),
-        )
-    if body.endswith("AnklePitch"):
-        return (Visual("cylinder", (0.02, 0.045), _at(0, 0, 0, pin.utils.rotate("x", pi / 2)), "joint"),)
-    if body.endswith("Tibia"):
-        return (Visual("capsule", (0.025, 0.05), _at(0.0, 0.0, -0.0515), "leg"),)
-    if body.endswith("Thigh"):
-        return (Visual("capsule", (0.028, 0.045), _at(0.0, 0.0, -0.05), "leg"),)
-    if body.endswith("Hip"):
-        return (Visual("sphere", (0.028,), _at(0, 0, 0), "joint"),)
-    if body.endswith("Pelvis"):  # along the hip yaw-pitch axis, from the hip centre towards P
-        return (
-            Visual(
-                "cylinder", (0.014, 0.05), _at(0.0, -side * 0.025, 0.025, pin.utils.rotate("x", side * pi / 4)), "joint"
-            ),
-        )
-    if body == "torso":
-        return (
-            Visual("box", (0.085, 0.135, 0.125), _at(-0.005, 0.0, 0.05), "body"),
-            Visual("box", (0.06, 0.15, 0.035), _at(0.0, 0.0, -0.06), "body"),
-        )
-    if body == "Neck":
-        return (Visual("cylinder", (0.015, 0.03), _at(0, 0, -0.015), "joint"),)
-    if body == "Head":
-        return (Visual("sphere", (0.058,), _at(0.0, 0.0, 0.055), "body"),)
-    if body.endswith("Shoulder"):
-        return (Visual("sphere", (0.022,), _at(0, 0, 0), "joint"),)
-    if body.endswith("Bicep"):
-        return (Visual("capsule", (0.022, 0.06), _at(0.055, 0.0, 0.0, ry90), "body"),)
-    if body.endswith("Elbow"):
-        return (Visual("sphere", (0.018,), _at(0, 0, 0), "joint"),)
-    if body.endswith("ForeArm"):
-        return (Visual("capsule", (0.019, 0.03), _at(0.03, 0.0, 0.0, ry90), "body"),)
-    if body.endswith("wrist"):
-        return (Visual("box", (0.06, 0.03, 0.035), _at(0.04, 0.0, -0.005), "body"),)
-    raise KeyError(body)
-
-
 def nao_rest_poses() -> dict[str, pin.SE3]:
     """World pose of every NAO link at the leg zero pose with head and arms at ARM_HEAD_POSTURE.
 
@@ -194,7 +121,7 @@ def nao_rest_poses() -> dict[str, pin.SE3]:
     """
     leg = nao_h25.JOINT_BY_NAME
     torso_height = -(leg["LHipYawPitch"].origin[2] + leg["LKneePitch"].origin[2] + leg["LAnklePitch"].origin[2])
-    poses = {"torso": _at(0.0, 0.0, torso_height)}
+    poses = {"torso": at(0.0, 0.0, torso_height)}
     for j in nao_h25.JOINTS:
         angle = nao_h25.ARM_HEAD_POSTURE.get(j.name, 0.0)
         local = pin.SE3(pin.AngleAxis(angle, np.array(j.axis, dtype=float)).matrix(), np.array(j.origin, dtype=float))
@@ -215,7 +142,7 @@ def _num(x: float) -> str:
     return f"{x:.15g}"
 
 
-def _nums(xs: object) -> str:
+def _nums(xs: ArrayLike) -> str:
     return " ".join(_num(x) for x in np.ravel(xs))
 
 
@@ -281,7 +208,7 @@ def _revolute(
     parent: str,
     child: str,
     pose: pin.SE3,
-    axis: object,
+    axis: ArrayLike,
     limits: tuple[float, float, float, float],
 ) -> ET.Element:
     j = ET.SubElement(robot, "joint", name=name, type="revolute")
@@ -311,7 +238,8 @@ def _body_inertia(body: str, pose: pin.SE3) -> pin.Inertia:
 
 
 def _joint_limits(support: str, j: int) -> tuple[float, float, float, float]:
-    """Limits of θ_j from the NAO joint it drives: position range mapped through the sign s_j (nao-facts §3–4)."""
+    """Limits of θ_j from the NAO joint it drives: position range (S10) mapped through the sign s_j; S1 velocity and
+    effort."""
     nao = nao_h25.JOINT_BY_NAME[dh.naoqi_names(support)[j - 1]]
     s = dh.naoqi_signs(support)[j - 1]
     lo, hi = (nao.lower, nao.upper) if s > 0 else (-nao.upper, -nao.lower)
@@ -330,10 +258,11 @@ def leg_chain_urdf(support: str, masses: str) -> str:
     bodies = chain_bodies(support)
     nao_rest = nao_rest_poses()
     robot_name = f"nao_legs_{'thesis' if masses == 'thesis' else 'h25'}_{support}_support"
+    mass_text = "thesis masses (Tables 3.8-3.10)" if masses == "thesis" else "NAO H25 V5 masses (S1)"
     robot = _robot(
         robot_name,
-        f" Generated by naodyn.models.urdfgen; do not edit. {support}-foot support leg chain of the thesis (modified DH, "
-        f"digest 1.4), {'thesis masses (Tables 3.8-3.10)' if masses == 'thesis' else 'NAO H25 V5 masses (nao-facts 2.2, S1)'}. "
+        f" Generated by naodyn.models.urdfgen; do not edit. {support}-foot support leg chain of the thesis "
+        f"(modified DH, Table 3.1), {mass_text}. "
         "Joint j's frame is DH frame j; its value is the thesis' theta_j; q = 0 is NAO's standing zero pose. ",
     )
     ET.SubElement(robot, "link", name="world")
@@ -350,7 +279,7 @@ def leg_chain_urdf(support: str, masses: str) -> str:
             _inertial(link, total)
         role = "support" if n <= chain.pelvis_joint - 1 else ("body" if n == chain.pelvis_joint else "free")
         for b in bodies[n]:
-            for v in _nao_visuals(b):
+            for v in nao_visuals(b):
                 material = role if v.role == "leg" else ("joint" if v.role == "joint" else "body")
                 _shape(link, v, rest[n].actInv(nao_rest[b] * v.pose), material)
         if n == 0:
@@ -374,13 +303,13 @@ def leg_chain_urdf(support: str, masses: str) -> str:
     _fixed(robot, "pelvis_placement", links[chain.pelvis_joint], "pelvis", pin.SE3(dh.trans(z=chain.pelvis_offset)))
     for role, n in (("support", 0), ("free", dh.N_JOINTS)):
         ankle = rest[n].translation
-        _fixed(robot, f"{role}_ankle_placement", links[n], f"{role}_ankle", rest[n].actInv(_at(*ankle)))
+        _fixed(robot, f"{role}_ankle_placement", links[n], f"{role}_ankle", rest[n].actInv(at(*ankle)))
         _fixed(
             robot,
             f"{role}_sole_placement",
             links[n],
             f"{role}_sole",
-            rest[n].actInv(_at(ankle[0], ankle[1], ankle[2] - nao_h25.FOOT_HEIGHT)),
+            rest[n].actInv(at(ankle[0], ankle[1], ankle[2] - nao_h25.FOOT_HEIGHT)),
         )
     return _to_text(robot)
 
@@ -389,16 +318,17 @@ def nao_h25_urdf() -> str:
     """The URDF text of the whole NAO H25 V5, rooted at the torso; head and arms fixed at ARM_HEAD_POSTURE."""
     robot = _robot(
         "nao_h25_v5",
-        " Generated by naodyn.models.urdfgen; do not edit. NAO H25 V5 from the figures of nao-facts (S1 masses, CoM, inertia "
-        "about the CoM, origins, axes; S10 position limits; S1 velocity/effort). Joint values are NAOqi angles. Head "
-        "and arms are fixed at naodyn.models.nao_h25.ARM_HEAD_POSTURE. RHipYawPitch mimics LHipYawPitch: one motor (S3f). ",
+        " Generated by naodyn.models.urdfgen; do not edit. NAO H25 V5 from published figures (S1 masses, CoM, "
+        "inertia about the CoM, origins, axes; S10 position limits; S1 velocity/effort). Joint values are NAOqi "
+        "angles. Head and arms are fixed at naodyn.models.nao_h25.ARM_HEAD_POSTURE. RHipYawPitch mimics "
+        "LHipYawPitch: one motor (S3f). ",
     )
     mimic, mimicked, multiplier, offset = nao_h25.HIP_YAW_PITCH_MIMIC
     for body in nao_h25.LINKS:
         link = ET.SubElement(robot, "link", name=body)
         li = nao_h25.LINKS[body]
         _inertial(link, pin.Inertia(li.mass, np.array(li.com, dtype=float), li.inertia))
-        for v in _nao_visuals(body):
+        for v in nao_visuals(body):
             material = (
                 "joint"
                 if v.role == "joint"
@@ -408,7 +338,7 @@ def nao_h25_urdf() -> str:
     for j in nao_h25.JOINTS:
         if j.name in nao_h25.LEG_JOINTS:
             el = _revolute(
-                robot, j.name, j.parent, j.child, _at(*j.origin), j.axis, (j.lower, j.upper, j.velocity, j.effort)
+                robot, j.name, j.parent, j.child, at(*j.origin), j.axis, (j.lower, j.upper, j.velocity, j.effort)
             )
             if j.name == mimic:
                 ET.SubElement(el, "mimic", joint=mimicked, multiplier=_num(multiplier), offset=_num(offset))
@@ -422,7 +352,7 @@ def nao_h25_urdf() -> str:
             ET.SubElement(el, "parent", link=j.parent)
             ET.SubElement(el, "child", link=j.child)
     for foot, sole in (("l_ankle", "l_sole"), ("r_ankle", "r_sole")):
-        _fixed(robot, f"{sole}_placement", foot, sole, _at(0.0, 0.0, -nao_h25.FOOT_HEIGHT))
+        _fixed(robot, f"{sole}_placement", foot, sole, at(0.0, 0.0, -nao_h25.FOOT_HEIGHT))
     return _to_text(robot)
 
 
@@ -453,7 +383,8 @@ def check(directory: Path = URDF_DIR) -> None:
         path = directory / name
         if not path.is_file() or path.read_text(encoding="utf-8") != text:
             raise GeneratedFileMismatch(
-                f"{path} is missing or differs from naodyn.models.urdfgen's output; run `python -m naodyn.models.urdfgen`"
+                f"{path} is missing or differs from naodyn.models.urdfgen's output; "
+                "run `python -m naodyn.models.urdfgen`"
             )
 
 
