@@ -93,7 +93,7 @@ def derive(model: pin.Model) -> Coupling:
     off its motion subspace S = s·S_joint), joint placements, inertias and gravity; enough for eq. 3.54, not a
     model for kinematics (no frames but the joints', no limits).
     """
-    mimicking = {int(j): (int(p), k) for k, (j, p) in enumerate(zip(model.mimicking_joints, model.mimicked_joints))}
+    mimicking = {int(j): int(p) for j, p in zip(model.mimicking_joints, model.mimicked_joints)}  # joint: mimicked
     full = pin.Model()
     full.name = model.name
     full.gravity = model.gravity
@@ -101,7 +101,7 @@ def derive(model: pin.Model) -> Coupling:
     for jid in range(1, model.njoints):
         joint = model.joints[jid]
         if jid in mimicking:
-            joint = _mimicked_motion(model, jid, mimicking[jid][0])
+            joint = _mimicked_motion(model, jid, mimicking[jid])
         new = full.addJoint(model.parents[jid], joint, model.jointPlacements[jid], model.names[jid])
         full.inertias[new] = model.inertias[jid]
         full.addJointFrame(new)
@@ -113,7 +113,7 @@ def derive(model: pin.Model) -> Coupling:
         jm, jf = model.joints[jid], full.joints[jid]
         if jid in mimicking:
             mimic = jm.extract()
-            primary = model.joints[mimicking[jid][0]]
+            primary = model.joints[mimicking[jid]]
             selection[jf.idx_v, primary.idx_v] = mimic.scaling
             q_index[jf.idx_q], q_scale[jf.idx_q], q_offset[jf.idx_q] = primary.idx_q, mimic.scaling, mimic.offset
             continue
