@@ -1,7 +1,7 @@
 """P-3: ``Model.addJoint`` sets ``lowerVelocityLimit`` to +max_velocity (Pinocchio 4.1), so lower == upper > 0.
 
 The URDF parser goes through ``addJoint``, so every parsed model has it too. naodyn's workaround:
-``naodyn.models.robots._fix_velocity_limits`` sets ``lowerVelocityLimit = -upperVelocityLimit`` after loading.
+``naodyn.models._fix_velocity_limits`` sets ``lowerVelocityLimit = -upperVelocityLimit`` after loading.
 
 Exits 0 while Pinocchio behaves as documented in docs/pinocchio.md#P-3, 1 when it no longer does.
 """
@@ -25,4 +25,4 @@ print(
 if all(m.lowerVelocityLimit[0] == m.upperVelocityLimit[0] == 2.0 for m in (model, parsed)):
     print("P-3 reproduced: lowerVelocityLimit = +max_velocity")
     sys.exit(0)
-sys.exit("P-3 no longer reproduces: revisit naodyn.models.robots._fix_velocity_limits and docs/pinocchio.md#P-3")
+sys.exit("P-3 no longer reproduces: revisit naodyn.models._fix_velocity_limits and docs/pinocchio.md#P-3")

@@ -1,7 +1,7 @@
 """P-1c: a URDF ``<mimic>`` tag is ignored unless the parser is called with ``mimic=True`` (Pinocchio 4.1).
 
 With the default ``mimic=False`` the mimicking joint silently stays independent (nq = nv = 2 here); with
-``mimic=True`` it becomes a ``JointModelMimic`` (nq = nv = 1, nvExtended = 2). naodyn: ``naodyn.models.robots.load``
+``mimic=True`` it becomes a ``JointModelMimic`` (nq = nv = 1, nvExtended = 2). naodyn: ``naodyn.load``
 passes ``mimic=bool(coupled)`` for ``nao-h25`` and builds the uncoupled twin with the default on purpose.
 
 Exits 0 while Pinocchio behaves as documented in docs/pinocchio.md#P-1c, 1 when it no longer does.
@@ -28,4 +28,4 @@ print(
 if (default.nq, default.nv) == (2, 2) and (honoured.nq, honoured.nv, honoured.nvExtended) == (1, 1, 2):
     print("P-1c reproduced: <mimic> is honoured only with mimic=True")
     sys.exit(0)
-sys.exit("P-1c no longer reproduces: revisit naodyn.models.robots.load and docs/pinocchio.md#P-1c")
+sys.exit("P-1c no longer reproduces: revisit naodyn.load and docs/pinocchio.md#P-1c")

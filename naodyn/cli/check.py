@@ -8,9 +8,9 @@ from pathlib import Path
 from typing import Any
 
 from naodyn import validation
+from naodyn.models import CHAIN_MODELS
 
 #: The models the symbolic derivation covers.
-MODELS = ("thesis-legs", "nao-h25-legs")
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -31,7 +31,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Check each support side, print the error tables and the verdict; 0 if every side passes, else 1."""
-    validation.choice("model", args.model, MODELS)
+    validation.choice("model", args.model, CHAIN_MODELS)
     if args.support is not None:
         validation.support(args.support)
     states = validation.integer("--states", args.states, low=1)

@@ -9,7 +9,7 @@ from typing import Any
 import pinocchio as pin
 
 from naodyn import __version__, validation
-from naodyn.models import robots as model
+from naodyn import models as model
 from naodyn.models.urdfgen import OPERATIONAL_LINKS
 
 

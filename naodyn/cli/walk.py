@@ -6,8 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from naodyn import models as model
 from naodyn import validation
-from naodyn.models import robots as model
 
 #: The pelvis patterns: the thesis' cycloidal one (chapter 4) or Kajita's ZMP preview control.
 PATTERNS = ("cycloidal", "preview")

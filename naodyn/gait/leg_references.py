@@ -13,8 +13,7 @@ from numpy.typing import NDArray
 
 from naodyn import kinematics, validation
 from naodyn.gait.walking_pattern import Pattern, pattern
-from naodyn.models import nao_h25
-from naodyn.models.robots import joint_map
+from naodyn.models import CHAIN_MODELS, nao_h25, to_naoqi_array
 
 if TYPE_CHECKING:
     from naodyn.gait.gait_parameters import GaitParameters
@@ -62,20 +61,13 @@ def joint_references(pat: Pattern, model: str = "thesis-legs") -> References:
         rows = np.flatnonzero(pat.support == side)
         if rows.size:
             q[rows], v[rows], a[rows] = _leg_references(pat, rows, side, model)
-    names = nao_h25.LEG_JOINTS
-    q_naoqi = np.empty((n, 12))
-    for side in validation.SUPPORTS:
-        rows = pat.support == side
-        jm = joint_map(side)
-        cols = [names.index(nm) for nm in jm.names]
-        q_naoqi[np.ix_(rows, cols)] = q[rows] * np.asarray(jm.signs)
     refs = References(
         **{f.name: getattr(pat, f.name) for f in fields(Pattern)},
         q_ref=q,
         v_ref=v,
         a_ref=a,
-        naoqi_names=names,
-        q_naoqi=q_naoqi,
+        naoqi_names=nao_h25.LEG_JOINTS,
+        q_naoqi=to_naoqi_array(q, pat.support),
         model=model,
     )
     for f in fields(refs):
@@ -134,7 +126,7 @@ def references(p: GaitParameters, dt: float, model: str = "thesis-legs") -> Refe
         model: Pinocchio model for the Jacobians (``thesis-legs`` or ``nao-h25-legs``: same kinematics).
     """
     validation.real("dt", dt, low=0, high=p.period, low_open=True, unit="s")
-    validation.choice("model", model, ("thesis-legs", "nao-h25-legs"))
+    validation.choice("model", model, CHAIN_MODELS)
     count = int(np.floor(p.duration / dt + 1e-9)) + 1
     return joint_references(pattern(p, np.arange(count) * dt), model)
 

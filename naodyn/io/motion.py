@@ -26,8 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn import validation
 from naodyn.errors import HipYawPitchConflict, InvalidShape, JointLimitViolation, OutOfRange
 from naodyn.io.result import Result
-from naodyn.models import nao_h25
-from naodyn.models.robots import joint_map
+from naodyn.models import nao_h25, to_naoqi_array
 
 if TYPE_CHECKING:
     from naodyn.gait import References
@@ -84,12 +83,7 @@ class Motion:
         if theta.shape != (len(t), len(NAMES)):
             raise InvalidShape("theta", theta.shape, (len(t), len(NAMES)))
         sides = np.broadcast_to(np.asarray(support, dtype=str), t.shape)
-        angles = np.empty_like(theta)
-        for side in np.unique(sides):
-            jm = joint_map(validation.support(str(side)))
-            rows = sides == side
-            angles[np.ix_(rows, [NAMES.index(n) for n in jm.names])] = theta[rows] * np.asarray(jm.signs)
-        return cls(t, sides, angles, source)
+        return cls(t, sides, to_naoqi_array(theta, sides), source)
 
     @classmethod
     def from_references(cls, refs: References, source: str = "gait references") -> Motion:

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from pinocchio.robot_wrapper import RobotWrapper
 
 from naodyn import validation
-from naodyn.models.robots import load
+from naodyn.models import load
 
 #: Columns of θ1 … θ6 (support leg: ankle → pelvis) and θ7 … θ12 (free leg: pelvis → free ankle).
 SUPPORT_JOINTS = slice(0, 6)

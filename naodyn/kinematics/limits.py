@@ -15,8 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn import validation
 from naodyn.errors import InvalidShape, NonFiniteValue
 from naodyn.kinematics.chain import LegChain
-from naodyn.models import dh
-from naodyn.models.robots import joint_map
+from naodyn.models import dh, naoqi_names
 
 
 @dataclass(frozen=True)
@@ -60,13 +59,12 @@ def limit_excursions(
         if bad.size:
             i, j = bad[0]
             raise NonFiniteValue(f"{what}[{i}]", int(j), float(x[i, j]))
-    lower, upper, names = np.empty_like(q), np.empty_like(q), np.empty(q.shape, dtype=object)
+    lower, upper, names = np.empty_like(q), np.empty_like(q), naoqi_names(sides)
     vmax = np.empty_like(q)
     for side in validation.SUPPORTS:
         rows = sides == side
         m = LegChain(model, side).model
         lower[rows], upper[rows], vmax[rows] = m.lowerPositionLimit, m.upperPositionLimit, m.upperVelocityLimit
-        names[rows] = joint_map(side).names
     checks = [("position", q, lower, upper)]
     if v is not None:
         checks.append(("velocity", np.atleast_2d(np.asarray(v, dtype=float)), -vmax, vmax))

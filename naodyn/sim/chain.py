@@ -47,8 +47,7 @@ from naodyn.control.base import Controller, ControllerFactory, Reference
 from naodyn.errors import OutOfRange, SimulationDiverged
 from naodyn.gait import References
 from naodyn.io.result import Result
-from naodyn.models import nao_h25
-from naodyn.models.robots import load
+from naodyn.models import CHAIN_MODELS, load, nao_h25, params
 from naodyn.sim import contact
 from naodyn.sim.integrators import ImplicitPD
 
@@ -70,7 +69,7 @@ class _Chain:
     step: ImplicitPD  # the implicit-pd step on ``sim`` (armature zero for the other integrators)
 
     def set_gravity(self, world_rotation: NDArray[np.float64]) -> None:
-        g = world_rotation.T @ np.array([0.0, 0.0, -9.81])
+        g = world_rotation.T @ np.array([0.0, 0.0, -params.GRAVITY])
         for m in (self.sim, self.analysis, getattr(self.controller, "model", None)):
             if m is not None:
                 m.gravity = pin.Motion(g, np.zeros(3))
@@ -105,7 +104,7 @@ def simulate(
     or a factory model → :class:`naodyn.control.base.Controller`); see the module docstring. ``saturate`` clips τ at
     the NAO effort limits (off, as in the thesis). ``progress(done, total)`` is called every 200 steps. Returns a
     :class:`naodyn.io.result.Result`."""
-    validation.choice("model", model, ("thesis-legs", "nao-h25-legs"))
+    validation.choice("model", model, CHAIN_MODELS)
     t = np.asarray(references.t)
     n = validation.integer("number of reference samples", t.shape[0], low=2)
     step_dt = float(t[1] - t[0])

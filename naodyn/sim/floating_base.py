@@ -27,10 +27,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from naodyn import validation
+from naodyn import models, validation
 from naodyn.errors import OutOfRange
 from naodyn.models import nao_h25
-from naodyn.models import robots as models
 
 #: The sole frames of ``nao-h25`` by side.
 SOLES = {"right": "r_sole", "left": "l_sole"}

@@ -19,7 +19,7 @@ amount (:class:`naodyn.sim.contact.Failure`).
 
 **Closed loop.** The joint torques come from naodyn's controllers (:func:`naodyn.control.controller_factory`)
 exactly as on the chain: each sample's state is mapped to the thesis vector θ of that sample's support chain
-(:func:`naodyn.models.robots.joint_map`, θ = sign·q_NAOqi), the controller built on the ``nao-h25-legs`` chain of
+(:func:`naodyn.joint_map`, θ = sign·q_NAOqi), the controller built on the ``nao-h25-legs`` chain of
 that side gives τ_θ, mapped back, τ_NAOqi = sign·τ_θ. The integrator is the chain's ``implicit-pd`` step
 (:class:`naodyn.sim.integrators.ImplicitPD`: semi-implicit Euler with the controller's D = ∂τ/∂a as joint armature,
 which ``constraintDynamics`` honours), so the thesis' stiff gains are stable at 1 ms. The controller's error
@@ -35,13 +35,12 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from naodyn import validation
+from naodyn import models, validation
 from naodyn.control import joint_space as control
 from naodyn.control.base import ControllerFactory
 from naodyn.errors import SimulationDiverged
 from naodyn.gait import References
 from naodyn.models import nao_h25
-from naodyn.models import robots as models
 from naodyn.sim import contact
 from naodyn.sim.floating_base import WholeBody
 from naodyn.sim.integrators import ImplicitPD
@@ -100,19 +99,8 @@ class WholeBodyResult:
 
 def naoqi_references(refs: References) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The references' (q, v, a) in NAOqi order (rad, rad/s, rad/s²): each row's θ through its support's map."""
-    out = [np.empty_like(np.asarray(refs.q_ref)) for _ in range(3)]
-    for side in validation.SUPPORTS:
-        rows = np.asarray(refs.support) == side
-        cols, signs = _map(side)
-        for o, x in zip(out, (refs.q_ref, refs.v_ref, refs.a_ref)):
-            o[np.ix_(rows, cols)] = np.asarray(x)[rows] * signs
-    return out[0], out[1], out[2]
-
-
-def _map(side: str) -> tuple[np.ndarray, np.ndarray]:
-    """Columns (NAOqi order) of θ1 … θ12 of a support side's chain, and their signs."""
-    jm = models.joint_map(side)
-    return np.array([nao_h25.LEG_JOINTS.index(n) for n in jm.names]), np.asarray(jm.signs)
+    q, v, a = (models.to_naoqi_array(x, refs.support) for x in (refs.q_ref, refs.v_ref, refs.a_ref))
+    return q, v, a
 
 
 def simulate(
@@ -132,7 +120,7 @@ def simulate(
     validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
     factory = control.controller_factory(controller) if isinstance(controller, str) else controller
     ctrls = {side: factory(models.load("nao-h25-legs", side).model) for side in validation.SUPPORTS}
-    maps = {side: _map(side) for side in validation.SUPPORTS}
+    maps = {side: models.naoqi_columns(side) for side in validation.SUPPORTS}
     body = WholeBody(coupled)
     m = body.model
     implicit = ImplicitPD(m, dt, body.leg_v)  # controlled joints: the 12 legs, NAOqi order

@@ -27,13 +27,12 @@ import numpy as np
 from naodyn import gait, validation
 from naodyn.gait import preview
 from naodyn.io.result import Result
-from naodyn.models import nao_h25
-from naodyn.models.robots import load
+from naodyn.models import MODELS, load, nao_h25
+from naodyn.models.params import GRAVITY
 from naodyn.sim import chain as sim
 from naodyn.sim import contact, wholebody
 
 PATTERNS = ("cycloidal", "preview")
-MODELS = ("thesis-legs", "nao-h25-legs", "nao-h25")
 
 
 @dataclass(frozen=True)
@@ -206,7 +205,7 @@ def cart_table_margin(
     pat = gait.pattern(params, t)
     z_c = params.z_ci + offset[2] + nao_h25.FOOT_HEIGHT
     c = np.asarray(pat.pelvis) + offset
-    p = c - (z_c / preview.GRAVITY) * np.asarray(pat.pelvis_acceleration)
+    p = c - (z_c / GRAVITY) * np.asarray(pat.pelvis_acceleration)
     margin = contact.support_polygon_margin(p, pat.support, pat.support_ankle)  # the support sole: no double support
     return margin, np.asarray(pat.step)
 

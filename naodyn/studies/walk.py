@@ -29,7 +29,7 @@ import numpy as np
 from naodyn import gait, kinematics, validation
 from naodyn.errors import OutOfRange
 from naodyn.io.result import Result
-from naodyn.models.robots import load
+from naodyn.models import load
 from naodyn.sim import chain as sim
 from naodyn.sim import wholebody
 from naodyn.studies import balance
