@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 from _timing import save, seconds
 
+from naodyn import viz
 from naodyn.gait import cycloid as gait
 from naodyn.io.result import Result
 from naodyn.models import nao_h25
-from naodyn.viz import meshcat_view as viz
 
 
 def reference_walk(p: gait.GaitParameters, dt: float = 1e-3) -> Result:

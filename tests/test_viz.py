@@ -1,4 +1,4 @@
-"""naodyn.viz.meshcat_view: world placement of the displayed robot, the offline HTML recording (its bytes, and rendered by a real
+"""naodyn.viz: world placement of the displayed robot, the offline HTML recording (its bytes, and rendered by a real
 headless Chromium with the network blocked), the meshcat server's lifecycle and ``naodyn view``.
 
 Every test checks afterwards that no meshcat server or Chromium process it started is still running.
@@ -27,11 +27,11 @@ import umsgpack
 from PIL import Image
 
 import naodyn
+from naodyn import viz
 from naodyn.errors import InvalidChoice, NaodynError, NonFiniteValue, OutOfRange, OutputNotWritable
 from naodyn.gait import cycloid as gait
 from naodyn.io.result import InvalidResultFile, Result
 from naodyn.models import nao_h25, urdfgen
-from naodyn.viz import meshcat_view as viz
 
 CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
 if CHROMIUM is None and os.environ.get("CI"):
@@ -239,7 +239,10 @@ def _http_strings(html: bytes) -> set[bytes]:
 
 
 def test_the_byte_checks_catch_remote_references():
-    page = b'<img src="https://cdn.example.com/x.png"><script>fetch("http://a.example/y"); import("//b.example/z")</script>'
+    page = (
+        b'<img src="https://cdn.example.com/x.png">'
+        b'<script>fetch("http://a.example/y"); import("//b.example/z")</script>'
+    )
     assert len(REMOTE.findall(page)) == 3
     assert _http_strings(page) == {b"https://cdn.example.com/x.png", b"http://a.example/y"}
 
@@ -479,7 +482,7 @@ def test_recording_stops_its_server_when_interrupted(monkeypatch, tmp_path):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(viz.MeshcatSession, "__init__", spy)
-    monkeypatch.setattr(viz, "build_scene", interrupted)
+    monkeypatch.setattr("naodyn.viz.recording.build_scene", interrupted)  # where record_html looks it up
     with pytest.raises(KeyboardInterrupt):
         viz.record_html(reference_walk(), tmp_path / "never.html")
     assert len(started) == 1 and not _alive(started[0])

@@ -216,11 +216,33 @@ def _walk_wholebody_report(report: dict, written: dict) -> int:
 
 
 def _view(args: argparse.Namespace) -> int:
-    from naodyn.viz import meshcat_view as viz  # meshcat (and IPython) load only for this command
+    """``naodyn view``: write the recording (``--html``), or serve the live viewer until Ctrl-C."""
+    import contextlib
+    import time
+
+    from naodyn import viz  # meshcat (and IPython) load only for this command
+    from naodyn.io.result import Result
 
     if args.fps is None:
         args.fps = viz.FPS
-    return viz.run_view(args)
+    result = Result.load(args.result)
+    if args.html is not None:
+        start = time.perf_counter()
+        path = viz.record_html(result, args.html, fps=args.fps)
+        size = path.stat().st_size / 1e6
+        print(
+            f"wrote {path} ({size:.1f} MB, {len(viz.frame_rows(result.t, args.fps))} frames at {args.fps:g} fps, "
+            f"{time.perf_counter() - start:.1f} s)"
+        )
+        return 0
+    with viz.show(result, fps=args.fps) as session:
+        print(f"meshcat viewer of {args.result}: {session.url}", flush=True)
+        print("press Ctrl-C to stop", flush=True)
+        with contextlib.suppress(KeyboardInterrupt):
+            while True:
+                time.sleep(3600)
+    print("viewer stopped")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -163,9 +163,7 @@ def run(
     plots.zmp_figure(result, written["zmp.png"])
     if html:
         if recorder is None:
-            from naodyn.viz.meshcat_view import (
-                record_html as recorder,
-            )  # meshcat is imported only when a recording is wanted
+            from naodyn.viz.recording import record_html as recorder  # meshcat loads only when a recording is wanted
         written["walk.html"] = recorder(result, out / "walk.html")
     report = summary(result, settings, time.perf_counter() - start)
     report["balance"] = balance.chain_row(settings.gait, settings.pattern, refs, result).as_dict()
