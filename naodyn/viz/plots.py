@@ -14,10 +14,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from numpy.typing import NDArray
 
 from naodyn import validation
 from naodyn.gait.cycloid import Pattern, References
+from naodyn.io.result import Result
 
 #: Quantity name → (References attribute, axis label with unit).
 QUANTITIES = {
@@ -44,7 +47,7 @@ def _save(fig: Figure, path: str | Path | None) -> Figure:
     return fig
 
 
-def _switch_lines(ax: object, pat: Pattern) -> None:
+def _switch_lines(ax: Axes, pat: Pattern | Result) -> None:
     for i in np.flatnonzero(np.diff(pat.step)) + 1:
         ax.axvline(pat.t[i], color="0.8", linewidth=0.8, zorder=0)
 
@@ -134,7 +137,7 @@ RESULT_FIGURES = {
 
 
 def result_figure(
-    result: object, kind: str, limits: np.ndarray | None = None, path: str | Path | None = None
+    result: Result, kind: str, limits: NDArray[np.float64] | None = None, path: str | Path | None = None
 ) -> Figure:
     """One panel per joint θ1 … θ12 over time (s): ``tracking`` θ_d and θ (rad, figs. 6.9–6.20), ``error``
     θ_d − θ (mrad, figs. 6.21–6.32) or ``torque`` τ (N·m, figs. 6.33–6.44, with the motor ``limits`` as dashed
@@ -168,7 +171,7 @@ def result_figure(
     return _save(fig, path)
 
 
-def zmp_figure(result: object, path: str | Path | None = None) -> Figure:
+def zmp_figure(result: Result, path: str | Path | None = None) -> Figure:
     """The ZMP on the floor (x, y in m, world) with the sole rectangle of every support phase (nao-facts §5.2), and
     its signed margin to the sole's edge over time (mm, > 0 inside)."""
     from naodyn.models import nao_h25
