@@ -16,10 +16,9 @@ from pathlib import Path
 import numpy as np
 from _timing import save, seconds
 
-from naodyn import gait
+from naodyn import gait, viz
 from naodyn.io.result import Result
 from naodyn.models import nao_h25
-from naodyn.viz import meshcat_view as viz
 
 
 def reference_walk(p: gait.GaitParameters, dt: float = 1e-3) -> Result:

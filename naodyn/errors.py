@@ -174,7 +174,7 @@ class InvalidExportFile(NaodynError, ValueError):
 
 
 class MeshcatError(NaodynError, RuntimeError):
-    """The meshcat server (started by :mod:`naodyn.viz.meshcat_view`) did not start or did not answer in time."""
+    """The meshcat server (started by :mod:`naodyn.viz.server`) did not start or did not answer in time."""
 
 
 class OutputNotWritable(NaodynError, OSError):

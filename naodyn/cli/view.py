@@ -25,7 +25,7 @@ def run(args: argparse.Namespace) -> int:
     """Write the recording (``--html``), or serve the live viewer until Ctrl-C.
 
     ``--fps`` is checked by the viewer against the result's sample rate."""
-    from naodyn.viz import meshcat_view as viz  # meshcat (and IPython) load only for this command
+    from naodyn import viz  # meshcat (and IPython) load only for this command
 
     fps = viz.FPS if args.fps is None else args.fps
     result = Result.load(args.result)

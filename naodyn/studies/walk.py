@@ -8,7 +8,7 @@ model (:mod:`naodyn.sim.chain`), and writes into one folder:
   erratum E-11); the ZMP margin; wall time and real-time factor; the settings;
 * ``tracking.png``, ``error.png``, ``torque.png`` (thesis figs. 6.9–6.44, one panel per joint) and ``zmp.png``;
 * ``result.npz`` (:class:`naodyn.io.result.Result`) and ``result.csv`` (the same rows as a table);
-* ``walk.html`` — a standalone, offline Meshcat recording (:mod:`naodyn.viz.meshcat_view`), unless ``html=False``.
+* ``walk.html`` — a standalone, offline Meshcat recording (:mod:`naodyn.viz.recording`), unless ``html=False``.
 
 ``summary.json`` also has a ``balance`` section (:class:`naodyn.studies.balance.Row`: ZMP margin to the support polygon,
 peak τ/limit, tracking error, contact admissibility and its first failure). ``pattern="preview"`` walks the same
@@ -131,7 +131,7 @@ def run(
 ) -> tuple[dict, dict[str, Path]]:
     """Simulate the walk and write every output file into ``out``; return (summary, name → path written).
 
-    ``recorder(result, path)`` writes the HTML recording (default: :func:`naodyn.viz.meshcat_view.record_html`);
+    ``recorder(result, path)`` writes the HTML recording (default: :func:`naodyn.viz.record_html`);
     ``refs`` are the settings' references when already computed (:func:`references`). ``compare`` adds the balance
     comparison (:func:`naodyn.studies.balance.compare`: Table 6.1 and 7.1 cycloidal against preview control, on the
     thesis masses, the real masses as a chain and the whole robot, with the settings' dt and steps) as
@@ -161,9 +161,7 @@ def run(
     plots.zmp_figure(result, written["zmp.png"])
     if html:
         if recorder is None:
-            from naodyn.viz.meshcat_view import (
-                record_html as recorder,
-            )  # meshcat is imported only when a recording is wanted
+            from naodyn.viz.recording import record_html as recorder  # meshcat loads only when a recording is wanted
         written["walk.html"] = recorder(result, out / "walk.html")
     report = summary(result, settings, time.perf_counter() - start)
     report["balance"] = balance.chain_row(settings.gait, settings.pattern, refs, result).as_dict()
