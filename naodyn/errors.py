@@ -114,7 +114,7 @@ class NotConverged(NaodynError, RuntimeError):
 
 
 class JointLimitViolation(NaodynError, ValueError):
-    """A joint angle outside NAO's position range (nao-facts §3.2, :data:`naodyn.models.nao_h25.JOINTS`).
+    """A joint angle outside NAO's position range (docs/sources.md#S-10, :data:`naodyn.models.nao_h25.JOINTS`).
 
     ``joint`` is the NAOqi name, ``time`` the time (s) of the first offending sample, ``value`` its angle (rad),
     ``limit`` the bound it crosses and ``valid`` the joint's range (lower, upper), rad.
@@ -132,7 +132,7 @@ class JointLimitViolation(NaodynError, ValueError):
 
 
 class VelocityLimitViolation(NaodynError, ValueError):
-    """A joint that would move faster than NAO's velocity limit (nao-facts §4.2, S1: 4.16174 or 6.40239 rad/s).
+    """A joint that would move faster than NAO's velocity limit (docs/sources.md#S-1: 4.16174 or 6.40239 rad/s).
 
     ``joint`` is the NAOqi name, ``time`` the time (s, from the start of the exported motion) of the fastest sample,
     ``value`` its speed (rad/s), ``limit`` the joint's velocity limit (rad/s) and ``needed_scale`` the uniform time
@@ -152,7 +152,7 @@ class VelocityLimitViolation(NaodynError, ValueError):
 
 
 class HipYawPitchConflict(NaodynError, ValueError):
-    """LHipYawPitch and RHipYawPitch references that one hip yaw-pitch motor cannot both follow (nao-facts §3.4).
+    """LHipYawPitch and RHipYawPitch references that one hip yaw-pitch motor cannot both follow (docs/sources.md#S-3f).
 
     ``time`` (s) is the first sample where they differ by more than ``tolerance`` (rad); ``left`` and ``right``
     are the two angles there (rad).

@@ -1,4 +1,5 @@
-"""naodyn.models.dh: the modified-DH transform of eq. 3.1 and the thesis leg chain (digest §1–3)."""
+"""naodyn.models.dh: the modified-DH transform of eq. 3.1 and the thesis leg chain (docs/conventions.md#dh-chain,
+docs/thesis.md#values)."""
 
 from __future__ import annotations
 
@@ -28,7 +29,8 @@ def test_transform_is_eq_3_1_with_the_khalil_kleinfinger_sign(rng):
 
 @pytest.mark.parametrize("support", ["right", "left"])
 def test_zero_pose_is_nao_standing(support):
-    """Digest §2 item 4: hips 100 mm apart, legs vertical, P 252.9 mm above the ankles, both at ankle height."""
+    """docs/thesis.md#values-zero-pose: hips 100 mm apart, legs vertical, P 252.9 mm above the ankles, both at
+    ankle height."""
     chain = dh.leg_chain(support)
     f = chain.rest_frames()
     side = -1 if support == "right" else 1  # the support ankle is the right one for right support (y = -d7)
@@ -46,7 +48,7 @@ def test_zero_pose_is_nao_standing(support):
 
 
 def test_right_support_axes_and_pelvis_orientation_at_zero():
-    """Digest §2: z1..z12 at q = 0 and R_P^M = RotX(-45 deg) (the listing's t_ij)."""
+    """docs/thesis.md#values-zero-pose: z1..z12 at q = 0 and R_P^M = RotX(-45 deg) (the listing's t_ij)."""
     f = dh.leg_chain("right").rest_frames()
     h = sqrt(0.5)
     expected = [
@@ -70,7 +72,7 @@ def test_right_support_axes_and_pelvis_orientation_at_zero():
 
 
 def test_lumped_mass_positions_at_zero_pose():
-    """Digest §3.2 [V]: CoM positions of m1..m6 at q = 0 in M (mm, rounded to 0.1 mm there)."""
+    """docs/thesis.md#values-com-zero: CoM positions of m1..m6 at q = 0 in M (mm, rounded to 0.1 mm there)."""
     expected_mm = {
         1: (3.7, -51.6, 38.7),
         2: (-3.7, -50.0, 169.7),
@@ -110,7 +112,8 @@ def test_left_masses_are_mirrored_in_their_frames():
 
 @pytest.mark.parametrize("support", ["right", "left"])
 def test_crouch_and_sway_keep_pelvis_level_and_free_foot_down(support):
-    """Digest §1.6 [V]: theta = (0,-a,2a,-a,0,0,0,0,-a,2a,-a,0) and the parallel sway keep both feet flat."""
+    """Reading R-5 (docs/errata.md#R-5): theta = (0,-a,2a,-a,0,0,0,0,-a,2a,-a,0) and the parallel sway keep both
+    feet flat."""
     chain = dh.leg_chain(support)
     rest = chain.rest_frames()
     a, b = 0.3, 0.15
@@ -123,7 +126,7 @@ def test_crouch_and_sway_keep_pelvis_level_and_free_foot_down(support):
         assert abs(f[12][2, 3]) < 1e-14  # and on it
         np.testing.assert_allclose(chain.pelvis(q)[:3, :3], chain.pelvis(np.zeros(12))[:3, :3], atol=1e-14)
     drop = chain.pelvis(np.zeros(12))[2, 3] - chain.pelvis(crouch)[2, 3]
-    assert drop == pytest.approx(0.2029 * (1 - cos(a)), abs=1e-5)  # 9.1 mm, digest §2
+    assert drop == pytest.approx(0.2029 * (1 - cos(a)), abs=1e-5)  # 9.1 mm, docs/thesis.md#values-zero-pose
 
 
 def test_bad_input():

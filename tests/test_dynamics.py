@@ -70,8 +70,8 @@ def test_gravity_is_the_gradient_of_the_thesis_potential(support, rng):
         np.testing.assert_allclose(dynamics.gravity(r.model, r.data, q), grad, rtol=0, atol=1e-8)
 
 
-def test_static_gravity_torque_at_zero_matches_the_digest():
-    """Digest §3.4 [V]: G(0) of the thesis model, N·m (3 decimals)."""
+def test_static_gravity_torque_at_zero_matches_the_checked_values():
+    """docs/thesis.md#values-gravity-zero: G(0) of the thesis model, N·m (3 decimals)."""
     r = robot("thesis-legs", "right")
     expected = [1.746, -0.006, -0.022, 0.000, -1.752, -0.000, -0.034, 0.013, -0.049, -0.069, -0.053, 0.007]
     np.testing.assert_allclose(dynamics.gravity(r.model, r.data, np.zeros(12)), expected, atol=5e-4)

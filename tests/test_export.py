@@ -179,7 +179,7 @@ def test_tighter_tolerance_gives_more_keys(refs61, tmp_path):
 
 
 # --------------------------------------------------------------------------------------------------------------
-# Names, signs and ordering: hand-checked postures of digest §1.6
+# Names, signs and ordering: hand-checked postures of reading R-5 (docs/errata.md#R-5)
 # --------------------------------------------------------------------------------------------------------------
 
 A, B = 0.4, 0.08
@@ -189,7 +189,7 @@ POSTURES = [
     ("right", CROUCH, {"AnklePitch": -A, "KneePitch": 2 * A, "HipPitch": -A}),
     ("left", CROUCH, {"AnklePitch": -A, "KneePitch": 2 * A, "HipPitch": -A}),
     ("right", SWAY, {"RAnkleRoll": -B, "RHipRoll": B, "LHipRoll": B, "LAnkleRoll": -B}),
-    # left support: the mirror of the right (L and R swapped, roll angles negated, digest §1.6)
+    # left support: the mirror of the right (L and R swapped, roll angles negated, docs/conventions.md#left-support)
     ("left", SWAY, {"LAnkleRoll": B, "LHipRoll": -B, "RHipRoll": -B, "RAnkleRoll": B}),
 ]
 

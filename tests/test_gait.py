@@ -78,7 +78,7 @@ def test_laws_start_and_end_at_rest_with_zero_acceleration():
 
 def test_foot_height_is_the_cycloid_not_the_listing_sine_arch():
     """E-13: ż_pie = h_p·B'(t). The listing's Zpiep (derivative of h_p sin(π(x/S + 1/2))) gives 48.7 mm/s at
-    t = 0.4 (T1 = 1); the cycloid gives 20.7 mm/s (digest §4.3)."""
+    t = 0.4 (T1 = 1); the cycloid gives 20.7 mm/s (docs/errata.md#E-13)."""
     pat = gait.step_pattern(gait.TABLE_6_1, 0, [0.4])
     assert pat.foot_velocity[0, 2] == pytest.approx(0.0207, abs=5e-5)
     x = pat.foot[0, 0] - pat.support_ankle[0, 0]
@@ -180,7 +180,8 @@ def test_double_support_holds_the_pattern_and_jumps_the_pelvis_velocity():
 
 
 def test_table_readings():
-    """Digest §4.2 readings (SI): Table 6.1 with the listing's T1 = 1 s (E-20), its printed v_c reachable by T1."""
+    """Reading R-3 (docs/errata.md#R-3), SI: Table 6.1 with the listing's T1 = 1 s (E-20), its printed v_c
+    reachable by T1."""
     t61, t71 = gait.TABLE_6_1, gait.TABLE_7_1
     assert (t61.steps, t61.x_ci, t61.z_ci, t61.f_c, t61.s, t61.h_p, t61.T1) == (
         4,
@@ -290,8 +291,9 @@ def test_bad_sampling_and_times():
 # --------------------------------------------------------------------------------------------------------------
 
 
-def test_one_step_matches_the_digest_table():
-    """Digest §5.1: right-support step, s = 60, h_p = 15, f_c = 40 mm, z_ci = 245 mm, at t/T1 = 0, 0.5, 1 (0.01°)."""
+def test_one_step_matches_the_checked_angle_table():
+    """docs/thesis.md#values-step-angles: right-support step, s = 60, h_p = 15, f_c = 40 mm, z_ci = 245 mm, at
+    t/T1 = 0, 0.5, 1 (0.01°)."""
     expected = np.array(
         [
             [0.0, -10.82, 30.89, -20.07, 0.0, 0, 0, 0.0, -11.27, 30.89, -19.62, 0.0],
@@ -301,7 +303,7 @@ def test_one_step_matches_the_digest_table():
     )
     refs = gait.joint_references(gait.step_pattern(gait.TABLE_6_1, 0, [0.0, 0.5, 1.0]))
     assert list(refs.support) == ["right"] * 3
-    np.testing.assert_allclose(np.rad2deg(refs.q_ref), expected, atol=0.005 + 1e-9)  # digest prints 0.01° steps
+    np.testing.assert_allclose(np.rad2deg(refs.q_ref), expected, atol=0.005 + 1e-9)  # the checked values are to 0.01°
 
 
 @pytest.mark.parametrize("table", TABLES)
@@ -364,8 +366,8 @@ def test_hip_yaw_pitch_coupling_along_the_walk(table):
 
 @pytest.mark.parametrize("table", TABLES)
 def test_walks_stay_inside_nao_joint_limits(table):
-    """Both walks: no position or velocity excursion of NAO's limits (nao-facts §3) on any joint, any sample; the
-    closest approach is reported for the record."""
+    """Both walks: no position or velocity excursion of NAO's limits (docs/sources.md#S-10, #S-1) on any joint, any
+    sample; the closest approach is reported for the record."""
     refs = walk_refs(table)
     assert gait.limit_report(refs) == []
     margins = []

@@ -165,7 +165,7 @@ def test_general_engine_on_example_robot_data(name):
     r = example_robot_data.load(name)
     m = r.model
     if name == "panda":  # lock the two prismatic fingers (a branch): the 7-joint arm is serial
-        m.lowerVelocityLimit = -m.upperVelocityLimit  # pin 4.1 sets +limit (pinocchio-notes P3)
+        m.lowerVelocityLimit = -m.upperVelocityLimit  # pin 4.1 sets +limit (docs/pinocchio.md#P-3)
         fingers = [m.getJointId(n) for n in m.names if "finger" in n]
         m = pin.buildReducedModel(m, fingers, pin.neutral(m))
     symbolic = lagrange_cache.load(lagrange.pinocchio_chain(m, name))

@@ -54,7 +54,7 @@ def test_masses_add_up():
         assert sum(i.mass for i in legs.inertias) == pytest.approx(parts, abs=1e-12)  # the base foot on joint 0
     h25 = robot("nao-h25").model
     assert pin.computeTotalMass(h25) == pytest.approx(parts, abs=1e-12)
-    assert pin.computeTotalMass(h25) == pytest.approx(5.3053, abs=1e-4)  # S7 "totalMassH25 = 5.3053"
+    assert pin.computeTotalMass(h25) == pytest.approx(5.3053, abs=1e-4)  # S-7 "totalMassH25 = 5.3053"
 
 
 def physically_valid(inertia: np.ndarray) -> bool:
@@ -104,8 +104,9 @@ def test_joint_map_and_masses_agree_with_the_nao_tree(support, rng):
         np.testing.assert_allclose(base_c.actInv(com_c), base_t.actInv(com_t), atol=1e-12)
 
 
-def test_joint_map_round_trip_and_digest_crouch():
-    """Digest §1.6: the crouch maps to AnklePitch = -a, KneePitch = 2a, HipPitch = -a on both legs."""
+def test_joint_map_round_trip_and_the_crouch_check():
+    """Reading R-5 (docs/errata.md#R-5): the crouch maps to AnklePitch = -a, KneePitch = 2a, HipPitch = -a on
+    both legs."""
     a = 0.3
     crouch = np.array([0, -a, 2 * a, -a, 0, 0, 0, 0, -a, 2 * a, -a, 0])
     for support in ("right", "left"):
@@ -126,7 +127,8 @@ def test_joint_map_round_trip_and_digest_crouch():
 
 def test_mirrored_states_give_mirrored_torques(rng):
     """Thesis chain, right vs left support at the mirrored state: in NAOqi terms pitch torques are equal, roll
-    torques opposite (digest §1.6); in thesis coordinates the mirrored state has the same theta and the same tau."""
+    torques opposite (docs/conventions.md#left-support); in thesis coordinates the mirrored state has the same theta
+    and the same tau."""
     right, left = robot("thesis-legs", "right"), robot("thesis-legs", "left")
     rmap, lmap = naodyn.joint_map("right"), naodyn.joint_map("left")
     swap = {"L": "R", "R": "L"}
@@ -168,7 +170,8 @@ def test_coupled_models_honour_one_hip_yaw_pitch_motor(name, rng):
         for j in range(1, cm.njoints):
             np.testing.assert_allclose(cd.oMi[j].homogeneous, fd.oMi[j].homogeneous, atol=1e-14)
         m_full = dynamics.mass_matrix(fm, fd, q_full)
-        for _ in range(3):  # pin 4.1's crba drifts on repeated calls for mimic models; naodyn's must not
+        # pin 4.1's crba drifts on repeated calls for mimic models (docs/pinocchio.md#P-11); naodyn's must not
+        for _ in range(3):
             np.testing.assert_allclose(dynamics.mass_matrix(cm, cd, q), g.T @ m_full @ g, atol=1e-14)
         np.testing.assert_allclose(dynamics.gravity(cm, cd, q), g.T @ dynamics.gravity(fm, fd, q_full), atol=1e-13)
         np.testing.assert_allclose(

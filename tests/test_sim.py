@@ -134,14 +134,14 @@ def test_state_is_continuous_across_support_switches():
 
 def test_torques_with_the_exact_model_are_the_inverse_dynamics_of_the_references():
     """Computed torque: tau = rnea(q_ref, v_ref, a_ref) to 1e-6 N m; the peak |tau| of the first step match the
-    digest §3.4 values (T1 = 1 s, listing pattern) within 0.01 N m."""
+    docs/thesis.md#values-step-torques (T1 = 1 s, listing pattern) within 0.01 N m."""
     r = run("computed-torque")
     for k in range(0, len(r) - 1, 97):
         rob = robot("thesis-legs", str(r.support[k]))
         tau = pin.rnea(rob.model, rob.data, r.q_ref[k], r.v_ref[k], refs().a_ref[k])
         np.testing.assert_allclose(r.tau[k], tau, atol=1e-6)
-    digest = [2.239, 0.702, 0.926, 0.219, 2.017, 0.161, 0.185, 0.280, 0.267, 0.133, 0.057, 0.007]
-    np.testing.assert_allclose(np.abs(r.tau[r.step == 0]).max(axis=0), digest, atol=0.01)
+    checked = [2.239, 0.702, 0.926, 0.219, 2.017, 0.161, 0.185, 0.280, 0.267, 0.133, 0.057, 0.007]
+    np.testing.assert_allclose(np.abs(r.tau[r.step == 0]).max(axis=0), checked, atol=0.01)
 
 
 def test_static_ground_reaction_is_the_weight_at_the_com():

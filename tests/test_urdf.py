@@ -67,7 +67,7 @@ def test_sole_and_ankle_frames(support):
     "name", ["nao_legs_thesis_right_support.urdf", "nao_h25_legs_left_support.urdf", "nao_h25.urdf"]
 )
 def test_every_visual_and_collision_shape_is_parsed(name):
-    """urdfdom drops a capsule silently without version 1.1 (pinocchio-notes P9): count what Pinocchio kept."""
+    """urdfdom drops a capsule silently without version 1.1 (docs/pinocchio.md#P-9): count what Pinocchio kept."""
     root = ET.parse(REPO / "urdf" / name).getroot()
     assert root.get("version") == "1.1"
     model = pin.buildModelFromUrdf(str(REPO / "urdf" / name))
@@ -86,5 +86,6 @@ def test_chain_limits_are_the_nao_limits_through_the_sign_map(support):
         lo, hi = sorted((s * nao.lower, s * nao.upper))
         assert (m.lowerPositionLimit[j], m.upperPositionLimit[j]) == pytest.approx((lo, hi), abs=1e-14)
         assert m.upperVelocityLimit[j] == pytest.approx(nao.velocity)
-        assert m.lowerVelocityLimit[j] == pytest.approx(-nao.velocity)  # pin 4.1 addJoint sets +v (notes P3)
+        # pin 4.1's addJoint sets the lower velocity limit to +v (docs/pinocchio.md#P-3)
+        assert m.lowerVelocityLimit[j] == pytest.approx(-nao.velocity)
         assert m.upperEffortLimit[j] == pytest.approx(nao.effort)

@@ -23,7 +23,8 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn import validation
 from naodyn.control.base import ControllerFactory, Reference
 
-#: The thesis' PID gains (chapter 5, eq. 5.1; digest §6.1), θ1 … θ12; units N·m/rad, N·m·s/rad, N·m/(rad·s).
+#: The thesis' PID gains (chapter 5, eq. 5.1; docs/thesis.md#eq-51), θ1 … θ12; units N·m/rad, N·m·s/rad, N·m/(rad·s)
+#: (reading R-6, docs/errata.md#R-6).
 THESIS_KP = (3000, 1700, 750, 300, 600, 500, 200, 40, 200, 30, 100, 50)
 THESIS_KV = (3000, 1700, 750, 300, 600, 500, 200, 40, 200, 30, 50, 20)
 THESIS_KI = (3000, 1700, 750, 300, 600, 500, 200, 40, 200, 30, 30, 10)

@@ -12,7 +12,7 @@ Coupled models (mimic joints, see :mod:`naodyn.models.coupling`) are handled whe
   :func:`mass_matrix` and :func:`coriolis_matrix` therefore form Gᵀ·M_full(q_full)·G and Gᵀ·C_full(q_full, G·v)·G
   on the model's uncoupled twin (:func:`naodyn.models.coupling.of`, derived from the mimic model itself), G being
   the constant velocity map v_full = G·v; this keeps C·v = n − g and the skew symmetry of Ṁ − 2C.
-* ``aba`` refuses mimic models, so :func:`forward_dynamics` solves M·a = τ − n(q, v) (n from
+* ``aba`` refuses mimic models (docs/pinocchio.md#P-1a), so :func:`forward_dynamics` solves M·a = τ − n(q, v) (n from
   ``pin.nonLinearEffects``, which is correct for mimic models, as are ``rnea`` and ``computeGeneralizedGravity``).
 """
 

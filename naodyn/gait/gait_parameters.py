@@ -1,6 +1,6 @@
-"""The parameters of the cycloidal walk (digest §4.2): :class:`GaitParameters` with the names of Tables 6.1 and
-7.1 in SI units, validated on construction; the thesis' two parameter sets :data:`TABLE_6_1` and :data:`TABLE_7_1`;
-:func:`load_parameters` for TOML files and :func:`parameters` for a command line's ``--gait``.
+"""The parameters of the cycloidal walk (reading R-3, docs/errata.md#R-3): :class:`GaitParameters` with the names of
+Tables 6.1 and 7.1 in SI units, validated on construction; the thesis' two parameter sets :data:`TABLE_6_1` and
+:data:`TABLE_7_1`; :func:`load_parameters` for TOML files and :func:`parameters` for a command line's ``--gait``.
 
 Validation names the first bad parameter and its valid range: each value's own range, the lateral shift that keeps
 the pelvis over the support sole (:func:`_validate_lateral`), and the legs' reach along the whole walk
@@ -122,8 +122,8 @@ def _validate(p: RawParameters) -> RawParameters:
 
 
 def _validate_lateral(p: RawParameters) -> None:
-    """At mid-step the pelvis point must be over the support sole (nao_h25 sole box, S1c), for both supports:
-    |y_ci| ≤ (inner + outer)/2 and d7 − inner + |y_ci| ≤ f_c ≤ d7 + outer − |y_ci|."""
+    """At mid-step the pelvis point must be over the support sole (nao_h25 sole box, docs/sources.md#S-1c), for both
+    supports: |y_ci| ≤ (inner + outer)/2 and d7 − inner + |y_ci| ≤ f_c ≤ d7 + outer − |y_ci|."""
     d7, inner, outer = params.GEOMETRY.d7, nao_h25.SOLE_INNER, nao_h25.SOLE_OUTER
     half = (inner + outer) / 2
     validation.real("y_ci", p.y_ci, low=-half, high=half, unit="m (both support soles must be reachable by f_c)")
@@ -175,7 +175,7 @@ def load_parameters(path: str | Path) -> GaitParameters:
 
 MM = params.MM
 
-#: Table 6.1 (simulation, chapter 6), read as follows (digest §4.2):
+#: Table 6.1 (simulation, chapter 6), read as follows (reading R-3, docs/errata.md#R-3):
 #:
 #: * n_A = 4 steps, free foot behind at the start (the listing's ``Xpiei = -s/2``), right support first (listing).
 #: * "x_cs 15 mm" → x_ci = −15 mm = −s/4: the pelvis midway between the feet (the sign is lost in the OCR).
@@ -199,7 +199,7 @@ TABLE_6_1 = GaitParameters(
     first_support="right",
 )
 
-#: Table 7.1 (the real NAO, chapter 7), read as follows (digest §4.2):
+#: Table 7.1 (the real NAO, chapter 7), read as follows (reading R-3, docs/errata.md#R-3):
 #:
 #: * n_s = 4 steps, feet together at the start (Fig. 7.1a, x_ci = 0), left support first (ch. 7).
 #: * v_c = 1.5 mm/s with s = 60 mm → T1 = s/(2 v_c) = 20 s, which matches the 20 s per step of ch. 7.

@@ -1,4 +1,4 @@
-"""The cycloidal laws of one step, chapter 4 (digest §4.1, after Pámanes & Núñez, refs. [47], [48]).
+"""The cycloidal laws of one step, chapter 4 (docs/thesis.md#ch-4, after Pámanes & Núñez, refs. [47], [48]).
 
 t is the time since the step began and T1 the single-support time:
 
@@ -29,7 +29,7 @@ Law = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
 
 def bump(t: ArrayLike, T1: float) -> Law:
-    """B(t), B'(t), B''(t) of the cycloidal bump (digest §4.1): 0 → 1 → 0 over [0, T1], 0 outside.
+    """B(t), B'(t), B''(t) of the cycloidal bump (chapter 4): 0 → 1 → 0 over [0, T1], 0 outside.
 
     B = 2t/T1 − sin(4πt/T1)/2π (first half), 1 − [(2t − T1)/T1 − sin(4πt/T1)/2π] (second half);
     B' = ±(2/T1)(1 − cos(4πt/T1)), B'' = ±(8π/T1²) sin(4πt/T1) (+ first half, − second half). Units 1, 1/s, 1/s².
@@ -47,7 +47,7 @@ def bump(t: ArrayLike, T1: float) -> Law:
 
 
 def ramp(t: ArrayLike, T1: float) -> Law:
-    """C(t), C'(t), C''(t) of the cycloidal ramp (digest §4.1): 0 → 1 over [0, T1], 0 before, 1 after.
+    """C(t), C'(t), C''(t) of the cycloidal ramp (chapter 4): 0 → 1 over [0, T1], 0 before, 1 after.
 
     C = t/T1 − sin(2πt/T1)/2π, C' = (1 − cos(2πt/T1))/T1, C'' = (2π/T1²) sin(2πt/T1). Units 1, 1/s, 1/s².
     """

@@ -1,5 +1,5 @@
 """The joint references of a walking pattern: θ, θ̇, θ̈ of the thesis chain along the Cartesian pattern by the IK and
-the velocity model (eqs. 3.11–3.14, digest §5), and the NAO joint-limit report of those references.
+the velocity model (eqs. 3.11–3.14, docs/thesis.md#ik), and the NAO joint-limit report of those references.
 """
 
 from __future__ import annotations
@@ -53,7 +53,8 @@ def joint_references(pat: Pattern, model: str = "thesis-legs") -> References:
     θ per sample by the vectorised closed form of :func:`naodyn.kinematics.closed_form` (checked against Pinocchio's
     FK and Newton-refined where it misses by more than :data:`naodyn.kinematics.TOLERANCE`); θ̇ = J⁻¹ẋ (eqs.
     3.11–3.12), θ̈ = J⁻¹(ẍ − J̇θ̇) (eqs. 3.13–3.14) with ẋ_pel = (ṗ_P, 0) and ẋ_pie/pel = (R_Pᵀ(ṗ_F − ṗ_P), 0) (pure
-    translation, digest §5.2). Each support side computes in a :class:`~naodyn.kinematics.LegChain` of its own.
+    translation, erratum E-17, docs/errata.md#E-17). Each support side computes in a
+    :class:`~naodyn.kinematics.LegChain` of its own.
     """
     n = len(pat.t)
     q, v, a = np.empty((n, 12)), np.empty((n, 12)), np.empty((n, 12))

@@ -15,7 +15,7 @@ equation (``scipy.linalg.solve_discrete_are``) of the augmented system (e, Δx),
 **Footsteps** are the cycloidal walk's (:func:`naodyn.gait.walk`): same support sequence, support ankles, step
 length and free-ankle cycloid of duration T1. Two changes make the walk feasible for *any* pattern, not only this
 one: (i) a double support of ``double_support`` seconds after each swing (the ZMP cannot jump from one sole to the
-other, and the soles' inner edges are 24 mm apart, nao-facts §5.2), and (ii) a ``prologue`` of double support
+other, and the soles' inner edges are 24 mm apart, docs/sources.md#S-1c), and (ii) a ``prologue`` of double support
 before the first swing and an ``epilogue`` after the last (from rest, the CoM at mid-feet, a single support on one
 sole at t = 0 is unbalanced whatever the pelvis does). The ZMP reference sits below the support ankle in single
 support (:func:`sole_centre`: 38 mm from the nearest edge of the sole) and moves between soles
@@ -143,7 +143,7 @@ def track(
 def sole_centre(side: str) -> np.ndarray:
     """The ZMP reference point of a support sole relative to its ankle, foot axes (m): the ankle's own ground point.
 
-    Its margin to the sole rectangle (nao-facts §5.2) is 38 mm (the inner edge). The rectangle's centre, 6 mm
+    Its margin to the sole rectangle (docs/sources.md#S-1c) is 38 mm (the inner edge). The rectangle's centre, 6 mm
     further out, would give 44 mm, but the CoM then follows it so far out that the support leg needs more than
     its 202.9 mm hip–ankle reach at z_ci = 245 mm (checked: IK fails by 0.3 mm in step 0 of Table 6.1)."""
     validation.support(side)

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
 
 def _leg_span(a: float, b: float) -> tuple[float, float]:
     """Hip–ankle distances (m) the walk may ask of a leg with links a, b: from the knee folded to NAO's largest
-    KneePitch (2.1125 rad, nao-facts §3) to the knee bent by :data:`naodyn.kinematics.MIN_KNEE` (2°, the IK's
+    KneePitch (2.1125 rad, docs/sources.md#S-10) to the knee bent by :data:`naodyn.kinematics.MIN_KNEE` (2°, the IK's
     near-singular bound): √(a² + b² + 2ab·cos θ_knee), the law of cosines of the hip–knee–ankle triangle."""
     fold = min(nao_h25.JOINT_BY_NAME[n].upper for n in ("LKneePitch", "RKneePitch"))
     return sqrt(a * a + b * b + 2 * a * b * np.cos(fold)), sqrt(a * a + b * b + 2 * a * b * np.cos(kinematics.MIN_KNEE))

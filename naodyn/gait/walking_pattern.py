@@ -1,5 +1,5 @@
 """The cycloidal walking pattern of chapter 4: the steps of a walk and the Cartesian references of the pelvis point P
-and the free ankle (digest §4.1–§4.2).
+and the free ankle (docs/thesis.md#ch-4).
 
 Inside step k (local time t, T1 the single-support time, T ≥ T1 the step period: T − T1 double support, T = T1 by
 default, the thesis' "instantaneous" double support), with the laws B, C and the advance of :mod:`naodyn.gait.laws`:

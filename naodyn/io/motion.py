@@ -2,14 +2,14 @@
 and the checks of NAO's joint ranges that come before any playback.
 
 1. *Hip yaw-pitch.* LHipYawPitch and RHipYawPitch are one motor; "in case of conflicting orders, LHipYawPitch
-   always takes the priority" (nao-facts §3.4, S3f). naodyn sends LHipYawPitch only: RHipYawPitch cannot be
+   always takes the priority" (docs/sources.md#S-3f). naodyn sends LHipYawPitch only: RHipYawPitch cannot be
    commanded on its own, so a key for it would at best repeat LHipYawPitch and at worst be silently overridden.
    References where the two differ by more than ``hyp_tolerance`` (default :data:`HYP_TOLERANCE`) are refused
    (:class:`~naodyn.errors.HipYawPitchConflict`, :func:`check_hip_yaw_pitch`), since the robot would not follow
    the right leg's reference. Webots' NAO has a motor per side, so the ``.motion`` file drives RHipYawPitch with
    the LHipYawPitch value (:func:`commanded`).
 2. *Position limits.* Every sample of every joint must lie in the Aldebaran V4/V5 range of
-   :data:`naodyn.models.nao_h25.JOINTS` (nao-facts §3.2), else :class:`~naodyn.errors.JointLimitViolation`
+   :data:`naodyn.models.nao_h25.JOINTS` (docs/sources.md#S-10), else :class:`~naodyn.errors.JointLimitViolation`
    (:func:`check_positions`).
 
 The velocity limits (:data:`VELOCITY`) are checked on the played motion (:mod:`naodyn.io.playback`).
@@ -33,9 +33,9 @@ if TYPE_CHECKING:
 
 #: The 12 leg joints by NAOqi name, the column order of every joint array of :mod:`naodyn.io`.
 NAMES = nao_h25.LEG_JOINTS
-#: The joints a NAOqi export sends: every leg joint but RHipYawPitch (it follows LHipYawPitch, nao-facts §3.4).
+#: The joints a NAOqi export sends: every leg joint but RHipYawPitch (it follows LHipYawPitch, docs/sources.md#S-3f).
 NAOQI_JOINTS = tuple(n for n in NAMES if n != "RHipYawPitch")
-#: Position limits (rad) and velocity limits (rad/s) by column (nao_h25.JOINTS: S10 ranges, S1 velocities).
+#: Position limits (rad) and velocity limits (rad/s) by column (nao_h25.JOINTS: S-10 ranges, S-1 velocities).
 LOWER = np.array([nao_h25.JOINT_BY_NAME[n].lower for n in NAMES])
 UPPER = np.array([nao_h25.JOINT_BY_NAME[n].upper for n in NAMES])
 VELOCITY = np.array([nao_h25.JOINT_BY_NAME[n].velocity for n in NAMES])
@@ -76,8 +76,8 @@ class Motion:
 
     @classmethod
     def from_theta(cls, t: ArrayLike, theta: ArrayLike, support: ArrayLike, source: str) -> Motion:
-        """A motion from thesis joint vectors θ1 … θ12 (N, 12, rad), each row in the chain of its support side,
-        mapped to NAOqi angles by :func:`naodyn.joint_map` of that side (q_NAOqi = s_j · θ_j, digest §1.6)."""
+        """A motion from thesis joint vectors θ1 … θ12 (N, 12, rad), each row in the chain of its support side, mapped
+        to NAOqi angles by :func:`naodyn.joint_map` of that side (q_NAOqi = s_j · θ_j, docs/conventions.md#naoqi)."""
         theta = np.asarray(theta, dtype=float)
         t = np.asarray(t, dtype=float)
         if theta.shape != (len(t), len(NAMES)):
@@ -104,7 +104,7 @@ class Motion:
 
 def commanded(angles: ArrayLike) -> NDArray[np.float64]:
     """The angles the motors receive (a copy of ``angles``, (N, 12), columns :data:`NAMES`): RHipYawPitch replaced
-    by LHipYawPitch (one motor, nao-facts §3.4)."""
+    by LHipYawPitch (one motor, docs/sources.md#S-3f)."""
     out = np.array(angles, dtype=float)
     out[:, _HYP[1]] = out[:, _HYP[0]]
     return out
@@ -112,7 +112,7 @@ def commanded(angles: ArrayLike) -> NDArray[np.float64]:
 
 def check_hip_yaw_pitch(motion: Motion, tolerance: float = HYP_TOLERANCE) -> None:
     """Raise :class:`~naodyn.errors.HipYawPitchConflict` at the first sample where |LHipYawPitch − RHipYawPitch|
-    exceeds ``tolerance`` (rad): one motor drives both (nao-facts §3.4)."""
+    exceeds ``tolerance`` (rad): one motor drives both (docs/sources.md#S-3f)."""
     left, right = motion.angles[:, _HYP[0]], motion.angles[:, _HYP[1]]
     bad = np.flatnonzero(np.abs(left - right) > tolerance)
     if bad.size:
@@ -122,7 +122,7 @@ def check_hip_yaw_pitch(motion: Motion, tolerance: float = HYP_TOLERANCE) -> Non
 
 def check_positions(motion: Motion) -> None:
     """Raise :class:`~naodyn.errors.JointLimitViolation` at the first sample with a joint outside its range
-    (nao-facts §3.2), naming the joint that is furthest out there."""
+    (docs/sources.md#S-10), naming the joint that is furthest out there."""
     over = np.maximum(motion.angles - UPPER, LOWER - motion.angles)
     rows = np.flatnonzero((over > 0).any(axis=1))
     if rows.size:

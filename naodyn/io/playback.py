@@ -4,11 +4,12 @@
    :func:`naodyn.io.motion.check_positions`.
 3. *Lead-in.* The motion starts from NAO's standing zero (all leg angles 0, ALRobotPosture ``StandZero``) and
    reaches the walk's initial posture at the lead-in time :func:`lead_in_time`: the straight-line move at
-   1/:data:`LEAD_IN_SAFETY` of the velocity limit of its most demanding joint, at least the thesis' 0.25 s
-   (digest §7: first keys at 0.25 s), rounded up to 10 ms. The walk follows, its time multiplied by the time scale.
+   1/:data:`LEAD_IN_SAFETY` of the velocity limit of its most demanding joint, at least the thesis' 0.25 s (thesis Fig.
+   7.4, docs/thesis.md#ch-7: first keys at 0.25 s), rounded up to 10 ms. The walk follows, its time multiplied by the
+   time scale.
 4. *Velocity limits.* The played motion is sampled on a 1 ms grid (:data:`GRID`; Webots' time resolution) and
    every finite-difference speed must stay within the joint's velocity limit (4.16174 rad/s for the ratio-A joints
-   HipYawPitch, HipRoll, AnkleRoll; 6.40239 rad/s for the pitch joints; nao-facts §4.2, S1), else
+   HipYawPitch, HipRoll, AnkleRoll; 6.40239 rad/s for the pitch joints; docs/sources.md#S-1), else
    :class:`~naodyn.errors.VelocityLimitViolation`. Each key chord's slope is an average of these speeds, so the
    check bounds the piecewise-linear playback of the keys as well as a smooth one that follows the dense curve.
    ``time_scale="auto"`` slows the walk uniformly by the smallest factor (rounded up to 0.001, never below 1)
@@ -32,7 +33,7 @@ from naodyn.io.thinning import check_tolerance, interpolation_error
 
 #: The lead-in moves at most 1/LEAD_IN_SAFETY of each joint's velocity limit.
 LEAD_IN_SAFETY = 10.0
-#: Shortest lead-in (s): the thesis' first keys are at 0.25 s (digest §7).
+#: Shortest lead-in (s): the thesis' first keys are at 0.25 s (Fig. 7.4, docs/thesis.md#ch-7).
 MIN_LEAD_IN = 0.25
 #: Sampling period of the played motion (s): 1 ms, the time resolution of Webots .motion files.
 GRID = 1e-3

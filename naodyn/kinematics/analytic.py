@@ -1,4 +1,4 @@
-"""The closed-form inverse kinematics of the thesis' leg chain (section 3.3.2, digest §5.1) and its branches.
+"""The closed-form inverse kinematics of the thesis' leg chain (section 3.3.2, docs/thesis.md#ik) and its branches.
 
 **Targets.** Two homogeneous 4×4 matrices (``pin.SE3`` is accepted too), both built from frames of the Pinocchio
 model of :func:`naodyn.load`:
@@ -12,23 +12,23 @@ model of :func:`naodyn.load`:
 :func:`naodyn.kinematics.solver.targets` builds both from world positions (and optional rotations relative to the
 standing pose).
 
-**Closed form** (:func:`closed_form`; the thesis' method of section 3.3.2 after ref. [43], as corrected in digest
-§5.1 and generalised from pure translation to any orientation). The support ankle's roll/pitch axes meet at the
-ankle, the three hip axes of each leg meet at the hip centre, so each leg splits into a position problem and an
-orientation problem:
+**Closed form** (:func:`closed_form`; the thesis' method of section 3.3.2 after ref. [43], as corrected in
+docs/errata.md (E-10, E-19) and generalised from pure translation to any orientation). The support ankle's roll/pitch
+axes meet at the ankle, the three hip axes of each leg meet at the hip centre, so each leg splits into a position
+problem and an orientation problem:
 
 * support leg (θ1 … θ6): the support hip centre H_s = P − r67·z_P (in the support-ankle frame) gives
   θ1 = atan2(−v_y, v_z) (v = H_s − ankle), the knee θ3 from the ankle–knee–hip triangle and θ2 from its base angle
-  (digest's "clean analytic IK"); then R_3ᵀ·R_P = Rz(θ4)·Ry(θ5 + 3π/4)·Rz(θ6 − π/2) gives θ4, θ5, θ6 as ZYZ
+  (the law-of-cosines triangle); then R_3ᵀ·R_P = Rz(θ4)·Ry(θ5 + 3π/4)·Rz(θ6 − π/2) gives θ4, θ5, θ6 as ZYZ
   Euler angles (the listing's Q5 = atan2(…) − 3π/4, erratum E-10);
 * free leg (θ7 … θ12): the free hip centre H_f (constant in Σ_P) seen from the free ankle gives θ12, the knee θ10
   and θ11 (the hip–knee–ankle triangle, listing r812/g_w/h_w with "+r²", E-19); then
   Rx(π/2)·R_9^P·Rx(π) = Rz(θ7 − π/2)·Ry(θ8 − 3π/4)·Rz(−θ9) gives θ7, θ8, θ9 (the listing's Q8 = −atan2(…) + 3π/4,
   E-8/E-10).
 
-For pure translation and feet parallel this reduces to the digest's formulas (θ5 = θ1, θ12 = −θ8, θ6 = θ7 = 0).
-Left support is solved by mirroring the targets into the right-support chain (y → −y; a mirrored posture has the
-same θ, :mod:`naodyn.models.dh`) — the thesis' own left-support branch is unreadable (E-14).
+For pure translation and feet parallel this reduces to the closed forms of docs/thesis.md#values-step-angles (θ5 = θ1,
+θ12 = −θ8, θ6 = θ7 = 0). Left support is solved by mirroring the targets into the right-support chain (y → −y; a
+mirrored posture has the same θ, :mod:`naodyn.models.dh`) — the thesis' own left-support branch is unreadable (E-14).
 
 **Branches.** Each leg has up to 2³ solutions: ankle roll (hip above or below the ankle pitch axis), knee (bent
 forward or backward) and hip (the two ZYZ solutions). The principal branch puts the hip above the ankle's pitch
@@ -243,7 +243,7 @@ def closed_form(
     branch: tuple[tuple[float, float, float], tuple[float, float, float]] = (PRINCIPAL, PRINCIPAL),
     min_knee: float = MIN_KNEE,
 ) -> NDArray[np.float64]:
-    """θ1 … θ12 (rad) of the thesis chain in closed form (section 3.3.2, digest §5.1; see the module docstring).
+    """θ1 … θ12 (rad) of the thesis chain in closed form (section 3.3.2, docs/thesis.md#ik; see the module docstring).
 
     Args:
         pelvis_in_support: pose of Σ_P in the support-ankle frame, 4×4 (m), or a stack (N, 4, 4), or ``pin.SE3``.

@@ -1,8 +1,8 @@
 """Joint limits along a motion of the leg chain, and the hip yaw-pitch defect of the single hip motor.
 
 :func:`limit_excursions` lists every interval where joint positions (or velocities) leave the model's limits — NAO's
-limits mapped to thesis coordinates for ``thesis-legs`` (nao-facts §3). :func:`hip_yaw_pitch_defect` measures how
-far θ6, θ7 are from what NAO's one LHipYawPitch/RHipYawPitch motor can realise (θ7 = −θ6, erratum E-11).
+limits mapped to thesis coordinates for ``thesis-legs`` (docs/sources.md#S-10). :func:`hip_yaw_pitch_defect` measures
+how far θ6, θ7 are from what NAO's one LHipYawPitch/RHipYawPitch motor can realise (θ7 = −θ6, erratum E-11).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """The leg IK solver: targets from world data, the closed form inside the joint limits, Newton refinement with
-Pinocchio (section 3.3.2, digest §5.1).
+Pinocchio (section 3.3.2, docs/thesis.md#ik).
 
 **Targets** (:func:`targets`): the pose of Σ_P in the support-ankle frame and the pose of the free ankle in Σ_P
 (eq. 3.10, T_12^P = T_M^P · T_12^M), from world positions and optional rotations relative to the standing pose; see

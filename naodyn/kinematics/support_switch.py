@@ -1,5 +1,5 @@
 """The support switch of a step: the state of one support chain mapped to the other chain when the free foot lands
-(the thesis does not say how it switches, digest §6.2; this is the rigid, impact-free switch)."""
+(the thesis does not say how it switches, reading R-4, docs/errata.md#R-4; this is the rigid, impact-free switch)."""
 
 from __future__ import annotations
 
@@ -50,13 +50,13 @@ def change_support(
 ) -> SupportChange:
     """Map the state (θ, θ̇) of the ``support`` chain to the other chain at a step switch (the free foot lands).
 
-    Positions: the landing free ankle becomes the new support ankle and the old support ankle the new free ankle;
-    the new chain's IK targets are the poses FK gives for the old one (Σ_P re-expressed in the new chain's pelvis
-    frame, a constant rotation of the same torso), solved by :func:`~naodyn.kinematics.solver.solve` (to
-    :data:`~naodyn.kinematics.solver.TOLERANCE`). Velocities: the old chain's Pinocchio frame velocities give ẋ_pel
-    and ẋ_pie/pel of the new chain, then θ̇ = J⁻¹ẋ (eqs. 3.11–3.12). The thesis does not say how it switches
-    (digest §6.2); this is the rigid, impact-free switch. Both chains are :class:`~naodyn.kinematics.chain.LegChain`
-    objects of this call.
+    Positions: the landing free ankle becomes the new support ankle and the old support ankle the new free ankle; the
+    new chain's IK targets are the poses FK gives for the old one (Σ_P re-expressed in the new chain's pelvis frame, a
+    constant rotation of the same torso), solved by :func:`~naodyn.kinematics.solver.solve` (to
+    :data:`~naodyn.kinematics.solver.TOLERANCE`). Velocities: the old chain's Pinocchio frame velocities give ẋ_pel and
+    ẋ_pie/pel of the new chain, then θ̇ = J⁻¹ẋ (eqs. 3.11–3.12). The thesis does not say how it switches (reading R-4,
+    docs/errata.md#R-4); this is the rigid, impact-free switch. Both chains are
+    :class:`~naodyn.kinematics.chain.LegChain` objects of this call.
     """
     validation.support(support)
     new_side = validation.other_side(support)

@@ -1,8 +1,8 @@
-"""The velocity model of the leg chain, eqs. 3.11–3.14 (digest §5.2): leg Jacobians, operational velocities and the
-joint velocities and accelerations that realise given operational ones.
+"""The velocity model of the leg chain, eqs. 3.11–3.14 (erratum E-17, docs/errata.md#E-17): leg Jacobians, operational
+velocities and the joint velocities and accelerations that realise given operational ones.
 
 θ̇ = J⁻¹ẋ and θ̈ = J⁻¹(ẍ − J̇θ̇) for each leg, with the operational vectors expressed in the frames the Jacobians use
-(digest §5.2, erratum E-17 — the listing's V06/V612 are not):
+(docs/errata.md#E-17, erratum E-17 — the listing's V06/V612 are not):
 
 * J_pa (6×6, θ1 … θ6, eq. 3.11): the pelvis frame's Jacobian in the support-ankle (world) axes,
   ẋ_pel = (ṗ_P, ω_P);

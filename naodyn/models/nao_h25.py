@@ -2,18 +2,18 @@
 
 Sources:
 
-* **S1** ros-naoqi ``nao_description`` V5 generated URDF figures (link masses, CoM, inertia about the CoM, joint
+* **S-1** ros-naoqi ``nao_description`` V5 generated URDF figures (link masses, CoM, inertia about the CoM, joint
   origins, axes, velocity and effort limits) — numbers only; naodyn's URDFs are written by :mod:`naodyn.models.urdfgen`.
-* **S3a** Aldebaran documentation, H25 links V3.3 (link lengths, FootHeight 45.19 mm).
-* **S3f** Aldebaran 2.0 body parts: LHipYawPitch and RHipYawPitch are one motor; LHipYawPitch has priority.
-* **S10** copies of Aldebaran's V4/V5 joint-range table (position limits; they agree with S1 to ≤ 1e-4 rad, except
-  RKneePitch, which S1 copies from the left leg).
-* **S1c** ros-naoqi footstep clipping foot box (sole rectangle).
+* **S-3a** Aldebaran documentation, H25 links V3.3 (link lengths, FootHeight 45.19 mm).
+* **S-3f** Aldebaran 2.0 body parts: LHipYawPitch and RHipYawPitch are one motor; LHipYawPitch has priority.
+* **S-10** copies of Aldebaran's V4/V5 joint-range table (position limits; they agree with S-1 to ≤ 1e-4 rad, except
+  RKneePitch, which S-1 copies from the left leg).
+* **S-1c** ros-naoqi footstep clipping foot box (sole rectangle).
 
-V5 rather than V4: V5 is the newest H25 for which per-link figures are public (S1, S4, S5 agree on them); V4
+V5 rather than V4: V5 is the newest H25 for which per-link figures are public (S-1, S-4, S-5 agree on them); V4
 differs only by +10 g on hip, tibia and foot, +14 g neck and +18 g shoulder.
 
-Frames (S1): every link frame is parallel to the torso frame at q = 0 (standing, straight legs, arms
+Frames (S-1): every link frame is parallel to the torso frame at q = 0 (standing, straight legs, arms
 forward), x forward, y left, z up (REP-103). Inertia tensors are about the CoM in the link frame.
 """
 
@@ -27,24 +27,24 @@ from numpy.typing import NDArray
 
 MM = 1e-3
 
-#: FootHeight, ankle (AnkleRoll) axis to sole (m): 45.19 mm (S3a, S4, S7, S8). S1's URDF puts its sole frames at
+#: FootHeight, ankle (AnkleRoll) axis to sole (m): 45.19 mm (S-3a, S-4, S-7, S-8). S-1's URDF puts its sole frames at
 #: 45.11 mm (the V3.2 figure).
 FOOT_HEIGHT = 45.19 * MM
 
-#: Sole rectangle around the ankle axis, in the foot frame (m): S1c's foot box, front/back along x, inner/outer
+#: Sole rectangle around the ankle axis, in the foot frame (m): S-1c's foot box, front/back along x, inner/outer
 #: along y (inner = towards the other foot). 0.157 × 0.088 m.
 SOLE_FRONT, SOLE_BACK, SOLE_INNER, SOLE_OUTER = 0.11, 0.047, 0.038, 0.050
 
-#: Published whole-robot mass of the V5 (sum of S1's links, 5.30535 kg; team-nust S7 "totalMassH25 = 5.3053").
+#: Published whole-robot mass of the V5 (sum of S-1's links, 5.30535 kg; team-nust S-7 "totalMassH25 = 5.3053").
 PUBLISHED_TOTAL_MASS = 5.30535
 
-#: Coulomb friction coefficient of the sole used by B-Human (S11 ``soleFriction 0.7``).
+#: Coulomb friction coefficient of the sole used by B-Human (S-11 ``soleFriction 0.7``).
 SOLE_FRICTION = 0.7
 
 
 @dataclass(frozen=True, eq=False)
 class LinkInertial:
-    """Mass (kg), CoM in the link frame (m) and inertia about the CoM, link axes (kg·m²) of one NAO link (S1, V5)."""
+    """Mass (kg), CoM in the link frame (m) and inertia about the CoM, link axes (kg·m²) of one NAO link (S-1, V5)."""
 
     mass: float
     com: tuple[float, float, float]
@@ -63,7 +63,7 @@ class LinkInertial:
         )
 
 
-#: Per-link figures of S1, V5. The 26 dummy links of 2e-6 kg (FSR frames, grippers, fingers)
+#: Per-link figures of S-1, V5. The 26 dummy links of 2e-6 kg (FSR frames, grippers, fingers)
 #: are left out (5.2e-5 kg in all).
 LINKS: dict[str, LinkInertial] = {
     "torso": LinkInertial(
@@ -288,7 +288,7 @@ LINKS: dict[str, LinkInertial] = {
 class NaoJoint:
     """One joint of the NAO tree: parent and child link, origin in the parent frame (m), unit axis.
 
-    Leg joints carry their limits: position (rad, S10), velocity (rad/s, S1) and effort (N·m, S1).
+    Leg joints carry their limits: position (rad, S-10), velocity (rad/s, S-1) and effort (N·m, S-1).
     Head and arm joints are fixed at :data:`ARM_HEAD_POSTURE` in naodyn's models.
     """
 
@@ -303,10 +303,10 @@ class NaoJoint:
     effort: float = 0.0
 
 
-_S2 = 0.707106781186548  # √2/2: S1 prints the hip yaw-pitch axes as (0, 0.707106, ∓0.707106)
-_VA, _VB = 4.16174, 6.40239  # S1 velocity limits: reduction ratio A (201.3) and B (130.85) joints
+_S2 = 0.707106781186548  # √2/2: S-1 prints the hip yaw-pitch axes as (0, 0.707106, ∓0.707106)
+_VA, _VB = 4.16174, 6.40239  # S-1 velocity limits: reduction ratio A (201.3) and B (130.85) joints
 
-#: The NAO H25 V5 tree (S1 origins and axes, S10 position limits, S1 velocity/effort limits), root = torso.
+#: The NAO H25 V5 tree (S-1 origins and axes, S-10 position limits, S-1 velocity/effort limits), root = torso.
 JOINTS: tuple[NaoJoint, ...] = (
     NaoJoint("HeadYaw", "torso", "Neck", (0, 0, 0.1265), (0, 0, 1)),
     NaoJoint("HeadPitch", "Neck", "Head", (0, 0, 0), (0, 1, 0)),
@@ -355,7 +355,7 @@ ARM_HEAD_POSTURE: dict[str, float] = {
     "RWristYaw": 0.0,
 }
 
-#: The hip yaw-pitch pair driven by one motor (S3f): RHipYawPitch = LHipYawPitch (multiplier 1, offset 0).
+#: The hip yaw-pitch pair driven by one motor (S-3f): RHipYawPitch = LHipYawPitch (multiplier 1, offset 0).
 HIP_YAW_PITCH_MIMIC = ("RHipYawPitch", "LHipYawPitch", 1.0, 0.0)
 
 #: The joints by NAOqi name.

@@ -1,7 +1,7 @@
 """Primitive shapes that draw NAO's links in naodyn's URDFs (visual and collision geometry), and their colours.
 
 Each NAO link gets boxes, spheres, cylinders or capsules sized like the real robot (the sole box is the sole
-rectangle of :mod:`naodyn.models.nao_h25`, S1c), posed in the NAO link frame (x forward, y left, z up at the zero
+rectangle of :mod:`naodyn.models.nao_h25`, S-1c), posed in the NAO link frame (x forward, y left, z up at the zero
 pose). Support-leg links are drawn blue, free-leg links orange. Geometry only: no number of the thesis' dynamics
 (Tables 3.8–3.10) or of the NAO figures depends on it.
 """
@@ -42,7 +42,7 @@ def at(x: float, y: float, z: float, rot: NDArray[np.float64] | None = None) -> 
 
 
 def nao_visuals(body: str) -> tuple[Visual, ...]:
-    """Primitive shapes of one NAO link, in its own frame (NAO-sized: sole box of nao-facts §5.2, S1c)."""
+    """Primitive shapes of one NAO link, in its own frame (NAO-sized: sole box of docs/sources.md#S-1c)."""
     side = 1.0 if body[:1] in "Ll" else -1.0
     ry90 = pin.utils.rotate("y", pi / 2)
     if body in ("l_ankle", "r_ankle"):

@@ -15,12 +15,12 @@
 
 **Support switching.** At the first sample of each step the free foot has landed: the state (θ, θ̇) of the old
 chain is mapped to the new chain by :func:`naodyn.kinematics.change_support` — positions by FK/IK, velocities by the leg
-Jacobians — so the world poses of the pelvis and both feet are continuous. The new chain's world is placed where
-the foot actually landed (the product of the switches' transforms), and its gravity vector is expressed in that
-frame, so a landing error of a few mrad of tilt is carried exactly, not rounded away. The thesis does not say how
-it switched (digest §6.2, "each step probably a separate single-support episode"); naodyn follows that reading for
-the PID: its integral of the error restarts at zero at every switch, because joint i of the new chain is another
-physical joint with other gains.
+Jacobians — so the world poses of the pelvis and both feet are continuous. The new chain's world is placed where the
+foot actually landed (the product of the switches' transforms), and its gravity vector is expressed in that frame, so a
+landing error of a few mrad of tilt is carried exactly, not rounded away. The thesis does not say how it switched
+(reading R-4, docs/errata.md#R-4: each step a separate single-support episode); naodyn follows that reading for the PID:
+its integral of the error restarts at zero at every switch, because joint i of the new chain is another physical joint
+with other gains.
 
 **Divergence.** A non-finite or runaway joint velocity (|θ̇| > ``max_velocity``, default 1000 rad/s) stops the run
 with :class:`naodyn.errors.SimulationDiverged`, naming the time, joint and value.
@@ -29,7 +29,7 @@ with :class:`naodyn.errors.SimulationDiverged`, naming the time, joint and value
 transmits to link 1 (Pinocchio's ``data.f[1]``); adding the support foot's own weight (``nao-h25-legs``; the thesis
 model has no foot mass) gives the ground reaction and its moment about the support ankle (:func:`support_wrench`);
 the contact model (:mod:`naodyn.sim.contact`) gives the zero-moment point on the sole plane (FootHeight below the
-ankle, nao-facts §1) and its signed margin to the sole rectangle (nao-facts §5.2, > 0 inside).
+ankle, docs/sources.md#S-3a) and its signed margin to the sole rectangle (docs/sources.md#S-1c, > 0 inside).
 """
 
 from __future__ import annotations

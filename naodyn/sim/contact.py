@@ -1,19 +1,20 @@
 """The contact model of a NAO sole, in one place: its rectangle, support-polygon margins, CoP/ZMP from a ground
 wrench, and whether a contact wrench is admissible.
 
-**Sole.** A rectangle around the sole frame (the ankle's projection, FootHeight = 45.19 mm below it, nao-facts §1),
-foot axes (x forward, y left): :data:`naodyn.models.nao_h25.SOLE_FRONT` ahead, ``SOLE_BACK`` behind, ``SOLE_INNER``
-toward the other foot, ``SOLE_OUTER`` away from it (nao-facts §5.2, S1c) — :func:`sole_rectangle`,
-:func:`sole_corners`. Margins are signed distances, > 0 inside (to the nearest edge), < 0 outside (minus the distance
-to the polygon): :func:`sole_margin` (one sole, its own axes), :func:`polygon_margin` (any convex hull),
-:func:`support_polygon_margin` (per sample: the support sole, or the convex hull of both soles in double support).
+**Sole.** A rectangle around the sole frame (the ankle's projection, FootHeight = 45.19 mm below it,
+docs/sources.md#S-3a), foot axes (x forward, y left): :data:`naodyn.models.nao_h25.SOLE_FRONT` ahead, ``SOLE_BACK``
+behind, ``SOLE_INNER`` toward the other foot, ``SOLE_OUTER`` away from it (docs/sources.md#S-1c, S-1c) —
+:func:`sole_rectangle`, :func:`sole_corners`. Margins are signed distances, > 0 inside (to the nearest edge), < 0
+outside (minus the distance to the polygon): :func:`sole_margin` (one sole, its own axes), :func:`polygon_margin` (any
+convex hull), :func:`support_polygon_margin` (per sample: the support sole, or the convex hull of both soles in double
+support).
 
 **Wrench → CoP/ZMP.** :func:`zero_moment_point`: the point of a horizontal plane about which the ground reaction has
 no horizontal moment; :func:`centre_of_pressure` (in the sole plane, sole frame) and :func:`zmp_on_plane` (world
 wrench about the origin) are that formula in two frames; :func:`world_wrench` moves sole wrenches to the world.
 
 **Admissibility** of a unilateral contact with Coulomb friction μ = :data:`naodyn.models.nao_h25.SOLE_FRICTION`
-(0.7, S11), the conditions :data:`CONDITIONS` in that order (:func:`violations`): normal force f_z > 0, CoP inside
+(0.7, S-11), the conditions :data:`CONDITIONS` in that order (:func:`violations`): normal force f_z > 0, CoP inside
 the support polygon, tangential force ‖(f_x, f_y)‖ ≤ μ·f_z (the friction cone; the yaw moment is not checked).
 :func:`admissibility` applies them to a whole-body run (single support: the support sole's wrench; double support:
 the total reaction, since the split between two rigid contacts is the controller's internal force) and names the

@@ -4,12 +4,12 @@ hip yaw-pitch motor as a joint constraint, and the torques that hold it still.
 **Model.** ``naodyn.load("nao-h25", coupled=False)``: the free-flyer torso with all bodies (head and arms fixed at
 :data:`naodyn.models.nao_h25.ARM_HEAD_POSTURE`), nq = 19, nv = 18. Pinocchio 4.1's ``constraintDynamics`` refuses
 mimic joints (checked: "This algorithm does not support Joint Mimic type"), so the single hip yaw-pitch motor
-(nao-facts §3.4) is honoured as one more holonomic joint constraint, e·q = q_LHipYawPitch − q_RHipYawPitch = 0,
+(docs/sources.md#S-3f) is honoured as one more holonomic joint constraint, e·q = q_LHipYawPitch − q_RHipYawPitch = 0,
 solved with the contacts:
 
 * the contact dynamics is Pinocchio's: ``pin.constraintDynamics`` with one ``CONTACT_6D`` ``RigidConstraintModel``
-  per sole on the ground (LOCAL frame of ``l_sole``/``r_sole``, 45.19 mm below the ankle, nao-facts §1), exact KKT
-  (``ProximalSettings`` with μ = 0, :data:`PROXIMAL`), Baumgarte stabilisation of the sole placement
+  per sole on the ground (LOCAL frame of ``l_sole``/``r_sole``, 45.19 mm below the ankle, docs/sources.md#S-3a), exact
+  KKT (``ProximalSettings`` with μ = 0, :data:`PROXIMAL`), Baumgarte stabilisation of the sole placement
   (:data:`BAUMGARTE`);
 * for fixed (q, v) the KKT solution (a, λ) is affine in τ, so the coupling force λ_c (a torque +λ_c on
   LHipYawPitch, −λ_c on RHipYawPitch) follows from two calls: a(τ + λ_c e) = a(τ) + λ_c (a(τ + e) − a(τ)), with λ_c

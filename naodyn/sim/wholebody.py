@@ -11,8 +11,8 @@ when the contact is made (the foot lands where it lands).
 **Admissibility** (each sample, each sole in contact; the contact itself is bilateral, so the robot never tips in
 the simulation — the check says where a real NAO would): the contact model's conditions
 (:func:`naodyn.sim.contact.admissibility`): normal force f_z > 0; centre of pressure (x, y) = (−n_y/f_z, n_x/f_z)
-in the sole frame inside the sole rectangle (nao-facts §5.2); tangential force ‖(f_x, f_y)‖ ≤ μ·f_z with μ = 0.7
-(S11, :data:`naodyn.models.nao_h25.SOLE_FRICTION`). The yaw moment (torsional friction) is not checked. In double
+in the sole frame inside the sole rectangle (docs/sources.md#S-1c); tangential force ‖(f_x, f_y)‖ ≤ μ·f_z with μ = 0.7
+(S-11, :data:`naodyn.models.nao_h25.SOLE_FRICTION`). The yaw moment (torsional friction) is not checked. In double
 support the load split between the rigid contacts is the controller's internal force, so the checks apply to the
 total reaction there (ZMP in the convex hull of both soles). The first failure names time, foot, condition and
 amount (:class:`naodyn.sim.contact.Failure`).

@@ -2,7 +2,7 @@
 
 :func:`evaluate` runs one (pattern, model) pair and returns a :class:`Row`: ZMP margin to the support polygon
 (min, mean), peak |τ| / motor limit, max tracking error, and contact admissibility (normal force > 0, ZMP/CoP in
-the support polygon, friction μ = 0.7, S11). ``nao-h25`` is the whole robot on its soles (:mod:`naodyn.sim.wholebody`);
+the support polygon, friction μ = 0.7, S-11). ``nao-h25`` is the whole robot on its soles (:mod:`naodyn.sim.wholebody`);
 the chains (``thesis-legs``: the thesis' 3.33 kg, ``nao-h25-legs``: the real 5.31 kg) report the ZMP of their
 fixed-base support wrench (:mod:`naodyn.sim.chain`), with the support polygon of the references (both soles in
 double support) and the same three admissibility conditions on that wrench (both from the contact model,
@@ -114,7 +114,7 @@ def chain_row(gait_name: str, pattern: str, refs: gait.References, result: Resul
 
 def motor_torques(result: wholebody.WholeBodyResult) -> tuple[np.ndarray, np.ndarray]:
     """Motor torques (N, 11) and limits (11,) of a whole-body run: the 12 leg joints with the two hip yaw-pitch
-    joints summed into their single motor (nao-facts §3.4; S1 effort limits)."""
+    joints summed into their single motor (docs/sources.md#S-3f; S-1 effort limits)."""
     names = list(result.joint_names)
     i, j = names.index("LHipYawPitch"), names.index("RHipYawPitch")
     keep = [c for c in range(len(names)) if c != j]

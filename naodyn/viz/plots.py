@@ -61,7 +61,7 @@ def _rows(pat: Pattern, step: int | None) -> np.ndarray:
 
 def pattern_figure(pat: Pattern, path: str | Path | None = None) -> Figure:
     """The Cartesian pattern (world frame M): x, y, z (m) of the pelvis point P, the free ankle and the support
-    ankle over time (s); step switches as grey lines (the chapter 4 laws, digest §4.1)."""
+    ankle over time (s); step switches as grey lines (the chapter 4 laws, docs/thesis.md#ch-4)."""
     fig = Figure(figsize=(8, 7), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     for i, (ax, axis) in enumerate(zip(axes, "xyz")):
@@ -172,8 +172,8 @@ def result_figure(
 
 
 def zmp_figure(result: Result, path: str | Path | None = None) -> Figure:
-    """The ZMP on the floor (x, y in m, world) with the sole rectangle of every support phase (nao-facts §5.2), and
-    its signed margin to the sole's edge over time (mm, > 0 inside)."""
+    """The ZMP on the floor (x, y in m, world) with the sole rectangle of every support phase (docs/sources.md#S-1c),
+    and its signed margin to the sole's edge over time (mm, > 0 inside)."""
     from naodyn.sim import contact
 
     fig = Figure(figsize=(11, 4.5), layout="constrained")

@@ -10,7 +10,7 @@ Pinocchio's ``crba``, ``rnea(θ, θ̇, 0) − g``, ``computeGeneralizedGravity``
   rest, the Coriolis vector at the start of a walk — are not divided by ~0.
 
 Random states: θ uniform in [−π, π], θ̇ uniform in [−2, 2] rad/s, θ̈ uniform in [−10, 10] rad/s² (the thesis walk
-reaches 1.4 rad/s and 12 rad/s², digest §5.2), from ``numpy.random.default_rng(seed)``.
+reaches 1.4 rad/s and 12 rad/s², docs/thesis.md#values-step-rates), from ``numpy.random.default_rng(seed)``.
 """
 
 from __future__ import annotations

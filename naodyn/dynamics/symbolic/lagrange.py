@@ -16,7 +16,7 @@ taken through that program (reverse mode for ∂/∂θ and ∂/∂θ̇, forward 
 expressions. The result is a :class:`LagrangianModel` of generated Python functions, cached on disk
 (:mod:`naodyn.dynamics.symbolic.cache`).
 
-**Errata.** ``variant=AS_CORRECTED`` (default) is the model as the digest (§3.4) states it precisely;
+**Errata.** ``variant=AS_CORRECTED`` (default) is the model as docs/thesis.md#dynamics states it precisely;
 :class:`Errata` switches each dynamics-changing erratum of the printed thesis back on, one switch each
 (``AS_PRINTED`` turns all of them on):
 
@@ -128,7 +128,7 @@ class Errata:
 AS_CORRECTED = Errata()
 AS_PRINTED = Errata(*(True for _ in fields(Errata)))
 
-#: Each erratum switch alone, with its digest number.
+#: Each erratum switch alone, with its erratum number (docs/errata.md).
 ERRATA: dict[str, tuple[str, Errata]] = {
     "eq_3_1_sign": ("E-2", Errata(eq_3_1_sign=True)),
     "table_3_5_d10_d11": ("E-3", Errata(table_3_5_d10_d11=True)),
@@ -139,8 +139,9 @@ ERRATA: dict[str, tuple[str, Errata]] = {
 
 
 def thesis_chain(support: str = "right", variant: Errata = AS_CORRECTED) -> SerialChain:
-    """The thesis model of digest §3.4 as a :class:`SerialChain`: the §1.4 chain, the six masses on frames
-    2, 3, 6, 9, 10, 12 with eqs. 3.15 and 3.43–3.44 applied, gravity along −z of the world — or a printed variant."""
+    """The thesis model of docs/thesis.md#dynamics as a :class:`SerialChain`: the chain of docs/conventions.md#dh-chain,
+    the six masses on frames 2, 3, 6, 9, 10, 12 with eqs. 3.15 and 3.43–3.44 applied, gravity along −z of the world — or
+    a printed variant."""
     validation.support(support)
     geometry = params.GEOMETRY
     if variant.table_3_5_d10_d11:  # E-3: free thigh and tibia lengths as Table 3.5 prints them

@@ -1,6 +1,6 @@
 """Straight-line symbolic programs with exact differentiation and Python code generation.
 
-A full SymPy expansion of a 12-joint Lagrangian does not scale (``shared/symbolic-notes.md``: the Christoffel route
+A full SymPy expansion of a 12-joint Lagrangian does not scale (docs/thesis.md#symbolic-cost: the Christoffel route
 is still differentiating after 600 s). The remedy used by SYMORO and SymPyBotics is to keep every non-trivial
 intermediate quantity — a sine, a rotation entry, a CoM coordinate — as a fresh symbol bound to a *small*
 expression of earlier symbols. Expressions never swell, and derivatives follow by the chain rule through the
