@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue, OutOfRange
 
@@ -12,7 +14,10 @@ from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue, OutOfRang
 SUPPORTS = ("right", "left")
 
 
-def choice(what: str, value: object, choices: Iterable[object]) -> object:
+_T = TypeVar("_T")
+
+
+def choice(what: str, value: _T, choices: Iterable[object]) -> _T:
     """Return ``value`` if it is one of ``choices``, else raise :class:`~naodyn.errors.InvalidChoice`."""
     choices = tuple(choices)
     if value not in choices:
@@ -22,7 +27,7 @@ def choice(what: str, value: object, choices: Iterable[object]) -> object:
 
 def support(side: str) -> str:
     """Validate a support side ("right" or "left")."""
-    return choice("support side", side, SUPPORTS)  # type: ignore[return-value]
+    return choice("support side", side, SUPPORTS)
 
 
 def other_side(side: str) -> str:
@@ -30,7 +35,7 @@ def other_side(side: str) -> str:
     return SUPPORTS[1 - SUPPORTS.index(support(side))]
 
 
-def vector(what: str, x: object, n: int) -> np.ndarray:
+def vector(what: str, x: object, n: int) -> NDArray[np.float64]:
     """Return ``x`` as a finite float vector of length ``n`` (a list, a 1-D array or an n × 1 column).
 
     Raise a naodyn error naming ``what`` and the bad shape or entry otherwise.

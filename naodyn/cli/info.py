@@ -26,7 +26,7 @@ def body_masses(m: pin.Model) -> list[tuple[str, str, float]]:
     return rows
 
 
-def model_info(name: str, support: str) -> dict[str, object]:
+def model_info(name: str, support: str) -> dict[str, Any]:
     """What ``naodyn info`` reports for one model and support side."""
     robot = model.load(name, support)
     m = robot.model
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     if args.support is not None:
         validation.support(args.support)
     names = [args.model] if args.model else list(model.MODELS)
-    reports = []
+    reports: list[dict[str, Any]] = []
     for name in names:
         sides = ["right"] if name == "nao-h25" else ([args.support] if args.support else list(validation.SUPPORTS))
         reports.extend(model_info(name, side) for side in sides)

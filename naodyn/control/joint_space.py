@@ -15,6 +15,7 @@ Gains are diagonal, one entry per joint of the chain (thesis order θ1 … θ12)
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -129,9 +130,11 @@ class ComputedTorque:
         self.data = self.model.createData()
 
     def torque(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference) -> NDArray[np.float64]:
-        a = self.kv * (ref[1] - v)
+        # the gains as __post_init__ left them: (nv,) float arrays (the fields' type is what the constructor takes)
+        kp, kv = cast(NDArray[np.float64], self.kp), cast(NDArray[np.float64], self.kv)
+        a = kv * (ref[1] - v)
         a += ref[2]
-        a += self.kp * (ref[0] - q)
+        a += kp * (ref[0] - q)
         return pin.rnea(self.model, self.data, q, v, a)
 
     def implicit_gain(self, dt: float) -> NDArray[np.float64]:

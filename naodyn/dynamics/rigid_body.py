@@ -19,6 +19,7 @@ Coupled models (mimic joints, see :mod:`naodyn.models.coupling`) are handled whe
 from __future__ import annotations
 
 from math import isfinite
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -54,8 +55,8 @@ def mass_matrix(model: pin.Model, data: pin.Data, q: ArrayLike) -> NDArray[np.fl
     """
     if model.nv != model.nvExtended:
         return _coupled_mass_matrix(model, q)
-    try:
-        if isfinite(q.dot(q)):
+    try:  # an array has .dot; anything else (a list, a scalar) raises AttributeError and is validated below
+        if isfinite(cast(NDArray[np.float64], q).dot(q)):
             return _crba(model, data, q)
     except (AttributeError, TypeError, ValueError):
         pass
@@ -153,8 +154,8 @@ def coriolis_matrix(model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike
     """
     if model.nv != model.nvExtended:
         return _coupled_coriolis_matrix(model, q, v)
-    try:
-        if isfinite(q.dot(q) + v.dot(v)):
+    try:  # as in mass_matrix: .dot on a non-array raises AttributeError
+        if isfinite(cast(NDArray[np.float64], q).dot(q) + cast(NDArray[np.float64], v).dot(v)):
             return _coriolis(model, data, q, v)
     except (AttributeError, TypeError, ValueError):
         pass

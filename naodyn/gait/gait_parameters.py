@@ -89,9 +89,22 @@ class GaitParameters:
         return (self.steps + 1) * self.period
 
 
-#: GaitParameters' fields as a plain NamedTuple, without validation: the validators evaluate variants of a
-#: parameter set (``RawParameters._replace``) without recursing into ``__post_init__``.
-RawParameters = NamedTuple("RawParameters", [(f.name, f.type) for f in fields(GaitParameters)])
+class RawParameters(NamedTuple):
+    """GaitParameters' fields as a plain NamedTuple, without validation: the validators evaluate variants of a
+    parameter set (``RawParameters._replace``) without recursing into ``__post_init__``. The fields are those of
+    :class:`GaitParameters`, in its order and with its types."""
+
+    steps: int
+    x_ci: float
+    T1: float
+    z_ci: float
+    h_c: float
+    y_ci: float
+    f_c: float
+    s: float
+    h_p: float
+    T: float | None
+    first_support: str
 
 
 def _validate(p: RawParameters) -> RawParameters:

@@ -101,9 +101,9 @@ def _leg_references(
         reached[i, 0], reached[i, 1] = d.oMf[frames.pelvis].homogeneous, d.oMf[frames.foot].homogeneous
     base = pin.updateFramePlacement(m, d, frames.support).homogeneous  # fixed base: the same at every θ
     wanted = np.stack([base @ pa, base @ pa @ pl], axis=1)
-    for i in np.flatnonzero(np.abs(reached - wanted).max(axis=(1, 2, 3)) > kinematics.TOLERANCE):
-        q[i] = kinematics.refine(chain, q[i], pa[i], pl[i])
-        j_pa[i], j_pl[i], _ = kinematics.jacobians(m, d, frames, q[i])
+    for j in np.flatnonzero(np.abs(reached - wanted).max(axis=(1, 2, 3)) > kinematics.TOLERANCE):
+        q[j] = kinematics.refine(chain, q[j], pa[j], pl[j])
+        j_pa[j], j_pl[j], _ = kinematics.jacobians(m, d, frames, q[j])
     v = np.concatenate(
         [np.linalg.solve(j_pa, x_pa[..., None])[..., 0], np.linalg.solve(j_pl, x_pl[..., None])[..., 0]], axis=1
     )

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -60,7 +61,7 @@ def lead_in_time(posture: ArrayLike) -> float:
     return max(MIN_LEAD_IN, math.ceil(round(fastest * 100, 9)) / 100)
 
 
-def check_time_scale(time_scale: float | str, what: str = "time_scale") -> float | str:
+def check_time_scale(time_scale: float | str, what: str = "time_scale") -> float | Literal["auto"]:
     """A time scale: ``"auto"``, or a finite factor > 0 as a float; else :class:`~naodyn.errors.OutOfRange`
     naming ``what``."""
     if isinstance(time_scale, str) and time_scale == "auto":

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -109,7 +110,7 @@ class Result:
         missing = [f.name for f in fields(cls) if f.name not in arrays]
         if missing:
             raise InvalidResultFile(f"{path}: missing array {missing[0]!r}")
-        values = {f.name: arrays[f.name] for f in fields(cls)}
+        values: dict[str, Any] = {f.name: arrays[f.name] for f in fields(cls)}
         for name in ("model", "controller"):
             values[name] = str(values[name])
         values["dt"] = float(values["dt"])

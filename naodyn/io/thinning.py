@@ -28,7 +28,7 @@ from naodyn import validation
 DEFAULT_TOLERANCE = 5e-4
 
 
-def check_tolerance(tolerance: float, what: str = "tolerance") -> float:
+def check_tolerance(tolerance: float | str, what: str = "tolerance") -> float:
     """A thinning tolerance: a finite angle > 0 rad, as a float; else :class:`~naodyn.errors.OutOfRange` naming
     ``what``."""
     return validation.real(what, tolerance, low=0, low_open=True, unit="rad")
@@ -81,7 +81,7 @@ def thin(
 
 def interpolation_error(t_keys: ArrayLike, y_keys: ArrayLike, t: ArrayLike, y: ArrayLike) -> float:
     """Largest |linear interpolation of the keys − y| over the samples (t, y) (rad)."""
-    return float(np.max(np.abs(np.interp(t, t_keys, y_keys) - np.asarray(y))))
+    return float(np.max(np.abs(np.interp(np.asarray(t), np.asarray(t_keys), np.asarray(y_keys)) - np.asarray(y))))
 
 
 __all__ = ["DEFAULT_TOLERANCE", "check_tolerance", "interpolation_error", "thin"]

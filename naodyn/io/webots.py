@@ -90,6 +90,7 @@ class WebotsMotion:
 
     def sample(self, tau: ArrayLike) -> NDArray[np.float64]:
         """Angles (len(tau), n) at times τ (s) by Webots' linear interpolation between poses."""
+        tau = np.asarray(tau)
         return np.stack([np.interp(tau, self.times, self.values[:, j]) for j in range(len(self.names))], axis=1)
 
 
@@ -102,7 +103,9 @@ def read_webots(path: str | Path) -> WebotsMotion:
     if header[:2] != WEBOTS_HEADER.split(",") or len(header) < 3:
         raise InvalidExportFile(f"{path}: first line must be '{WEBOTS_HEADER},<joint names>'")
     names = tuple(header[2:])
-    times, labels, values = [], [], []
+    times: list[int] = []
+    labels: list[str] = []
+    values: list[list[float]] = []
     for number, line in enumerate(lines[1:], start=2):
         cells = line.split(",")
         ms = _parse_stamp(cells[0])

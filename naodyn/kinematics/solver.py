@@ -135,11 +135,10 @@ def solve(
     for leg, joints in ((0, SUPPORT_JOINTS), (1, FREE_JOINTS)):
         if _within_limits(m, principal, joints):
             continue
-        for signs in list(product((1.0, -1.0), repeat=3))[1:]:
-            branch = [PRINCIPAL, PRINCIPAL]
-            branch[leg] = signs
+        for x, y, z in list(product((1.0, -1.0), repeat=3))[1:]:
+            branch = ((x, y, z), PRINCIPAL) if leg == 0 else (PRINCIPAL, (x, y, z))
             try:
-                other = closed_form(pelvis_in_support, foot_in_pelvis, support, branch=tuple(branch), min_knee=min_knee)
+                other = closed_form(pelvis_in_support, foot_in_pelvis, support, branch=branch, min_knee=min_knee)
             except NearSingular:
                 continue
             if _within_limits(m, other, joints):

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 import pinocchio as pin
@@ -283,10 +284,10 @@ def _hermite_midpoint(here: Reference, nxt: Reference, dt: float) -> Reference:
     return q, v, a
 
 
-_STEPPERS = {
-    "implicit-pd": lambda *args: _euler_steps(*args, mode="implicit-pd"),
-    "semi-implicit": lambda *args: _euler_steps(*args, mode="semi-implicit"),
-    "explicit-euler": lambda *args: _euler_steps(*args, mode="explicit-euler"),
+_STEPPERS: dict[str, Callable[..., tuple[NDArray[np.float64], NDArray[np.float64]]]] = {
+    "implicit-pd": partial(_euler_steps, mode="implicit-pd"),
+    "semi-implicit": partial(_euler_steps, mode="semi-implicit"),
+    "explicit-euler": partial(_euler_steps, mode="explicit-euler"),
     "rk4": _rk4_steps,
 }
 

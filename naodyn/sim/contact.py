@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -62,7 +62,7 @@ def sole_corners(side: str, placement: ArrayLike) -> NDArray[np.float64]:
     return pts[:, :2]
 
 
-def sole_margin(side: str, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
+def sole_margin(side: str, x: float | NDArray[np.float64], y: float | NDArray[np.float64]) -> NDArray[np.float64]:
     """Signed distance (m) from points (x, y) — in the sole frame of the ``side`` foot — to the edge of its
     rectangle: > 0 inside (distance to the nearest edge), < 0 outside (minus the distance to it)."""
     x_lo, x_hi, y_lo, y_hi = sole_rectangle(side)
@@ -243,7 +243,8 @@ def admissibility(
     total reaction (world): Σf_z > 0, ZMP inside the convex hull of both soles, ‖Σf_t‖ ≤ μ Σf_z; the "foot" of a
     double-support failure is "both"."""
     mu = nao_h25.SOLE_FRICTION
-    double = contact.all(axis=1)
+    # (N,) for the (N, 2) contact array: NumPy's stubs also allow the 0-d result of a 1-D input
+    double = cast(NDArray[np.bool_], contact.all(axis=1))
     fz = np.where(double[:, None], total[:, None, 2], wrench[..., 2])
     tangential = np.where(double[:, None], tangential_force(total)[:, None], tangential_force(wrench))
     margin = np.where(double[:, None], zmp_margin[:, None], margin)
@@ -253,7 +254,7 @@ def admissibility(
     any_bad = np.zeros(contact.shape, dtype=bool)
     for b in bad.values():
         any_bad |= b
-    admissible = ~any_bad.any(axis=1)
+    admissible = cast(NDArray[np.bool_], ~any_bad.any(axis=1))
     if admissible.all():
         return admissible, None
     k = int(np.argmin(admissible))

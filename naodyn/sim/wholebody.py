@@ -37,11 +37,12 @@ from numpy.typing import NDArray
 
 from naodyn import models, validation
 from naodyn.control import joint_space as control
-from naodyn.control.base import ControllerFactory
+from naodyn.control.base import Controller, ControllerFactory
 from naodyn.errors import SimulationDiverged
 from naodyn.gait import References
 from naodyn.models import nao_h25
 from naodyn.sim import contact
+from naodyn.sim.contact import Failure
 from naodyn.sim.floating_base import WholeBody
 from naodyn.sim.integrators import ImplicitPD
 
@@ -62,8 +63,8 @@ class WholeBodyResult:
     """
 
     t: NDArray[np.float64]
-    step: NDArray[np.float64]
-    support: NDArray[np.float64]
+    step: NDArray[np.int_]
+    support: NDArray[np.str_]
     q: NDArray[np.float64]
     v: NDArray[np.float64]
     a: NDArray[np.float64]
@@ -71,7 +72,7 @@ class WholeBodyResult:
     legs_ref: NDArray[np.float64]
     tau: NDArray[np.float64]
     coupling_torque: NDArray[np.float64]
-    contact: NDArray[np.float64]
+    contact: NDArray[np.bool_]
     wrench: NDArray[np.float64]
     sole: NDArray[np.float64]
     cop: NDArray[np.float64]
@@ -79,8 +80,8 @@ class WholeBodyResult:
     friction_ratio: NDArray[np.float64]
     zmp: NDArray[np.float64]
     zmp_margin: NDArray[np.float64]
-    admissible: NDArray[np.float64]
-    failure: contact.Failure | None
+    admissible: NDArray[np.bool_]
+    failure: Failure | None  # contact.Failure: the field ``contact`` hides the module in the class body
     mass: float
     joint_names: tuple[str, ...] = nao_h25.LEG_JOINTS
     model: str = "nao-h25"
@@ -137,7 +138,11 @@ def simulate(
     wrench, sole, in_contact = np.zeros((n, 2, 6)), np.empty((n, 2, 4, 4)), np.zeros((n, 2), dtype=bool)
     order = validation.SUPPORTS
     ids = [body.sole_id[s] for s in order]
-    ctrl, cols, signs, step = None, None, None, None
+    # set at k = 0, where references.step[0] != None
+    ctrl: Controller
+    cols: NDArray[np.intp]
+    signs: NDArray[np.float64]
+    step = None
     for k in range(n):
         if references.step[k] != step:
             step = references.step[k]

@@ -161,7 +161,9 @@ def run(
     plots.zmp_figure(result, written["zmp.png"])
     if html:
         if recorder is None:
-            from naodyn.viz.recording import record_html as recorder  # meshcat loads only when a recording is wanted
+            from naodyn.viz.recording import record_html  # meshcat loads only when a recording is wanted
+
+            recorder = record_html
         written["walk.html"] = recorder(result, out / "walk.html")
     report = summary(result, settings, time.perf_counter() - start)
     report["balance"] = balance.chain_row(settings.gait, settings.pattern, refs, result).as_dict()
@@ -233,5 +235,6 @@ def _run_wholebody(
     out.mkdir(parents=True, exist_ok=True)
     arrays = {k: v for k, v in result.__dict__.items() if isinstance(v, np.ndarray)}
     written = {"wholebody.npz": out / "wholebody.npz"}
-    np.savez_compressed(written["wholebody.npz"], **arrays)
+    # NumPy's stub types **kwds as ArrayLike next to allow_pickle: bool, so mypy checks the arrays against both
+    np.savez_compressed(written["wholebody.npz"], **arrays)  # type: ignore[arg-type]
     return wholebody_summary(result, settings, time.perf_counter() - start), written
