@@ -12,7 +12,6 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
-from typing import NamedTuple
 
 from naodyn import validation
 from naodyn.errors import InvalidChoice, InvalidGaitFile, OutOfRange
@@ -27,27 +26,9 @@ else:  # pragma: no cover - Python 3.10
 
 
 @dataclass(frozen=True)
-class GaitParameters:
-    """Parameters of the cycloidal walk, the names of Tables 6.1/7.1 (SI units; the tables print mm and mm/s).
-
-    Attributes:
-        steps: n_A (Table 6.1) or n_s (Table 7.1): steps before the closing step that brings the feet together
-            (an integer ≥ 1; an integral float such as ``4.0``, as TOML or JSON may give it, is stored as ``4``).
-        x_ci: pelvis x relative to the support ankle at t = 0 (m): −s/4 (free foot behind, ch. 6) or 0 (feet
-            together, ch. 7); any other value is rejected.
-        T1: single-support time of one step (s). The tables give v_c instead: T1 = s/(2 v_c) (:attr:`v_c`).
-        z_ci: pelvis height, point P above the ankles (m).
-        h_c: amplitude of the pelvis' vertical bump (m), 0 in both tables.
-        y_ci: pelvis lateral position at the start and end of every step (m, y left).
-        f_c: peak lateral shift of the pelvis toward the support foot (m, ≥ 0; applied as −f_c for right support).
-        s: step length (m): each free foot travels s; the support ankle advances s/2 per step.
-        h_p: peak height of the free ankle (m).
-        T: step period (s) ≥ T1; T − T1 is the double support. None: T = T1 (instantaneous double support).
-        first_support: ``"right"`` (ch. 6 listing) or ``"left"`` (ch. 7).
-
-    Every value is validated on construction (also by ``dataclasses.replace``); a bad one raises
-    :class:`~naodyn.errors.OutOfRange` (or ``InvalidChoice``) naming it and its valid range.
-    """
+class RawParameters:
+    """The fields of :class:`GaitParameters` (see there) without validation: the validators evaluate variants of a
+    parameter set (``dataclasses.replace`` of a RawParameters) without recursing into ``__post_init__``."""
 
     steps: int
     x_ci: float
@@ -60,13 +41,6 @@ class GaitParameters:
     h_p: float
     T: float | None = None
     first_support: str = "right"
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "steps", _validate(self._raw()).steps)
-
-    def _raw(self) -> RawParameters:
-        """The same values as an unvalidated :data:`RawParameters`."""
-        return RawParameters(*(getattr(self, f.name) for f in fields(self)))
 
     @property
     def v_c(self) -> float:
@@ -89,28 +63,41 @@ class GaitParameters:
         return (self.steps + 1) * self.period
 
 
-class RawParameters(NamedTuple):
-    """GaitParameters' fields as a plain NamedTuple, without validation: the validators evaluate variants of a
-    parameter set (``RawParameters._replace``) without recursing into ``__post_init__``. The fields are those of
-    :class:`GaitParameters`, in its order and with its types."""
+@dataclass(frozen=True)
+class GaitParameters(RawParameters):
+    """Parameters of the cycloidal walk, the names of Tables 6.1/7.1 (SI units; the tables print mm and mm/s).
 
-    steps: int
-    x_ci: float
-    T1: float
-    z_ci: float
-    h_c: float
-    y_ci: float
-    f_c: float
-    s: float
-    h_p: float
-    T: float | None
-    first_support: str
+    Attributes:
+        steps: n_A (Table 6.1) or n_s (Table 7.1): steps before the closing step that brings the feet together
+            (an integer ≥ 1; an integral float such as ``4.0``, as TOML or JSON may give it, is stored as ``4``).
+        x_ci: pelvis x relative to the support ankle at t = 0 (m): −s/4 (free foot behind, ch. 6) or 0 (feet
+            together, ch. 7); any other value is rejected.
+        T1: single-support time of one step (s). The tables give v_c instead: T1 = s/(2 v_c) (:attr:`v_c`).
+        z_ci: pelvis height, point P above the ankles (m).
+        h_c: amplitude of the pelvis' vertical bump (m), 0 in both tables.
+        y_ci: pelvis lateral position at the start and end of every step (m, y left).
+        f_c: peak lateral shift of the pelvis toward the support foot (m, ≥ 0; applied as −f_c for right support).
+        s: step length (m): each free foot travels s; the support ankle advances s/2 per step.
+        h_p: peak height of the free ankle (m).
+        T: step period (s) ≥ T1; T − T1 is the double support. None: T = T1 (instantaneous double support).
+        first_support: ``"right"`` (ch. 6 listing) or ``"left"`` (ch. 7).
+
+    Every value is validated on construction (also by ``dataclasses.replace``); a bad one raises
+    :class:`~naodyn.errors.OutOfRange` (or ``InvalidChoice``) naming it and its valid range.
+    """
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "steps", _validate(self._raw()).steps)
+
+    def _raw(self) -> RawParameters:
+        """The same values as an unvalidated :class:`RawParameters`."""
+        return RawParameters(**{f.name: getattr(self, f.name) for f in fields(RawParameters)})
 
 
 def _validate(p: RawParameters) -> RawParameters:
     """Check every parameter; raise OutOfRange / InvalidChoice naming the first bad one and its valid range. Returns
     p with ``steps`` as an int."""
-    p = p._replace(steps=validation.integer("steps", p.steps, low=1))
+    p = replace(p, steps=validation.integer("steps", p.steps, low=1))
     validation.choice("first_support", p.first_support, validation.SUPPORTS)
     for name in ("x_ci", "T1", "z_ci", "h_c", "y_ci", "f_c", "s", "h_p", "T"):
         value = getattr(p, name)

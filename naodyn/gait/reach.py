@@ -9,6 +9,7 @@ with the parameter to change and its range, before any reference is computed.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from math import sqrt
 from typing import TYPE_CHECKING
 
@@ -64,7 +65,7 @@ def _z_range(p: RawParameters) -> tuple[float, float] | None:
     """The pelvis heights z_ci (m) at which the legs reach the pattern p (None: none does)."""
 
     def ok(z: float) -> bool:
-        return reach_excess(p._replace(z_ci=z)) <= 0
+        return reach_excess(replace(p, z_ci=z)) <= 0
 
     top = params.GEOMETRY.pelvis_height
     z_ok = next((z for z in np.linspace(0.0, top, 254) if ok(z)), None)
@@ -75,7 +76,7 @@ def validate_reach(p: RawParameters) -> None:
     """The legs must reach the pattern (hip–ankle distances within :func:`_leg_span`). Checked in three stages that
     each add one parameter — the pelvis height standing (z_ci, with f_c and h_c), the foot lift (h_p), the step
     (s) — and the first stage that fails names its parameter with the valid range (found by bisection)."""
-    standing = p._replace(s=0.0, x_ci=0.0, h_p=0.0)
+    standing = replace(p, s=0.0, x_ci=0.0, h_p=0.0)
     legs = "the legs' reach, knees bent between 2 deg and NAO's 2.11 rad"
     if reach_excess(standing) > 0:
         z = _z_range(standing)
@@ -84,13 +85,13 @@ def validate_reach(p: RawParameters) -> None:
         raise OutOfRange(
             "z_ci", p.z_ci, f"[{z[0]:.6g}, {z[1]:.6g}] m for f_c = {p.f_c!r} m, h_c = {p.h_c!r} m ({legs})"
         )
-    lifted = standing._replace(h_p=p.h_p)
+    lifted = replace(standing, h_p=p.h_p)
     if reach_excess(lifted) > 0:
-        h_hi = _bisect(lambda h: reach_excess(lifted._replace(h_p=h)) <= 0, 0.0, p.h_p)
+        h_hi = _bisect(lambda h: reach_excess(replace(lifted, h_p=h)) <= 0, 0.0, p.h_p)
         raise OutOfRange("h_p", p.h_p, f"[0, {h_hi:.6g}] m at z_ci = {p.z_ci!r} m ({legs})")
     if reach_excess(p) > 0:
         x_of = (lambda s: -s / 4) if start_kind(p) == "behind" else (lambda s: 0.0)
-        s_hi = _bisect(lambda s: reach_excess(p._replace(s=s, x_ci=x_of(s))) <= 0, 0.0, p.s)
+        s_hi = _bisect(lambda s: reach_excess(replace(p, s=s, x_ci=x_of(s))) <= 0, 0.0, p.s)
         z = _z_range(p)
         other = "" if z is None else f"; or keep s and take z_ci in [{z[0]:.6g}, {z[1]:.6g}] m"
         raise OutOfRange("s", p.s, f"[0, {s_hi:.6g}] m at z_ci = {p.z_ci!r} m{other} ({legs})")

@@ -49,7 +49,7 @@ if TYPE_CHECKING:
     from naodyn.gait.gait_parameters import GaitParameters, RawParameters
 
 
-def start_kind(p: GaitParameters | RawParameters) -> str:
+def start_kind(p: RawParameters) -> str:
     """``"together"`` (x_ci = 0, feet together) or ``"behind"`` (x_ci = −s/4, free foot behind)."""
     return "together" if abs(p.x_ci) <= 1e-12 else "behind"
 
@@ -71,7 +71,7 @@ class Step:
     foot_dx: float
 
 
-def _steps(p: GaitParameters | RawParameters) -> tuple[Step, ...]:
+def _steps(p: RawParameters) -> tuple[Step, ...]:
     period = p.T1 if p.T is None else p.T
     side, out = p.first_support, []
     s = p.s
@@ -113,9 +113,7 @@ class Pattern:
     foot_acceleration: np.ndarray
 
 
-def sample_grid(
-    p: GaitParameters | RawParameters, per_step: int
-) -> tuple[NDArray[np.float64], NDArray[np.int_], NDArray[np.float64]]:
+def sample_grid(p: RawParameters, per_step: int) -> tuple[NDArray[np.float64], NDArray[np.int_], NDArray[np.float64]]:
     """``per_step`` equally spaced samples of every step, ends included: (t, step index k, local time tau)."""
     period = p.T1 if p.T is None else p.T
     local = np.linspace(0.0, period, per_step)
@@ -124,9 +122,7 @@ def sample_grid(
     return k * period + tau, k, tau
 
 
-def evaluate(
-    p: GaitParameters | RawParameters, t: NDArray[np.float64], k: NDArray[np.int_], tau: NDArray[np.float64]
-) -> Pattern:
+def evaluate(p: RawParameters, t: NDArray[np.float64], k: NDArray[np.int_], tau: NDArray[np.float64]) -> Pattern:
     """The pattern at times t, sample i in step k[i] at local time tau[i] (vectorised over samples)."""
     steps = _steps(p)
     d7 = params.GEOMETRY.d7
