@@ -131,7 +131,7 @@ class ComputedTorque:
 
     def torque(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference) -> NDArray[np.float64]:
         # the gains as __post_init__ left them: (nv,) float arrays (the fields' type is what the constructor takes)
-        kp, kv = cast(NDArray[np.float64], self.kp), cast(NDArray[np.float64], self.kv)
+        kp, kv = cast("NDArray[np.float64]", self.kp), cast("NDArray[np.float64]", self.kv)
         a = kv * (ref[1] - v)
         a += ref[2]
         a += kp * (ref[0] - q)

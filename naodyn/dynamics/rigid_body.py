@@ -56,7 +56,7 @@ def mass_matrix(model: pin.Model, data: pin.Data, q: ArrayLike) -> NDArray[np.fl
     if model.nv != model.nvExtended:
         return _coupled_mass_matrix(model, q)
     try:  # an array has .dot; anything else (a list, a scalar) raises AttributeError and is validated below
-        if isfinite(cast(NDArray[np.float64], q).dot(q)):
+        if isfinite(cast("NDArray[np.float64]", q).dot(q)):
             return _crba(model, data, q)
     except (AttributeError, TypeError, ValueError):
         pass
@@ -155,7 +155,7 @@ def coriolis_matrix(model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike
     if model.nv != model.nvExtended:
         return _coupled_coriolis_matrix(model, q, v)
     try:  # as in mass_matrix: .dot on a non-array raises AttributeError
-        if isfinite(cast(NDArray[np.float64], q).dot(q) + cast(NDArray[np.float64], v).dot(v)):
+        if isfinite(cast("NDArray[np.float64]", q).dot(q) + cast("NDArray[np.float64]", v).dot(v)):
             return _coriolis(model, data, q, v)
     except (AttributeError, TypeError, ValueError):
         pass

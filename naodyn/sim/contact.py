@@ -244,7 +244,7 @@ def admissibility(
     double-support failure is "both"."""
     mu = nao_h25.SOLE_FRICTION
     # (N,) for the (N, 2) contact array: NumPy's stubs also allow the 0-d result of a 1-D input
-    double = cast(NDArray[np.bool_], contact.all(axis=1))
+    double = cast("NDArray[np.bool_]", contact.all(axis=1))
     fz = np.where(double[:, None], total[:, None, 2], wrench[..., 2])
     tangential = np.where(double[:, None], tangential_force(total)[:, None], tangential_force(wrench))
     margin = np.where(double[:, None], zmp_margin[:, None], margin)
@@ -254,7 +254,7 @@ def admissibility(
     any_bad = np.zeros(contact.shape, dtype=bool)
     for b in bad.values():
         any_bad |= b
-    admissible = cast(NDArray[np.bool_], ~any_bad.any(axis=1))
+    admissible = cast("NDArray[np.bool_]", ~any_bad.any(axis=1))
     if admissible.all():
         return admissible, None
     k = int(np.argmin(admissible))
