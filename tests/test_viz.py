@@ -1,5 +1,6 @@
 """naodyn.viz: world placement of the displayed robot, the offline HTML recording (its bytes, and rendered by a real
-headless Chromium with the network blocked), the meshcat server's lifecycle and ``naodyn view``.
+headless Chromium with the network blocked), the meshcat server's lifecycle and the addresses it listens on, and
+``naodyn view``.
 
 Every test checks afterwards that no meshcat server or Chromium process it started is still running.
 """
@@ -7,11 +8,14 @@ Every test checks afterwards that no meshcat server or Chromium process it start
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
 import os
 import re
 import shutil
 import signal
+import socket
+import struct
 import subprocess
 import sys
 import threading
@@ -28,9 +32,10 @@ from PIL import Image
 
 import naodyn
 from naodyn import gait, viz
-from naodyn.errors import InvalidChoice, NaodynError, NonFiniteValue, OutOfRange, OutputNotWritable
+from naodyn.errors import InvalidChoice, MeshcatError, NaodynError, NonFiniteValue, OutOfRange, OutputNotWritable
 from naodyn.io.result import InvalidResultFile, Result
 from naodyn.models import nao_h25, urdfgen
+from naodyn.viz.server import InvalidHost, check_host
 
 CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
 if CHROMIUM is None and os.environ.get("CI"):
@@ -42,7 +47,9 @@ needs_chromium = pytest.mark.skipif(
 WIDTH, HEIGHT = 800, 600
 MOMENTS_MS = (1500, 3500)
 #: Process command lines the tests start (meshcat servers, Chromium and its helpers).
-WATCHED = ("meshcat.servers.zmqserver", "chromium", "chrome_crashpad")
+WATCHED = ("naodyn/viz/_meshcat_server.py", "meshcat.servers.zmqserver", "chromium", "chrome_crashpad")
+#: What names a meshcat server among the WATCHED command lines.
+SERVERS = ("naodyn/viz/_meshcat_server.py", "meshcat.servers.zmqserver")
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -525,7 +532,7 @@ def _start_live_view(saved_walk: Path) -> tuple[subprocess.Popen, str, int]:
         time.sleep(0.05)
     url = next((line.split(": ", 1)[1].strip() for line in lines if line.startswith("meshcat viewer of")), None)
     assert url is not None, (lines, proc.poll())
-    (server,) = [p for p in _children(proc.pid) if "zmqserver" in _processes()[p]]
+    (server,) = [p for p in _children(proc.pid) if any(s in _processes()[p] for s in SERVERS)]
     return proc, url, server
 
 
@@ -536,6 +543,9 @@ def test_live_view_serves_the_viewer_and_leaves_no_server_behind(saved_walk, how
     proc, url, server = _start_live_view(saved_walk)
     try:
         assert url.startswith("http://127.0.0.1:")
+        listening = _listening(server)
+        assert ("127.0.0.1", int(url.split(":")[2].split("/")[0])) in listening
+        assert all(host == "127.0.0.1" for host, _ in listening), listening
         with urllib.request.urlopen(url, timeout=10) as page:
             assert b"MeshCat" in page.read()
         os.kill(proc.pid, how)
@@ -548,6 +558,141 @@ def test_live_view_serves_the_viewer_and_leaves_no_server_behind(saved_walk, how
         if proc.poll() is None:
             proc.kill()
         proc.wait()
+
+
+def _listening(pid: int) -> set[tuple[str, int]]:
+    """(address, port) of every TCP socket in LISTEN state that process ``pid`` holds, read from /proc (Linux): the
+    inodes of its ``socket:[...]`` fds, looked up in its network namespace's ``net/tcp`` and ``net/tcp6`` tables."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        with contextlib.suppress(OSError):
+            link = os.readlink(fd)
+            if link.startswith("socket:["):
+                inodes.add(link[len("socket:[") : -1])
+    found = set()
+    for table, family in (("tcp", socket.AF_INET), ("tcp6", socket.AF_INET6)):
+        path = Path(f"/proc/{pid}/net/{table}")
+        if not path.exists():  # no IPv6 in this kernel
+            continue
+        for line in path.read_text().splitlines()[1:]:
+            fields = line.split()
+            local, state, inode = fields[1], fields[3], fields[9]
+            if state != "0A" or inode not in inodes:  # 0A: TCP_LISTEN
+                continue
+            hex_address, hex_port = local.split(":")
+            # the kernel prints the address as 32-bit words in host byte order
+            words = [int(hex_address[i : i + 8], 16) for i in range(0, len(hex_address), 8)]
+            address = socket.inet_ntop(family, struct.pack(f"={len(words)}I", *words))
+            found.add((address, int(hex_port, 16)))
+    return found
+
+
+def _ports(session: viz.MeshcatSession) -> tuple[int, int]:
+    """The web server's and the ZMQ socket's port of a session, from the URLs the server printed."""
+    web = int(session.url.rsplit(":", 1)[1].split("/")[0])
+    zmq = int(session.visualizer.window.zmq_url.rsplit(":", 1)[1])
+    return web, zmq
+
+
+def test_the_socket_table_reader_sees_a_listening_socket_and_its_address():
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as everywhere:
+        everywhere.bind(("0.0.0.0", 0))
+        everywhere.listen()
+        port = everywhere.getsockname()[1]
+        assert ("0.0.0.0", port) in _listening(os.getpid())
+    assert ("0.0.0.0", port) not in _listening(os.getpid())
+
+
+def test_every_socket_of_the_server_listens_on_loopback_only():
+    with viz.MeshcatSession() as session:
+        listening = _listening(session.pid)
+        web, zmq = _ports(session)
+        assert session.host == "127.0.0.1" and session.url == f"http://127.0.0.1:{web}/static/"
+        # the web server (page and WebSocket) and the ZMQ socket, nothing else, and no wildcard (0.0.0.0 or ::)
+        assert listening == {("127.0.0.1", web), ("127.0.0.1", zmq)}, listening
+        with urllib.request.urlopen(session.url, timeout=10) as page:
+            assert b"MeshCat" in page.read()
+
+
+def _has_ipv6_loopback() -> bool:
+    try:
+        with socket.socket(socket.AF_INET6, socket.SOCK_STREAM) as probe:
+            probe.bind(("::1", 0))
+    except OSError:
+        return False
+    return True
+
+
+@pytest.mark.skipif(not _has_ipv6_loopback(), reason="this machine has no IPv6 loopback (::1)")
+def test_host_moves_the_web_server_and_the_zmq_socket_stays_on_loopback():
+    with viz.MeshcatSession(host="::1") as session:
+        web, zmq = _ports(session)
+        assert session.url == f"http://[::1]:{web}/static/"
+        assert _listening(session.pid) == {("::1", web), ("127.0.0.1", zmq)}
+        with urllib.request.urlopen(session.url, timeout=10) as page:
+            assert b"MeshCat" in page.read()
+
+
+@pytest.mark.parametrize(
+    "host,address",
+    [
+        ("127.0.0.1", "127.0.0.1"),
+        ("localhost", "127.0.0.1"),
+        ("LocalHost", "127.0.0.1"),
+        ("::1", "::1"),
+        ("0:0:0:0:0:0:0:1", "::1"),
+        ("0.0.0.0", "0.0.0.0"),
+        ("192.168.1.20", "192.168.1.20"),
+    ],
+)
+def test_check_host_accepts_ip_literals_and_localhost(host, address):
+    assert check_host(host) == address
+
+
+@pytest.mark.parametrize("host", ["example.com", "", "300.1.2.3", "127.0.0.1:7000", "[::1]", "fe80::1%eth0", 7000])
+def test_check_host_refuses_names_and_malformed_addresses(host):
+    with pytest.raises(InvalidHost, match=r"is not an IP address or 'localhost'; valid: an IPv4 or IPv6 literal"):
+        check_host(host)
+    with pytest.raises(InvalidHost):  # before any server process starts (the leftover check would see it)
+        viz.MeshcatSession(host=host)
+
+
+def test_an_address_of_another_machine_is_a_one_line_meshcat_error():
+    # 192.0.2.1 (TEST-NET-1, RFC 5737) is assigned to no interface of this machine
+    expected = r"^the meshcat server did not start: cannot listen on 192\.0\.2\.1: "
+    with pytest.raises(MeshcatError, match=expected) as exc:
+        viz.MeshcatSession(host="192.0.2.1")
+    assert "\n" not in str(exc.value)
+
+
+def test_view_warns_when_the_viewer_is_not_on_loopback(saved_walk, monkeypatch, capsys):
+    """--host 0.0.0.0 reaches show() and prints the risk (show is replaced: the test exposes nothing)."""
+    calls = []
+
+    @contextlib.contextmanager
+    def fake_show(result, fps, host):
+        calls.append(host)
+        yield type("Session", (), {"url": f"http://{host}:7000/static/"})()
+
+    def interrupted(seconds):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(viz, "show", fake_show)
+    monkeypatch.setattr(time, "sleep", interrupted)
+    assert _view(["view", str(saved_walk), "--host", "0.0.0.0"]) == 0
+    out, err = capsys.readouterr()
+    assert calls == ["0.0.0.0"] and "meshcat viewer of" in out
+    assert err.startswith("naodyn: warning: the viewer listens on 0.0.0.0; meshcat has no authentication")
+    assert err.count("\n") == 1
+    assert _view(["view", str(saved_walk), "--host", "127.0.0.1"]) == 0
+    assert calls[-1] == "127.0.0.1" and capsys.readouterr().err == ""
+
+
+def test_view_help_documents_host_and_its_risk(capsys):
+    with pytest.raises(SystemExit):
+        _view(["view", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--host ADDRESS" in text and "default 127.0.0.1" in text and "no authentication" in text
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -581,6 +726,10 @@ def test_show_inline_embeds_the_offline_recording():
         (["view", "missing.npz"], InvalidResultFile, "missing.npz: not a readable .npz file"),
         (["view", "WALK", "--html", "x.html", "--fps", "0"], OutOfRange, "fps = 0.0 is out of range; valid: (0, 1000]"),
         (["view", "WALK", "--fps", "2000"], OutOfRange, "fps = 2000.0 is out of range"),
+        (["view", "WALK", "--host", "example.com"], InvalidHost, "viewer host 'example.com' is not an IP address"),
+        (["view", "WALK", "--host", "1.2.3"], InvalidHost, "viewer host '1.2.3' is not an IP address"),
+        (["view", "WALK", "--html", "x.html", "--host", "nope"], InvalidHost, "viewer host 'nope' is not an IP"),
+        (["view", "WALK", "--host", "192.0.2.1"], MeshcatError, "did not start: cannot listen on 192.0.2.1: "),
     ],
 )
 def test_view_bad_input_prints_one_line_and_exits_2(saved_walk, argv, error, message, capsys):

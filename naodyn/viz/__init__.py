@@ -6,7 +6,8 @@
 ``scene``      :func:`build_scene`: robot, overlays, floor, camera (:func:`camera_view`) and the animation's frames
                (:func:`frame_rows`)
 ``robot``      :func:`configurations`: the displayed ``nao-h25`` placed from each row's support ankle
-``server``     :class:`MeshcatSession`: the meshcat server subprocess, never left running
+``server``     :class:`MeshcatSession`: the meshcat server subprocess, never left running, on 127.0.0.1 unless
+               told otherwise (:func:`check_host`)
 ``plots``      the figures of the pattern, the joint references and closed-loop results
 =============  ==================================================================================================
 
@@ -38,7 +39,7 @@ _EXPORTS = {
         "scene",
     ),
     **dict.fromkeys(("configurations", "DisplayModel", "SOLE_OPACITY"), "robot"),
-    **dict.fromkeys(("MeshcatSession", "SERVER_TIMEOUT"), "server"),
+    **dict.fromkeys(("MeshcatSession", "SERVER_TIMEOUT", "DEFAULT_HOST", "InvalidHost", "check_host"), "server"),
     **dict.fromkeys(("pattern_figure", "joints_figure", "thesis_figures", "result_figure", "zmp_figure"), "plots"),
 }
 _SUBMODULES = ("recording", "scene", "robot", "server", "plots")

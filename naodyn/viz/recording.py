@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 from naodyn.errors import OutputNotWritable
 from naodyn.io.result import Result
 from naodyn.viz.scene import FPS, REPETITIONS, build_scene, check_recording
-from naodyn.viz.server import MeshcatSession
+from naodyn.viz.server import DEFAULT_HOST, MeshcatSession
 
 if TYPE_CHECKING:
     from IPython.display import HTML
@@ -46,14 +46,18 @@ def record_html(result: Result, path: str | Path, fps: float = FPS, repetitions:
     return path
 
 
-def show(result: Result, fps: float = FPS, open_browser: bool = False) -> MeshcatSession:
+def show(result: Result, fps: float = FPS, open_browser: bool = False, host: str = DEFAULT_HOST) -> MeshcatSession:
     """Show a walk in a live meshcat viewer; returns the open :class:`MeshcatSession` (its ``url`` is the viewer).
 
     The animation plays in a loop in every browser tab opened on ``session.url``. Close the session (or use it in a
     ``with`` block) to stop the server; it is stopped at interpreter exit in any case.
+
+    The viewer is served on ``host``, by default 127.0.0.1 (this machine only). Another address (an IP literal or
+    ``localhost``), e.g. ``0.0.0.0`` for every interface, lets anyone who can reach it see the walk and drive the
+    viewer: meshcat has no authentication (see :class:`MeshcatSession`).
     """
     check_recording(result, fps, REPETITIONS)
-    session = MeshcatSession()
+    session = MeshcatSession(host=host)
     try:
         session.request("the scene", lambda: build_scene(session.visualizer, result, fps))
         if open_browser:
