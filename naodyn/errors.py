@@ -210,3 +210,15 @@ class UnsupportedMimicJoint(NaodynError, ValueError):
             f"mimic joint {joint!r}: {reason}; naodyn's dynamics of mimic models need a 1-dof revolute or prismatic "
             "mimicking joint (Pinocchio 4.1's crba, computeCoriolisMatrix and aba are wrong or refused on mimic models)"
         )
+
+
+class InvalidHost(NaodynError, ValueError):
+    """A viewer address that is not an IP literal or ``localhost``."""
+
+    def __init__(self, value: object):
+        self.value = value
+        super().__init__(
+            f"viewer host {value!r} is not an IP address or 'localhost'; "
+            "valid: an IPv4 or IPv6 literal such as 127.0.0.1 (the default), ::1, 192.168.1.20 or 0.0.0.0 (every "
+            "interface), or localhost (127.0.0.1)"
+        )

@@ -32,10 +32,18 @@ from PIL import Image
 
 import naodyn
 from naodyn import gait, viz
-from naodyn.errors import InvalidChoice, MeshcatError, NaodynError, NonFiniteValue, OutOfRange, OutputNotWritable
+from naodyn.errors import (
+    InvalidChoice,
+    InvalidHost,
+    MeshcatError,
+    NaodynError,
+    NonFiniteValue,
+    OutOfRange,
+    OutputNotWritable,
+)
 from naodyn.io.result import InvalidResultFile, Result
 from naodyn.models import nao_h25, urdfgen
-from naodyn.viz.server import InvalidHost, check_host
+from naodyn.viz.server import check_host
 
 CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
 if CHROMIUM is None and os.environ.get("CI"):

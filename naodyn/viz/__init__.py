@@ -39,7 +39,7 @@ _EXPORTS = {
         "scene",
     ),
     **dict.fromkeys(("configurations", "DisplayModel", "SOLE_OPACITY"), "robot"),
-    **dict.fromkeys(("MeshcatSession", "SERVER_TIMEOUT", "DEFAULT_HOST", "InvalidHost", "check_host"), "server"),
+    **dict.fromkeys(("MeshcatSession", "SERVER_TIMEOUT", "DEFAULT_HOST", "check_host"), "server"),
     **dict.fromkeys(("pattern_figure", "joints_figure", "thesis_figures", "result_figure", "zmp_figure"), "plots"),
 }
 _SUBMODULES = ("recording", "scene", "robot", "server", "plots")

@@ -30,7 +30,7 @@ from typing import Any, TypeVar
 import meshcat
 import zmq
 
-from naodyn.errors import MeshcatError, NaodynError
+from naodyn.errors import InvalidHost, MeshcatError
 
 #: Seconds to wait for the meshcat server to start and to answer each request.
 SERVER_TIMEOUT = 60.0
@@ -46,18 +46,6 @@ HOST_RISK = (
 )
 
 _T = TypeVar("_T")
-
-
-class InvalidHost(NaodynError, ValueError):
-    """A viewer address that is not an IP literal or ``localhost``."""
-
-    def __init__(self, value: object):
-        self.value = value
-        super().__init__(
-            f"viewer host {value!r} is not an IP address or 'localhost'; "
-            "valid: an IPv4 or IPv6 literal such as 127.0.0.1 (the default), ::1, 192.168.1.20 or 0.0.0.0 (every "
-            "interface), or localhost (127.0.0.1)"
-        )
 
 
 def check_host(host: object) -> str:
