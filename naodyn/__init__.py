@@ -10,13 +10,33 @@ The 2015 thesis "Control de marcha del robot humanoide NAO" (G. M. Ruiz López) 
 12
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from __future__ import annotations
 
-from naodyn.models import CHAIN_MODELS, MODELS, joint_map, load
+from typing import TYPE_CHECKING, Any
 
-try:
-    __version__ = version("naodyn")
-except PackageNotFoundError:  # a source tree that is not installed
-    __version__ = "0.0.0+unknown"
+if TYPE_CHECKING:
+    from naodyn.models import CHAIN_MODELS, MODELS, joint_map, load
+
+    __version__: str
 
 __all__ = ["CHAIN_MODELS", "MODELS", "joint_map", "load", "__version__"]
+
+
+def __getattr__(name: str) -> Any:
+    """``__version__``, and ``CHAIN_MODELS``, ``MODELS``, ``joint_map`` and ``load`` of :mod:`naodyn.models`, made
+    when first used: ``import naodyn`` stays light, so the ``naodyn`` command is ready for a Ctrl-C (one line, exit
+    130) within milliseconds of its start, before its slow (Pinocchio) imports."""
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            value = version("naodyn")
+        except PackageNotFoundError:  # a source tree that is not installed
+            value = "0.0.0+unknown"
+        globals()["__version__"] = value
+        return value
+    if name in ("CHAIN_MODELS", "MODELS", "joint_map", "load"):
+        from naodyn import models
+
+        return getattr(models, name)
+    raise AttributeError(f"module 'naodyn' has no attribute {name!r}")

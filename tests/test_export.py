@@ -478,14 +478,11 @@ def test_cli_bad_options(tmp_path, options, error, match):
 def test_unwritable_output_and_malformed_files_are_one_line_errors(tmp_path, capsys):
     from naodyn import cli
 
-    assert (
-        cli.main(
-            ["export", "naoqi", "--gait", "table7.1", "--dt", "0.004", "--out", str(tmp_path / "no" / "dir" / "x.json")]
-        )
-        == 2
-    )
+    (tmp_path / "file").write_text("a regular file")  # nothing can be written under it, even as root
+    out = tmp_path / "file" / "dir" / "x.json"
+    assert cli.main(["export", "naoqi", "--gait", "table7.1", "--dt", "0.004", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("naodyn: error: ") and err.count("\n") == 1
+    assert err == f"naodyn: error: cannot write --out {out}: {tmp_path / 'file'} is a file, not a folder\n"
     bad = tmp_path / "bad.json"
     bad.write_text(
         json.dumps(

@@ -1,11 +1,20 @@
-"""``naodyn walk`` end to end: every file written with sane content; bad options exit 2 with one line."""
+"""``naodyn walk`` end to end: every file written with sane content; bad options exit 2 with one line; a reused
+folder holds exactly the new run; Ctrl-C leaves the earlier run as it was."""
 
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import REPO
 
 from naodyn import cli
 from naodyn.io.result import Result
@@ -102,3 +111,63 @@ def test_compare_adds_the_balance_table_to_the_summary(tmp_path, capsys, monkeyp
     assert report["comparison"][1]["admissible"] and not report["comparison"][0]["admissible"]
     out = capsys.readouterr().out
     assert "balance comparison" in out and "preview   thesis-legs" in out
+
+
+def test_the_summary_lists_exactly_the_files_of_the_folder(walk_dir):
+    files = json.loads((walk_dir / "summary.json").read_text())["files"]
+    assert files == {p.name: str(walk_dir / p.name) for p in walk_dir.iterdir()}
+    assert "summary.json" in files and "walk.html" in files
+
+
+def test_a_reused_folder_holds_only_the_new_run(walk_dir, tmp_path, capsys):
+    """A run with --no-html, then one of the whole robot, into the folder of a full run: nothing of the earlier run
+    is left beside the new files, and each summary lists exactly the folder's files."""
+    out = tmp_path / "run"
+    shutil.copytree(walk_dir, out)
+    chain = {"summary.json", "result.npz", "result.csv", "tracking.png", "error.png", "torque.png", "zmp.png"}
+    cases = [
+        (["--no-html"], chain),
+        (["--model", "nao-h25"], {"summary.json", "wholebody.npz"}),
+    ]
+    for options, names in cases:
+        assert cli.main(["walk", "--steps", "1", *options, "--out", str(out)]) == 0
+        assert {p.name for p in out.iterdir()} == names
+        files = json.loads((out / "summary.json").read_text())["files"]
+        assert files == {name: str(out / name) for name in names}
+        printed = capsys.readouterr().out
+        assert all(f"wrote {out / name}" in printed for name in names)
+    assert os.listdir(tmp_path) == ["run"]  # no temporary or backup sibling left
+
+
+def test_ctrl_c_mid_walk_leaves_the_earlier_run_as_it_was(walk_dir, tmp_path):
+    """SIGINT while a long walk simulates into the folder of an earlier complete run: one line on stderr, exit 130,
+    the folder byte for byte the earlier run's, no temporary sibling left."""
+    out = tmp_path / "run"
+    shutil.copytree(walk_dir, out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    exe = Path(sys.executable).with_name("naodyn")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(REPO), os.environ.get("PYTHONPATH")]))}
+    proc = subprocess.Popen(
+        [exe, "walk", "--gait", "table7.1", "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not list(tmp_path.glob(".run.tmp-*")):  # the temporary sibling: the simulation is starting
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "the walk did not start"
+            time.sleep(0.02)
+        time.sleep(0.5)  # into the simulation (a table7.1 walk simulates for tens of seconds)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130 and stderr == "naodyn: interrupted\n", (proc.returncode, stderr)
+    assert stdout.startswith("naodyn walk: table7.1 gait") and "wrote" not in stdout
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert os.listdir(tmp_path) == ["run"]

@@ -1,38 +1,64 @@
 """The ``naodyn`` command: one module per subcommand (``info``, ``check``, ``walk``, ``view``, ``export``).
 
-Every subcommand prints what it did and where it wrote its files. Bad input (an unknown model or option value)
-prints one line, ``naodyn: error: ...``, and exits with status 2 — never a traceback.
+Every subcommand prints what it did and where it wrote its files. Bad input (an unknown model or option value, an
+output that cannot be written) prints one line, ``naodyn: error: ...``, and exits with status 2 — never a
+traceback. Ctrl-C prints ``naodyn: interrupted`` and exits with status 130, leaving earlier outputs as they were
+(:mod:`naodyn.io.outputs`). Any other exception is a bug: it prints one line, ``naodyn: internal error: TYPE:
+MESSAGE; rerun with --debug for the traceback``, and exits with status 1; ``--debug`` prints the traceback instead.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import traceback
 from collections.abc import Sequence
 
-from naodyn import __version__
-from naodyn.cli import check, export, info, view, walk
 from naodyn.errors import NaodynError
+
+#: Exit status of an unexpected exception (a bug), of bad input, and of Ctrl-C (128 + SIGINT).
+EXIT_INTERNAL, EXIT_ERROR, EXIT_INTERRUPTED = 1, 2, 130
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every subcommand; the parsed arguments run their command (``args.run(args)``)."""
+    from naodyn import __version__
+    from naodyn.cli import check, export, info, view, walk  # in main's reach: a Ctrl-C while importing is handled
+
     parser = argparse.ArgumentParser(prog="naodyn", description="Rigid-body dynamics of the NAO legs (Pinocchio).")
     parser.add_argument("--version", action="version", version=f"naodyn {__version__}")
+    debug = "on an unexpected error (a bug), print its traceback instead of one line"
+    parser.add_argument("--debug", action="store_true", help=debug)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for command in (info, check, walk, view, export):
-        command.add_parser(sub)
+        # also after the command name; SUPPRESS keeps a --debug given before it
+        command.add_parser(sub).add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``naodyn`` with ``argv`` (default: the command line); returns the exit status."""
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = None
     try:
+        args = build_parser().parse_args(argv)
         return args.run(args)
+    except KeyboardInterrupt:  # Ctrl-C: the writers have already put the earlier outputs back
+        print("naodyn: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except (NaodynError, OSError) as exc:  # bad input, or a file that cannot be read or written: one line, no traceback
         print(f"naodyn: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_ERROR
+    except Exception as exc:  # a bug: the last resort, after every specific check
+        if args.debug if args is not None else "--debug" in argv:
+            traceback.print_exc()
+        else:
+            message = " ".join(str(exc).split())  # one line
+            print(
+                f"naodyn: internal error: {type(exc).__name__}: {message}; rerun with --debug for the traceback",
+                file=sys.stderr,
+            )
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from naodyn import validation
+from naodyn.io import outputs
 from naodyn.models import CHAIN_MODELS
 
 #: The models the symbolic derivation covers.
@@ -37,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
     states = validation.integer("--states", args.states, low=1)
     seed = validation.integer("--seed", args.seed, low=0)
     tolerance = validation.real("--tolerance", args.tolerance, low=0, low_open=True)
+    if args.json is not None:
+        outputs.check_file(args.json, "--json")  # before the (long) derivation
     from naodyn.dynamics.symbolic import (
         crosscheck,  # the symbolic engine is only imported when asked for
         lagrange,
@@ -90,6 +93,6 @@ def run(args: argparse.Namespace) -> int:
                 taus = " ".join(f"{x:8.1e}" for x in errors["tau"].absolute)
                 print(f"  {tag:>5s} {switch:22s} rel {errors['tau'].worst_relative:8.1e} | {taus}")
     if args.json:
-        args.json.write_text(json.dumps([r.to_dict() for r in reports], indent=2))
+        outputs.write_text(args.json, json.dumps([r.to_dict() for r in reports], indent=2), "--json")
         print(f"wrote {args.json}")
     return 0 if all(r.passed for r in reports) else 1

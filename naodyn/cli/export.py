@@ -20,6 +20,7 @@ from naodyn.io import (
     export_naoqi,
     export_npz,
     export_webots,
+    outputs,
 )
 
 
@@ -83,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
         raise OutOfRange(option, args.time_scale or args.tolerance, "omitted for csv/npz (they write the dense motion)")
     time_scale = 1.0 if args.time_scale is None else check_time_scale(_number(args.time_scale), "--time-scale")
     tolerance = DEFAULT_TOLERANCE if args.tolerance is None else check_tolerance(_number(args.tolerance), "--tolerance")
+    outputs.check_file(args.out, "--out")  # before the motion is built; the writers replace the file atomically
     motion = _motion(args)
     if args.format == "csv":
         report = export_csv(motion, args.out)

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from naodyn.io import outputs
 from naodyn.io.result import Result
 
 
@@ -28,6 +29,8 @@ def run(args: argparse.Namespace) -> int:
     from naodyn import viz  # meshcat (and IPython) load only for this command
 
     fps = viz.FPS if args.fps is None else args.fps
+    if args.html is not None:
+        outputs.check_file(args.html, "--html")  # before the result is read and the scene built
     result = Result.load(args.result)
     if args.html is not None:
         start = time.perf_counter()

@@ -8,6 +8,7 @@ from typing import Any
 
 from naodyn import models as model
 from naodyn import validation
+from naodyn.io import outputs
 
 #: The pelvis patterns: the thesis' cycloidal one (chapter 4) or Kajita's ZMP preview control.
 PATTERNS = ("cycloidal", "preview")
@@ -51,8 +52,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Simulate (with a progress bar), write the files into ``--out`` and print the summary.
 
+    ``--out`` is checked first (:func:`naodyn.io.outputs.check_folder`); it then holds exactly this run's files,
+    or, after an error or Ctrl-C, the earlier run's as they were.
+
     The names are checked here; the gait, ``--dt``, ``--steps`` and ``--perturb`` by
     :func:`naodyn.studies.walk.references` before anything is simulated."""
+    outputs.check_folder(args.out, "--out")  # refused at once, not after the simulation
     from tqdm import tqdm
 
     from naodyn.sim import chain as sim
@@ -80,7 +85,8 @@ def run(args: argparse.Namespace) -> int:
         f"naodyn walk: {settings.gait} gait ({settings.pattern} pattern), {settings.model}, "
         f"{settings.controller} controller, dt = {settings.dt:g} s"
     )
-    with tqdm(total=1, unit="step", unit_scale=True, desc="simulating", leave=False) as bar:
+    # the bar only on a terminal: stderr of a script or a log holds only naodyn's own lines
+    with tqdm(total=1, unit="step", unit_scale=True, desc="simulating", leave=False, disable=None) as bar:
 
         def progress(done: int, total: int) -> None:
             bar.total = total

@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn import __version__
 from naodyn.errors import InvalidExportFile
 from naodyn.io.motion import HYP_TOLERANCE, NAMES, NAOQI_JOINTS, Motion
+from naodyn.io.outputs import write_text
 from naodyn.io.playback import GRID_PER_S, START_POSTURE, Playback, play
 from naodyn.io.report import ExportReport
 from naodyn.io.thinning import DEFAULT_TOLERANCE, interpolation_error, thin
@@ -86,8 +87,7 @@ def export_naoqi(
     """
     pb = play(motion, time_scale, lead_in, hyp_tolerance)
     doc = naoqi_document(pb, tolerance)
-    path = Path(path)
-    path.write_text(json.dumps(doc, indent=1) + "\n")
+    path = write_text(path, json.dumps(doc, indent=1) + "\n")
     return ExportReport.of_playback(path, "naoqi", pb, doc["key_counts"], doc["max_interpolation_error_rad"], tolerance)
 
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from naodyn.errors import NaodynError
 from naodyn.io.files import read_arrays
+from naodyn.io.outputs import atomic_file
 
 #: Format version written into every result file.
 FORMAT = 1
@@ -84,7 +85,7 @@ class Result:
         header += [f"tau{j} [N m]" for j in range(1, n + 1)] + ["zmp_x [m]", "zmp_y [m]", "zmp_margin [m]"]
         numbers = np.column_stack([self.support_ankle, self.q, self.q_ref, self.tau, self.zmp[:, :2], self.zmp_margin])
         path = Path(path)
-        with path.open("w", encoding="utf-8") as f:
+        with atomic_file(path) as tmp, tmp.open("w", encoding="utf-8") as f:
             f.write(",".join(header) + "\n")
             for t, k, side, row in zip(self.t, self.step, self.support, numbers):
                 f.write(f"{t:.6f},{k},{side}," + ",".join(f"{x:.9g}" for x in row) + "\n")
@@ -96,7 +97,8 @@ class Result:
         if path.suffix != ".npz":
             path = path.with_suffix(path.suffix + ".npz")
         arrays = {f.name: getattr(self, f.name) for f in fields(self)}
-        np.savez_compressed(path, format=FORMAT, **arrays)
+        with atomic_file(path) as tmp:
+            np.savez_compressed(tmp, format=FORMAT, **arrays)
         return path
 
     @classmethod

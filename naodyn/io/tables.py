@@ -12,6 +12,7 @@ import numpy as np
 from naodyn.errors import InvalidExportFile
 from naodyn.io.files import read_arrays, read_lines
 from naodyn.io.motion import NAMES, Motion
+from naodyn.io.outputs import atomic_file
 from naodyn.io.report import ExportReport
 
 #: The ``format`` of an ``.npz`` table and the tag of a CSV table's first comment line.
@@ -25,7 +26,7 @@ def export_csv(motion: Motion, path: str | Path) -> ExportReport:
     <NAME> [rad] …`` (:data:`~naodyn.io.motion.NAMES` order) and one row per sample (t to 1 µs, angles to 1 nrad).
     No limit check: the table is for analysis."""
     path = Path(path)
-    with path.open("w", newline="") as f:
+    with atomic_file(path) as tmp, tmp.open("w", newline="") as f:
         f.write(f"# {TABLE_FORMAT} v1: {motion.source}\n")
         f.write("# time in s; leg joint angles in rad, NAOqi names and signs; support = support foot\n")
         writer = csv.writer(f)
@@ -56,7 +57,7 @@ def export_npz(motion: Motion, path: str | Path) -> ExportReport:
     (:data:`~naodyn.io.motion.NAMES`), ``support`` (N,), ``units``, ``source``, ``format``, ``version``. No limit
     check."""
     path = Path(path)
-    with path.open("wb") as f:
+    with atomic_file(path) as tmp, tmp.open("wb") as f:
         np.savez_compressed(
             f,
             format=TABLE_FORMAT,

@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn.errors import InvalidExportFile
 from naodyn.io.files import read_lines
 from naodyn.io.motion import HYP_TOLERANCE, NAMES, Motion
+from naodyn.io.outputs import write_text
 from naodyn.io.playback import START_POSTURE, play
 from naodyn.io.report import ExportReport
 from naodyn.io.thinning import DEFAULT_TOLERANCE, interpolation_error, thin
@@ -68,8 +69,7 @@ def export_webots(
     for k, i in enumerate(idx):
         label = first if k == 0 else "WalkStart" if i == pb.lead_index else f"Pose{k + 1}"
         lines.append(",".join([_stamp(int(i)), label, *(f"{x:.9f}" for x in cmd[i])]))
-    path = Path(path)
-    path.write_text("\n".join(lines) + "\n")
+    path = write_text(path, "\n".join(lines) + "\n")
     return ExportReport.of_playback(path, "webots", pb, {"all": len(idx)}, worst, tolerance)
 
 

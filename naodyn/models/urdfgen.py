@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike
 
 from naodyn import validation
 from naodyn.errors import GeneratedFileMismatch
+from naodyn.io.outputs import write_text
 from naodyn.models import dh, nao_h25
 from naodyn.models.files import URDF_DIR
 from naodyn.models.visuals import COLORS, Visual, at, nao_visuals
@@ -371,9 +372,7 @@ def write(directory: Path = URDF_DIR) -> list[Path]:
     directory.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, text in generated_files().items():
-        path = directory / name
-        path.write_text(text, encoding="utf-8")
-        paths.append(path)
+        paths.append(write_text(directory / name, text))
     return paths
 
 

@@ -14,6 +14,9 @@ model (:mod:`naodyn.sim.chain`), and writes into one folder:
 peak τ/limit, tracking error, contact admissibility and its first failure). ``pattern="preview"`` walks the same
 footsteps with Kajita's preview control (:mod:`naodyn.gait.preview`). ``model="nao-h25"`` runs the whole robot on its
 soles (:mod:`naodyn.sim.wholebody`) and writes ``wholebody.npz`` and ``summary.json`` only (:func:`wholebody_summary`).
+
+The folder holds exactly one complete run: its ``summary.json`` lists every file of it under ``files``
+(:func:`naodyn.io.outputs.atomic_folder` swaps the new folder in only when every file is written).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import numpy as np
 
 from naodyn import gait, kinematics, validation
 from naodyn.errors import OutOfRange
+from naodyn.io.outputs import MARKER, atomic_file, atomic_folder, write_text
 from naodyn.io.result import Result
 from naodyn.models import load
 from naodyn.sim import chain as sim
@@ -131,6 +135,11 @@ def run(
 ) -> tuple[dict, dict[str, Path]]:
     """Simulate the walk and write every output file into ``out``; return (summary, name → path written).
 
+    ``out`` ends up holding exactly this run's files (:func:`naodyn.io.outputs.atomic_folder`: they are written
+    into a temporary sibling folder, swapped in for ``out`` when every file is complete); on any exception, Ctrl-C
+    included, ``out`` stays as it was. An existing ``out`` must be empty or an earlier walk folder (with a
+    ``summary.json``): any other folder raises :class:`~naodyn.errors.OutputNotWritable` and is left alone.
+
     ``recorder(result, path)`` writes the HTML recording (default: :func:`naodyn.viz.record_html`);
     ``refs`` are the settings' references when already computed (:func:`references`). ``compare`` adds the balance
     comparison (:func:`naodyn.studies.balance.compare`: Table 6.1 and 7.1 cycloidal against preview control, on the
@@ -140,9 +149,27 @@ def run(
     validation.choice("model", settings.model, balance.MODELS)
     start = time.perf_counter()
     refs = _perturbed(references(settings) if refs is None else refs, settings)
-    if settings.model == "nao-h25":
-        report, written = _run_wholebody(settings, out, refs, start, progress)
-        return _write_summary(report, written, out, settings, compare)
+    out = Path(out)
+    with atomic_folder(out) as folder:
+        if settings.model == "nao-h25":
+            report, names = _run_wholebody(settings, folder, refs, start, progress)
+        else:
+            report, names = _run_chain(settings, folder, html, progress, recorder, refs, start)
+        _write_summary(report, names, out, folder, settings, compare)
+    return report, {name: out / name for name in report["files"]}
+
+
+def _run_chain(
+    settings: WalkSettings,
+    folder: Path,
+    html: bool,
+    progress: Callable[[int, int], None] | None,
+    recorder: Callable[[Result, Path], Path] | None,
+    refs: gait.References,
+    start: float,
+) -> tuple[dict, list[str]]:
+    """``run`` for a leg chain: simulate, write the result, figures and recording into ``folder``; return the
+    summary (without its list of files) and the names of the files written."""
     result = sim.simulate(
         settings.model,
         refs,
@@ -151,33 +178,37 @@ def run(
         saturate=settings.saturate,
         progress=progress,
     )
-    out.mkdir(parents=True, exist_ok=True)
-    written = {"result.npz": result.save(out / "result.npz"), "result.csv": result.to_csv(out / "result.csv")}
+    result.save(folder / "result.npz")
+    result.to_csv(folder / "result.csv")
+    names = ["result.npz", "result.csv"]
     limits = load(settings.model, "right").model.upperEffortLimit
     for kind in plots.RESULT_FIGURES:
-        written[f"{kind}.png"] = out / f"{kind}.png"
-        plots.result_figure(result, kind, limits if kind == "torque" else None, written[f"{kind}.png"])
-    written["zmp.png"] = out / "zmp.png"
-    plots.zmp_figure(result, written["zmp.png"])
+        plots.result_figure(result, kind, limits if kind == "torque" else None, folder / f"{kind}.png")
+        names.append(f"{kind}.png")
+    plots.zmp_figure(result, folder / "zmp.png")
+    names.append("zmp.png")
     if html:
         if recorder is None:
             from naodyn.viz.recording import record_html as recorder  # meshcat loads only when a recording is wanted
-        written["walk.html"] = recorder(result, out / "walk.html")
+        recorder(result, folder / "walk.html")
+        names.append("walk.html")
     report = summary(result, settings, time.perf_counter() - start)
     report["balance"] = balance.chain_row(settings.gait, settings.pattern, refs, result).as_dict()
-    return _write_summary(report, written, out, settings, compare)
+    return report, names
 
 
 def _write_summary(
-    report: dict, written: dict[str, Path], out: Path, settings: WalkSettings, compare: bool
-) -> tuple[dict, dict[str, Path]]:
-    """Add the comparison (if asked) and the list of files, write ``summary.json``."""
+    report: dict, names: list[str], out: Path, folder: Path, settings: WalkSettings, compare: bool
+) -> None:
+    """Add the comparison (if asked) and ``files`` (name → path in ``out`` of every file of the run, this
+    ``summary.json`` included: exactly the files the folder holds), write ``summary.json`` into ``folder``."""
     if compare:
         report["comparison"] = [row.as_dict() for row in balance.compare(dt=settings.dt, steps=settings.steps)]
-    report["files"] = {name: str(path) for name, path in written.items()}
-    written["summary.json"] = out / "summary.json"
-    written["summary.json"].write_text(json.dumps(report, indent=2) + "\n")
-    return report, written
+    report["files"] = {name: str(out / name) for name in [*names, MARKER]}
+    write_text(folder / MARKER, json.dumps(report, indent=2) + "\n")
+    found = sorted(p.name for p in folder.iterdir())
+    if found != sorted(report["files"]):  # a writer that left another file, or none, is a bug
+        raise RuntimeError(f"the walk folder holds {found}, its summary lists {sorted(report['files'])}")
 
 
 def wholebody_summary(result: wholebody.WholeBodyResult, settings: WalkSettings, wall_seconds: float) -> dict:
@@ -226,12 +257,16 @@ def wholebody_summary(result: wholebody.WholeBodyResult, settings: WalkSettings,
 
 
 def _run_wholebody(
-    settings: WalkSettings, out: Path, refs: gait.References, start: float, progress: Callable[[int, int], None] | None
-) -> tuple[dict, dict[str, Path]]:
-    """``run`` for ``nao-h25``: the whole-body contact simulation; writes ``wholebody.npz`` (the summary follows)."""
+    settings: WalkSettings,
+    folder: Path,
+    refs: gait.References,
+    start: float,
+    progress: Callable[[int, int], None] | None,
+) -> tuple[dict, list[str]]:
+    """``run`` for ``nao-h25``: the whole-body contact simulation; writes ``wholebody.npz`` into ``folder`` (the
+    summary follows)."""
     result = wholebody.simulate(refs, settings.controller, progress=progress)
-    out.mkdir(parents=True, exist_ok=True)
     arrays = {k: v for k, v in result.__dict__.items() if isinstance(v, np.ndarray)}
-    written = {"wholebody.npz": out / "wholebody.npz"}
-    np.savez_compressed(written["wholebody.npz"], **arrays)
-    return wholebody_summary(result, settings, time.perf_counter() - start), written
+    with atomic_file(folder / "wholebody.npz") as tmp:
+        np.savez_compressed(tmp, **arrays)
+    return wholebody_summary(result, settings, time.perf_counter() - start), ["wholebody.npz"]

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from naodyn import validation
 from naodyn.gait import Pattern, References
+from naodyn.io.outputs import atomic_file
 from naodyn.io.result import Result
 
 #: Quantity name → (References attribute, axis label with unit).
@@ -42,8 +43,8 @@ THESIS_FIGURES = {
 
 def _save(fig: Figure, path: str | Path | None) -> Figure:
     if path is not None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=110)
+        with atomic_file(path) as tmp:  # parent folders are made
+            fig.savefig(tmp, dpi=110, format=Path(path).suffix[1:] or "png")
     return fig
 
 

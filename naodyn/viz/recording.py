@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from naodyn.errors import OutputNotWritable
+from naodyn.io.outputs import check_file, write_text
 from naodyn.io.result import Result
 from naodyn.viz.scene import FPS, REPETITIONS, build_scene, check_recording
 from naodyn.viz.server import MeshcatSession
@@ -36,14 +37,14 @@ def record_html(result: Result, path: str | Path, fps: float = FPS, repetitions:
     The animation runs at ``fps`` frames per second (default 30; the result is sub-sampled), loops
     ``repetitions`` times and keeps meshcat's playback controls (the "Animations" panel). Parent folders are made.
     """
+    path = check_file(path, "the recording to")
     html = recording_html(result, fps, repetitions)
-    path = Path(path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(html, encoding="utf-8")
+        return write_text(path, html, "the recording to")
+    except OutputNotWritable:
+        raise
     except OSError as exc:
         raise OutputNotWritable(f"cannot write the recording to {path}: {exc.strerror or exc}") from exc
-    return path
 
 
 def show(result: Result, fps: float = FPS, open_browser: bool = False) -> MeshcatSession:
