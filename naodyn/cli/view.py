@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from naodyn.io import outputs
 from naodyn.io.result import Result
 
 
@@ -39,6 +40,8 @@ def run(args: argparse.Namespace) -> int:
 
     host = server.DEFAULT_HOST if args.host is None else server.check_host(args.host)
     fps = viz.FPS if args.fps is None else args.fps
+    if args.html is not None:
+        outputs.check_file(args.html, "--html")  # before the result is read and the scene built
     result = Result.load(args.result)
     if args.html is not None:
         start = time.perf_counter()
