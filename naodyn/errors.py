@@ -55,6 +55,52 @@ class OutOfRange(NaodynError, ValueError):
         super().__init__(f"{what} = {value!r} is out of range; valid: {valid}")
 
 
+def _count_text(count: float) -> str:
+    """A count as the errors print it: ``1,000,001``, ``5.00e+13``, ``inf`` (an int of any size, or a float)."""
+    if isinstance(count, int):
+        if abs(count) < 10**15:
+            return f"{count:,}"
+        try:
+            count = float(count)
+        except OverflowError:
+            return "more than 1e308"
+    if count != count or count in (float("inf"), float("-inf")):
+        return str(count)
+    return f"{int(count):,}" if abs(count) < 1e15 else f"{count:.2e}"
+
+
+def _bytes_text(nbytes: float) -> str:
+    """An estimated memory size in words: ``about 12 kB``, ``about 3.4 GB``, ``about 2.1e+04 PB``."""
+    if not nbytes < float("inf"):  # inf or NaN: an estimate that overflowed
+        return "unbounded memory"
+    for unit, size in (("PB", 1e15), ("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if nbytes >= size:
+            return f"about {nbytes / size:.3g} {unit}"
+    return f"about {nbytes:.0f} bytes"
+
+
+class TooLarge(NaodynError, ValueError):
+    """A run that would allocate more samples than the cap (:func:`naodyn.validation.sample_budget`), refused before
+    anything is allocated.
+
+    ``what`` names what would be allocated, ``count`` the estimated number of samples (a float: it may be huge or
+    infinite), ``cap`` the cap in samples and ``nbytes`` the estimated memory (bytes).
+    """
+
+    def __init__(self, what: str, count: float, cap: int, nbytes: float, raise_with: str):
+        self.what = what
+        self.count = count
+        self.cap = cap
+        self.nbytes = nbytes
+        super().__init__(
+            f"{what} would need {_count_text(count)} samples ({_bytes_text(nbytes)}); valid: at most {cap:,} samples "
+            f"(raise the cap with {raise_with})"
+        )
+
+    #: A count as the errors print it: ``1,000,001``, ``5.00e+13``, ``inf`` (an int of any size, or a float).
+    format_count = staticmethod(_count_text)
+
+
 class GeneratedFileMismatch(NaodynError):
     """A committed generated file (e.g. a URDF under ``urdf/``) differs from what its generator writes now."""
 

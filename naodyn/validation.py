@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import math
+import os
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 
 import numpy as np
 
-from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue, OutOfRange
+from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue, OutOfRange, TooLarge
 
 #: The two support sides of the thesis chain: the foot that stands on the ground and carries frame 0.
 SUPPORTS = ("right", "left")
@@ -81,7 +85,10 @@ def real(
         value = value[()]
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise OutOfRange(what, value, valid)
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond the floats
+        raise OutOfRange(what, value, valid) from None
     if not np.isfinite(x):
         raise OutOfRange(what, x, valid)
     below = low is not None and (x <= low if low_open else x < low)
@@ -109,3 +116,105 @@ def integer(what: str, value: object, *, low: int | None = None, high: int | Non
     if (low is not None and n < low) or (high is not None and n > high):
         raise OutOfRange(what, n, valid)
     return n
+
+
+#: The default cap on the samples one allocating step may hold (reference samples, simulation steps, playback grid
+#: samples, check states, viewer frames): each is estimated from its parameters and refused beyond the cap before
+#: anything is allocated (:func:`sample_budget`). One million is ten times the longest default run (Table 7.1 at
+#: 1 kHz: 100,001 samples) and about 2 GB of joint references; raise it with :func:`sample_cap`, the environment
+#: variable :data:`MAX_SAMPLES_ENV` or the commands' ``--max-samples N``.
+MAX_SAMPLES = 1_000_000
+#: The environment variable that replaces :data:`MAX_SAMPLES` (an integer >= 1; ``--max-samples`` takes precedence).
+MAX_SAMPLES_ENV = "NAODYN_MAX_SAMPLES"
+#: The largest cap that may be asked for (a billion samples: terabytes for most steps).
+MAX_SAMPLES_LIMIT = 10**9
+
+_cap: ContextVar[int | None] = ContextVar("naodyn_max_samples", default=None)
+
+
+def max_samples() -> int:
+    """The cap in force: the innermost :func:`sample_cap`, else ``$NAODYN_MAX_SAMPLES``, else :data:`MAX_SAMPLES`."""
+    cap = _cap.get()
+    if cap is not None:
+        return cap
+    text = os.environ.get(MAX_SAMPLES_ENV, "").strip()
+    if not text:
+        return MAX_SAMPLES
+    return integer(MAX_SAMPLES_ENV, parse_number(text), low=1, high=MAX_SAMPLES_LIMIT)
+
+
+@contextmanager
+def sample_cap(cap: object) -> Iterator[int]:
+    """Within the block, :func:`sample_budget` refuses beyond ``cap`` samples (an integer in [1, 10⁹]; None keeps
+    the cap in force). Yields the cap."""
+    if cap is None:
+        yield max_samples()
+        return
+    token = _cap.set(integer("max samples", cap, low=1, high=MAX_SAMPLES_LIMIT))
+    try:
+        yield _cap.get()  # type: ignore[misc]
+    finally:
+        _cap.reset(token)
+
+
+def sample_budget(what: str, count: float, bytes_per_sample: float, cap: int | None = None) -> int:
+    """The one size guard of naodyn: return ``count`` as an int if it is at most the cap (``cap``, default
+    :func:`max_samples`), else raise :class:`~naodyn.errors.TooLarge` with the estimate, its memory (``count`` ×
+    ``bytes_per_sample``) and the cap.
+
+    Call it with an estimate from the parameters (arithmetic only) before allocating: a NaN or infinite ``count``
+    (from an overflowing estimate) is refused as well.
+    """
+    cap = max_samples() if cap is None else integer("max samples", cap, low=1)
+    try:
+        estimate = float(count)
+    except OverflowError:  # an int beyond the floats
+        estimate = math.inf
+    if not estimate <= cap:  # NaN fails too
+        raise TooLarge(
+            what,
+            estimate,
+            cap,
+            estimate * bytes_per_sample,
+            f"--max-samples N or {MAX_SAMPLES_ENV}=N; the default is {MAX_SAMPLES:,}",
+        )
+    return int(estimate)
+
+
+def product(*factors: float) -> float:
+    """The product of a few numbers as a float, inf where it overflows (an int of hundreds of digits included):
+    for the estimates of :func:`sample_budget`."""
+    out = 1.0
+    for x in factors:
+        try:
+            out *= float(x)
+        except OverflowError:
+            return math.inf
+    return out
+
+
+def sample_count(duration: float, dt: float) -> float:
+    """Samples of a grid every ``dt`` from 0 to ``duration`` included: ⌊duration/dt⌋ + 1, as a float (inf when it
+    overflows), computed without allocating; the grids of :mod:`naodyn.gait` have this many rows."""
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        ratio = float(np.float64(duration) / np.float64(dt))
+    if not math.isfinite(ratio):
+        return math.inf
+    return float(math.floor(ratio + 1e-9) + 1)
+
+
+def parse_number(text: object) -> object:
+    """The number a text spells (an ``int`` when it is a whole number written without a point or exponent, else a
+    ``float``), or the text itself, which :func:`real` and :func:`integer` then refuse by name. Non-strings are
+    returned as they are."""
+    if not isinstance(text, str):
+        return text
+    stripped = text.strip()
+    try:
+        return int(stripped)
+    except ValueError:
+        pass
+    try:
+        return float(stripped)
+    except ValueError:
+        return text

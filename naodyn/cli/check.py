@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from naodyn import validation
+from naodyn.cli import options
 from naodyn.models import CHAIN_MODELS
 
 #: The models the symbolic derivation covers.
@@ -15,17 +16,18 @@ from naodyn.models import CHAIN_MODELS
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``check [--model NAME] [--support SIDE] [--states N] [--seed N] [--tolerance REL] [--no-errata]
-    [--no-walk] [--json FILE]``."""
+    [--no-walk] [--json FILE] [--max-samples N]``."""
     p = subparsers.add_parser("check", help="cross-check the thesis' symbolic Euler-Lagrange model against Pinocchio")
     p.add_argument("--model", default="thesis-legs", help="thesis-legs (default) or nao-h25-legs")
     p.add_argument("--support", help="right or left; default: both")
-    p.add_argument("--states", type=int, default=1000, help="number of random states (default 1000)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--tolerance", type=float, default=1e-9, help="relative tolerance (default 1e-9)")
+    p.add_argument("--states", help="number of random states, an integer >= 1 (default 1000); capped by --max-samples")
+    p.add_argument("--seed", help=f"random seed, an integer in [0, {options.MAX_SEED}] (default 0)")
+    p.add_argument("--tolerance", help="relative tolerance, in (0, 1] (default 1e-9)")
     p.add_argument("--no-errata", action="store_true", help="skip the errata of the printed thesis")
     p.add_argument("--no-walk", action="store_true", help="skip the states along the default walk")
     p.add_argument("--json", type=Path, help="also write the report as JSON to this file")
-    p.set_defaults(run=run)
+    options.add_max_samples(p)
+    p.set_defaults(run=options.capped(run))
     return p
 
 
@@ -34,13 +36,15 @@ def run(args: argparse.Namespace) -> int:
     validation.choice("model", args.model, CHAIN_MODELS)
     if args.support is not None:
         validation.support(args.support)
-    states = validation.integer("--states", args.states, low=1)
-    seed = validation.integer("--seed", args.seed, low=0)
-    tolerance = validation.real("--tolerance", args.tolerance, low=0, low_open=True)
+    states = options.integer("--states", args.states, default=1000, low=1)
+    seed = options.seed(args.seed)
+    tolerance = options.real("--tolerance", args.tolerance, default=1e-9, low=0, high=1, low_open=True)
     from naodyn.dynamics.symbolic import (
         crosscheck,  # the symbolic engine is only imported when asked for
         lagrange,
     )
+
+    crosscheck.state_budget(states)  # the sample cap, before any model is loaded
 
     sides = [args.support] if args.support else list(validation.SUPPORTS)
     reports = []

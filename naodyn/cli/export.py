@@ -4,28 +4,38 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from naodyn import gait, validation
+from naodyn.cli import options
 from naodyn.errors import OutOfRange
 from naodyn.io import (
     DEFAULT_TOLERANCE,
     FORMATS,
+    MIN_LEAD_IN,
     Motion,
     Result,
     check_time_scale,
-    check_tolerance,
     export_csv,
     export_naoqi,
     export_npz,
     export_webots,
 )
+from naodyn.io.playback import grid_budget
+from naodyn.validation import parse_number
+
+#: The smallest ``--time-scale``: a walk played 100 times faster (it must still fit NAO's velocity limits).
+MIN_TIME_SCALE = 0.01
+#: The loosest key thinning tolerance (rad) of ``--tolerance``: 0.1 rad (5.7°); looser keys would not be the walk.
+MAX_TOLERANCE = 0.1
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``export FORMAT [--gait SPEC | --result FILE] --out FILE [--time-scale auto|FACTOR]
-    [--tolerance RAD] [--dt S] [--signal q|q_ref]``; the parsed arguments run :func:`run` (``args.run(args)``)."""
+    [--tolerance RAD] [--lead-in S] [--dt S] [--signal q|q_ref] [--max-samples N]``; the parsed arguments run
+    :func:`run` (``args.run(args)``)."""
     p = subparsers.add_parser(
         "export",
         help="write a walk for the real NAO (NAOqi JSON), Webots (.motion), or as a CSV/NPZ table",
@@ -42,24 +52,29 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, type=Path, help="output file")
     p.add_argument(
         "--time-scale",
-        help="naoqi/webots: slow-down factor > 0, or auto (smallest that fits the velocity limits); default 1",
+        help=f"naoqi/webots: slow-down factor >= {MIN_TIME_SCALE:g}, or auto (smallest that fits the velocity limits); "
+        "default 1; the playback grid (1 ms) is capped by --max-samples",
     )
-    p.add_argument("--tolerance", help=f"naoqi/webots: key thinning tolerance in rad (default {DEFAULT_TOLERANCE})")
-    p.add_argument("--dt", help="with --gait: sampling period of the references in s (default 0.001)")
-    p.set_defaults(run=run)
+    p.add_argument(
+        "--tolerance",
+        help=f"naoqi/webots: key thinning tolerance in rad, in (0, {MAX_TOLERANCE:g}] (default {DEFAULT_TOLERANCE})",
+    )
+    p.add_argument(
+        "--lead-in",
+        help="naoqi/webots: time in s from the standing zero to the walk's first posture, a multiple of 1 ms within "
+        f"NAO's velocity limits (default: the most demanding joint at 1/10 of its limit, at least {MIN_LEAD_IN:g} s)",
+    )
+    p.add_argument(
+        "--dt", help="with --gait: sampling period of the references in s, in (0, the step period] (default 0.001)"
+    )
+    options.add_max_samples(p)
+    p.set_defaults(run=options.capped(run))
     return p
 
 
-def _number(text: str) -> float | str:
-    """The number an option's text spells, or the text itself (which the scalar checks then refuse by name)."""
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
-def _motion(args: argparse.Namespace) -> Motion:
-    """The motion to export: ``--result`` (its ``--signal``), else the references of ``--gait`` every ``--dt``."""
+def _motion(args: argparse.Namespace, budget: Callable[[float], object] | None = None) -> Motion:
+    """The motion to export: ``--result`` (its ``--signal``), else the references of ``--gait`` every ``--dt``;
+    ``budget(duration)`` is called with the gait's duration (s) before its references are computed."""
     if args.result is not None:
         if args.gait is not None:
             raise OutOfRange("--gait", args.gait, "omitted when --result is given (one source per export)")
@@ -70,27 +85,51 @@ def _motion(args: argparse.Namespace) -> Motion:
     if args.signal is not None:
         raise OutOfRange("--signal", args.signal, "omitted with --gait (it selects a --result signal)")
     spec = "table7.1" if args.gait is None else args.gait
-    dt = 0.001 if args.dt is None else validation.real("--dt", _number(args.dt), low=0, low_open=True, unit="s")
-    refs = gait.references(gait.parameters(spec), dt)
+    dt = options.real("--dt", args.dt, default=0.001, low=0, low_open=True, unit="s")
+    params = gait.parameters(spec)
+    if budget is not None:
+        budget(params.duration)
+    refs = gait.references(params, dt)
     return Motion.from_references(refs, source=f"gait {spec}, references every {dt:g} s ({refs.model})")
 
 
 def run(args: argparse.Namespace) -> int:
     """Build the motion, export it, print what was written (and the time scale when it is ``auto``)."""
     validation.choice("export format", args.format, FORMATS)
-    if args.format in ("csv", "npz") and (args.time_scale is not None or args.tolerance is not None):
-        option = "--time-scale" if args.time_scale is not None else "--tolerance"
-        raise OutOfRange(option, args.time_scale or args.tolerance, "omitted for csv/npz (they write the dense motion)")
-    time_scale = 1.0 if args.time_scale is None else check_time_scale(_number(args.time_scale), "--time-scale")
-    tolerance = DEFAULT_TOLERANCE if args.tolerance is None else check_tolerance(_number(args.tolerance), "--tolerance")
-    motion = _motion(args)
+    if args.format in ("csv", "npz"):
+        for option, text in (
+            ("--time-scale", args.time_scale),
+            ("--tolerance", args.tolerance),
+            ("--lead-in", args.lead_in),
+        ):
+            if text is not None:
+                raise OutOfRange(option, text, "omitted for csv/npz (they write the dense motion)")
+    time_scale: float | str = 1.0
+    if args.time_scale is not None:
+        time_scale = check_time_scale(parse_number(args.time_scale), "--time-scale")  # type: ignore[arg-type]
+    if time_scale != "auto":
+        time_scale = options.real(
+            "--time-scale", time_scale, low=MIN_TIME_SCALE, unit="(a factor; > 1 slows the walk down), or auto"
+        )
+    tolerance = options.real(
+        "--tolerance", args.tolerance, default=DEFAULT_TOLERANCE, low=0, high=MAX_TOLERANCE, low_open=True, unit="rad"
+    )
+    lead_in = None if args.lead_in is None else options.real("--lead-in", args.lead_in, low=0, low_open=True, unit="s")
+    budget = None
+    if args.format in ("naoqi", "webots") and isinstance(time_scale, float):  # the playback grid, before the refs
+        scale = time_scale
+
+        def budget(duration: float) -> object:
+            return grid_budget(duration, scale, lead_in)
+
+    motion = _motion(args, budget)
     if args.format == "csv":
         report = export_csv(motion, args.out)
     elif args.format == "npz":
         report = export_npz(motion, args.out)
     else:
         writer = export_naoqi if args.format == "naoqi" else export_webots
-        report = writer(motion, args.out, time_scale=time_scale, tolerance=tolerance)
+        report = writer(motion, args.out, time_scale=time_scale, tolerance=tolerance, lead_in=lead_in)
         if report.time_scale_mode == "auto":
             print(f"time scale {report.time_scale:g} (auto: the walk slowed uniformly to fit NAO's velocity limits)")
     for line in report.summary():

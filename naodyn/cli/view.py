@@ -8,26 +8,29 @@ import time
 from pathlib import Path
 from typing import Any
 
+from naodyn.cli import options
 from naodyn.io.result import Result
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Register ``view RESULT [--html FILE] [--fps FPS]``."""
+    """Register ``view RESULT [--html FILE] [--fps FPS] [--max-samples N]``."""
     p = subparsers.add_parser("view", help="show a saved walk in a live meshcat viewer, or write its HTML recording")
     p.add_argument("result", type=Path, help="a walk result (.npz) written by naodyn walk")
     p.add_argument("--html", type=Path, metavar="FILE", help="write the offline HTML recording instead of serving it")
-    p.add_argument("--fps", type=float, help="frame rate of the animation (default 30)")
-    p.set_defaults(run=run)
+    p.add_argument("--fps", help="frame rate of the animation, > 0 and at most the result's sample rate (default 30)")
+    options.add_max_samples(p)
+    p.set_defaults(run=options.capped(run))
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     """Write the recording (``--html``), or serve the live viewer until Ctrl-C.
 
-    ``--fps`` is checked by the viewer against the result's sample rate."""
+    ``--fps`` is checked by the viewer, before anything is drawn or served: a finite rate in (0, the result's
+    sample rate], and the number of frames against the sample cap (``--max-samples``)."""
     from naodyn import viz  # meshcat (and IPython) load only for this command
 
-    fps = viz.FPS if args.fps is None else args.fps
+    fps = viz.FPS if args.fps is None else options.number(args.fps)
     result = Result.load(args.result)
     if args.html is not None:
         start = time.perf_counter()

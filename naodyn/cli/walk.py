@@ -8,6 +8,7 @@ from typing import Any
 
 from naodyn import models as model
 from naodyn import validation
+from naodyn.cli import options
 
 #: The pelvis patterns: the thesis' cycloidal one (chapter 4) or Kajita's ZMP preview control.
 PATTERNS = ("cycloidal", "preview")
@@ -15,7 +16,7 @@ PATTERNS = ("cycloidal", "preview")
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``walk [--gait SPEC] [--model NAME] [--pattern P] [--controller C] [--integrator I] [--dt S]
-    [--steps N] [--saturate] [--perturb RAD] [--seed N] [--out DIR] [--no-html] [--compare]``."""
+    [--steps N] [--saturate] [--perturb RAD] [--seed N] [--out DIR] [--no-html] [--compare] [--max-samples N]``."""
     p = subparsers.add_parser("walk", help="simulate the thesis walk in closed loop (the main job)")
     p.add_argument("--gait", default="table6.1", help="table6.1 (default), table7.1 or a FILE.toml")
     p.add_argument(
@@ -32,11 +33,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument(
         "--integrator", default="auto", help="auto (default), implicit-pd, semi-implicit, explicit-euler or rk4"
     )
-    p.add_argument("--dt", type=float, default=1e-3, help="time step in s (default 0.001)")
-    p.add_argument("--steps", type=int, help="number of steps (default: the gait's)")
+    p.add_argument("--dt", help="time step in s, in [1e-05, 0.01] (default 0.001)")
+    p.add_argument(
+        "--steps", help="number of steps, an integer >= 1 (default: the gait's); the samples are capped (--max-samples)"
+    )
     p.add_argument("--saturate", action="store_true", help="clip torques at the NAO effort limits")
-    p.add_argument("--perturb", type=float, default=0.0, help="random initial-posture offset, rad (default 0)")
-    p.add_argument("--seed", type=int, default=0, help="seed of --perturb (default 0)")
+    p.add_argument("--perturb", help="random initial-posture offset, rad, in [0, 0.1] (default 0)")
+    p.add_argument("--seed", help=f"seed of --perturb, an integer in [0, {options.MAX_SEED}] (default 0)")
     p.add_argument("--out", type=Path, default=Path("naodyn-walk"), help="output folder (default ./naodyn-walk/)")
     p.add_argument("--no-html", action="store_true", help="skip the Meshcat HTML recording")
     p.add_argument(
@@ -44,15 +47,16 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         action="store_true",
         help="also run the balance comparison (cycloidal vs preview, three mass models) into the summary",
     )
-    p.set_defaults(run=run)
+    options.add_max_samples(p)
+    p.set_defaults(run=options.capped(run))
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     """Simulate (with a progress bar), write the files into ``--out`` and print the summary.
 
-    The names are checked here; the gait, ``--dt``, ``--steps`` and ``--perturb`` by
-    :func:`naodyn.studies.walk.references` before anything is simulated."""
+    The names and the numeric options (finite, in range) are checked here; the gait and the number of samples (the
+    cap of ``--max-samples``) by :func:`naodyn.studies.walk.references` before anything is simulated."""
     from tqdm import tqdm
 
     from naodyn.sim import chain as sim
@@ -62,20 +66,28 @@ def run(args: argparse.Namespace) -> int:
     validation.choice("controller", args.controller, sim.control.CONTROLLERS)
     validation.choice("integrator", args.integrator, ("auto",) + sim.INTEGRATORS)
     validation.choice("pattern", args.pattern, PATTERNS)
-    seed = validation.integer("--seed", args.seed, low=0)
+    low, high = walk.DT_RANGE
+    dt = options.real("--dt", args.dt, default=1e-3, low=low, high=high, unit="s")
+    steps = None if args.steps is None else options.integer("--steps", args.steps, low=1)
+    perturb = options.real("--perturb", args.perturb, default=0.0, low=0.0, high=walk.MAX_PERTURB, unit="rad")
+    seed = options.seed(args.seed)
     settings = walk.WalkSettings(
         args.gait,
         args.model,
         args.controller,
         args.integrator,
-        args.dt,
-        args.steps,
+        dt,
+        steps,
         args.saturate,
-        args.perturb,
+        perturb,
         seed,
         args.pattern,
     )
-    refs = walk.references(settings)  # validates the gait, dt and steps before anything is shown
+    if args.compare:  # the comparison's references too, by arithmetic, before anything is simulated
+        from naodyn.studies import balance
+
+        balance.compare_budget(dt, steps)
+    refs = walk.references(settings)  # validates the gait and the sample count before anything is shown
     print(
         f"naodyn walk: {settings.gait} gait ({settings.pattern} pattern), {settings.model}, "
         f"{settings.controller} controller, dt = {settings.dt:g} s"

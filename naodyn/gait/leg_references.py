@@ -19,6 +19,11 @@ if TYPE_CHECKING:
     from naodyn.gait.gait_parameters import GaitParameters
 
 
+#: Memory of the joint references per sample (bytes; the pattern, the IK, the Jacobians and θ, θ̇, θ̈; the peak
+#: measured for Table 6.1 at 1 kHz, rounded up), for the estimate of :func:`naodyn.validation.sample_budget`.
+BYTES_PER_SAMPLE = 2_200
+
+
 @dataclass(frozen=True, eq=False)
 class References(Pattern):
     """The pattern with its joint references (read-only arrays, one row per sample).
@@ -123,12 +128,17 @@ def references(p: GaitParameters, dt: float, model: str = "thesis-legs") -> Refe
     Args:
         p: gait parameters (:data:`~naodyn.gait.gait_parameters.TABLE_6_1`, ``TABLE_7_1``,
             :func:`~naodyn.gait.gait_parameters.load_parameters`).
-        dt: sampling period (s), > 0 and at most the step period.
+        dt: sampling period (s), > 0 and at most the step period; the ⌊duration/dt⌋ + 1 samples may not exceed
+            the cap of :func:`naodyn.validation.sample_budget` (else :class:`~naodyn.errors.TooLarge`).
         model: Pinocchio model for the Jacobians (``thesis-legs`` or ``nao-h25-legs``: same kinematics).
     """
     validation.real("dt", dt, low=0, high=p.period, low_open=True, unit="s")
     validation.choice("model", model, CHAIN_MODELS)
-    count = int(np.floor(p.duration / dt + 1e-9)) + 1
+    count = validation.sample_budget(
+        f"the gait references ({p.duration:g} s every {dt:g} s)",
+        validation.sample_count(p.duration, dt),
+        BYTES_PER_SAMPLE,
+    )
     return joint_references(pattern(p, np.arange(count) * dt), model)
 
 

@@ -197,7 +197,12 @@ def pattern(
     period = params.T1 + settings.double_support
     steps = gait.walk(params)
     duration = settings.prologue + len(steps) * period + settings.epilogue
-    t = np.arange(int(np.floor(duration / dt + 1e-9)) + 1) * dt
+    count = validation.sample_budget(
+        f"the preview references ({duration:g} s every {dt:g} s)",
+        validation.sample_count(duration, dt),
+        gait.leg_references.BYTES_PER_SAMPLE,
+    )
+    t = np.arange(count) * dt
     local = t - settings.prologue
     k = np.clip(np.floor(local / period + 1e-9).astype(int), 0, len(steps) - 1)
     tau = np.where(local < 0, 0.0, local - k * period)  # time in the step; the epilogue extends the last one

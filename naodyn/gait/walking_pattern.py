@@ -41,12 +41,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
-from naodyn.errors import OutOfRange
+from naodyn.errors import OutOfRange, TooLarge
 from naodyn.gait.laws import ADVANCE_LAWS, advance, bump, ramp
 from naodyn.models import params
 
 if TYPE_CHECKING:
     from naodyn.gait.gait_parameters import GaitParameters, RawParameters
+
+#: Memory of the Cartesian pattern per sample (bytes, with the temporaries of :func:`evaluate`), for the estimate of
+#: :func:`naodyn.validation.sample_budget`.
+BYTES_PER_SAMPLE = 600
 
 
 def start_kind(p: GaitParameters | RawParameters) -> str:
@@ -116,7 +120,14 @@ class Pattern:
 def sample_grid(
     p: GaitParameters | RawParameters, per_step: int
 ) -> tuple[NDArray[np.float64], NDArray[np.int_], NDArray[np.float64]]:
-    """``per_step`` equally spaced samples of every step, ends included: (t, step index k, local time tau)."""
+    """``per_step`` equally spaced samples of every step, ends included: (t, step index k, local time tau).
+
+    The (steps + 1) · per_step samples may not exceed the cap of :func:`naodyn.validation.sample_budget`."""
+    validation.sample_budget(
+        f"the pattern of a {TooLarge.format_count(p.steps)}-step walk at {per_step} samples per step",
+        (p.steps + 1) * per_step,
+        BYTES_PER_SAMPLE,
+    )
     period = p.T1 if p.T is None else p.T
     local = np.linspace(0.0, period, per_step)
     k = np.repeat(np.arange(p.steps + 1), per_step)

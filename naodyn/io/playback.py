@@ -43,6 +43,9 @@ START_POSTURE = "StandZero"
 
 #: Grid steps per second: played times are computed as step / GRID_PER_S (exact decimal ms).
 GRID_PER_S = 1000
+#: Memory of the playback per grid sample (bytes: the angles, their speeds and the keys' thinning; the peak
+#: measured for Table 6.1, rounded up), for the estimate of :func:`naodyn.validation.sample_budget`.
+BYTES_PER_SAMPLE = 400
 
 
 def required_time_scale(motion: Motion) -> float:
@@ -135,6 +138,18 @@ class Playback:
         return commanded(self.motion.angles)
 
 
+def grid_budget(span: float, time_scale: float, lead_in: float | None = None) -> int:
+    """The grid samples of a playback of a ``span``-second walk at ``time_scale`` after a ``lead_in`` (s; None: not
+    known yet, counted as 0), by arithmetic; more than the cap of :func:`naodyn.validation.sample_budget` raise
+    :class:`~naodyn.errors.TooLarge` (:func:`play` checks it before allocating the grid)."""
+    lead = "" if lead_in is None else f"{lead_in:g} s lead-in + "
+    return validation.sample_budget(
+        f"the playback on the {GRID * 1000:g} ms grid ({lead}{span:g} s walk x time scale {time_scale:g})",
+        validation.product(lead_in or 0.0, GRID_PER_S) + validation.product(time_scale, span, GRID_PER_S) + 1,
+        BYTES_PER_SAMPLE,
+    )
+
+
 def play(
     motion: Motion,
     time_scale: float | str = 1.0,
@@ -151,14 +166,17 @@ def play(
         hyp_tolerance: largest accepted |LHipYawPitch − RHipYawPitch| (rad).
 
     Raises:
-        HipYawPitchConflict, JointLimitViolation, VelocityLimitViolation, OutOfRange (bad option).
+        HipYawPitchConflict, JointLimitViolation, VelocityLimitViolation, OutOfRange (bad option), TooLarge (a
+        playback of more grid samples than the cap of :func:`naodyn.validation.sample_budget`, estimated first).
     """
     check_hip_yaw_pitch(motion, hyp_tolerance)
     check_positions(motion)
     scale, mode = _time_scale(motion, time_scale)
     q0 = motion.angles[0]
     n_lead = _lead_in_steps(q0, lead_in)
-    n_walk = round(scale * (motion.t[-1] - motion.t[0]) * GRID_PER_S)
+    span = float(motion.t[-1] - motion.t[0])
+    grid_budget(span, scale, n_lead / GRID_PER_S)
+    n_walk = round(scale * span * GRID_PER_S)
     steps = np.arange(n_lead + n_walk + 1)
     walk_t = motion.t[0] + np.maximum(steps - n_lead, 0) / GRID_PER_S / scale
     angles = np.empty((len(steps), len(NAMES)))
@@ -176,7 +194,13 @@ def _lead_in_steps(q0: NDArray[np.float64], lead_in: float | None) -> int:
     if lead_in is None:
         return round(lead_in_time(q0) * GRID_PER_S)
     fastest = float(np.max(np.abs(q0) / VELOCITY))
-    steps = round(validation.real("lead_in", lead_in) * GRID_PER_S)
+    seconds = validation.real("lead_in", lead_in)
+    validation.sample_budget(
+        f"the lead-in of {seconds:g} s on the {GRID * 1000:g} ms grid",
+        validation.product(seconds, GRID_PER_S),
+        BYTES_PER_SAMPLE,
+    )
+    steps = round(seconds * GRID_PER_S)
     if steps < 1 or steps / GRID_PER_S < fastest:
         raise OutOfRange(
             "lead_in",

@@ -89,6 +89,11 @@ def _default_integrator(controller: Controller) -> str:
     return "rk4" if np.all(controller.implicit_gain(1e-3) == 0) else "implicit-pd"
 
 
+#: Memory of a chain simulation per step (bytes: q, v, a, τ, the world placements, the contact wrench and ZMP; the
+#: peak measured at 1 kHz, rounded up), for the estimate of :func:`naodyn.validation.sample_budget`.
+BYTES_PER_SAMPLE = 1_200
+
+
 def simulate(
     model: str,
     references: References,
@@ -103,10 +108,13 @@ def simulate(
     ("thesis-legs" or "nao-h25-legs") with ``controller`` (a name of :data:`naodyn.control.joint_space.CONTROLLERS`
     or a factory model → :class:`naodyn.control.base.Controller`); see the module docstring. ``saturate`` clips τ at
     the NAO effort limits (off, as in the thesis). ``progress(done, total)`` is called every 200 steps. Returns a
-    :class:`naodyn.io.result.Result`."""
+    :class:`naodyn.io.result.Result`. References of more samples than the cap of
+    :func:`naodyn.validation.sample_budget` are refused (:class:`~naodyn.errors.TooLarge`) before anything is
+    allocated."""
     validation.choice("model", model, CHAIN_MODELS)
     t = np.asarray(references.t)
     n = validation.integer("number of reference samples", t.shape[0], low=2)
+    validation.sample_budget(f"the {model} simulation", n, BYTES_PER_SAMPLE)
     step_dt = float(t[1] - t[0])
     if dt is not None and abs(validation.real("dt", dt, unit="s") - step_dt) > 1e-12:
         raise OutOfRange("dt", dt, f"the references' sampling step, {step_dt:g} s")

@@ -103,6 +103,11 @@ def naoqi_references(refs: References) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return q, v, a
 
 
+#: Memory of the whole-body simulation per step (bytes: the state, torques, wrenches, sole placements and the
+#: result's derived arrays; the peak measured at 1 kHz, rounded up), for :func:`naodyn.validation.sample_budget`.
+BYTES_PER_SAMPLE = 2_800
+
+
 def simulate(
     references: References,
     controller: str | ControllerFactory = "pid",
@@ -113,9 +118,11 @@ def simulate(
     """Track ``references`` (:func:`naodyn.gait.references` or :func:`naodyn.gait.preview.references`) with
     the whole NAO on its soles, ``controller`` a name of :data:`naodyn.control.joint_space.CONTROLLERS` or a factory
     chain model → :class:`naodyn.control.base.Controller` (module docstring). ``progress(done, total)`` is called
-    every 500 steps."""
+    every 500 steps. References of more samples than the cap of :func:`naodyn.validation.sample_budget` are
+    refused (:class:`~naodyn.errors.TooLarge`) before anything is allocated."""
     t = np.asarray(references.t, dtype=float)
     n = validation.integer("number of reference samples", t.shape[0], low=2)
+    validation.sample_budget("the whole-body simulation", n, BYTES_PER_SAMPLE)
     dt = float(t[1] - t[0])
     validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
     factory = control.controller_factory(controller) if isinstance(controller, str) else controller

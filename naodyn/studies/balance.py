@@ -25,7 +25,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from naodyn import gait, validation
-from naodyn.gait import preview
+from naodyn.errors import TooLarge
+from naodyn.gait import preview, walking_pattern
 from naodyn.io.result import Result
 from naodyn.models import MODELS, load, nao_h25
 from naodyn.models.params import GRAVITY
@@ -68,8 +69,28 @@ def references(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps
     model (:data:`MODELS`; ``nao-h25`` uses the ``nao-h25-legs`` references, the same masses)."""
     params = gait.parameters(gait_name)
     if steps is not None:
+        reference_budget(params, pattern, dt, steps)
         params = replace(params, steps=steps)
     return pattern_references(params, pattern, model, dt)
+
+
+def reference_budget(params: gait.GaitParameters, pattern: str, dt: float, steps: int | None = None) -> int:
+    """The samples of the references of ``params`` (with ``steps`` steps when given) under ``pattern`` every ``dt``,
+    estimated by arithmetic — before the parameters are validated for another step count, whose reach check
+    allocates per step — and checked by :func:`naodyn.validation.sample_budget` (:class:`~naodyn.errors.TooLarge`
+    beyond the cap)."""
+    validation.choice("pattern", pattern, PATTERNS)
+    n = params.steps if steps is None else validation.integer("steps", steps, low=1)
+    if pattern == "preview":
+        s = preview.PreviewSettings()
+        duration = s.prologue + validation.product(n + 1, params.T1 + s.double_support) + s.epilogue
+    else:
+        duration = validation.product(n + 1, params.period)
+    return validation.sample_budget(
+        f"the {pattern} references of a {TooLarge.format_count(n)}-step walk ({duration:g} s every {dt:g} s)",
+        validation.sample_count(duration, dt),
+        gait.leg_references.BYTES_PER_SAMPLE,
+    )
 
 
 def pattern_references(params: gait.GaitParameters, pattern: str, model: str, dt: float = 1e-3) -> gait.References:
@@ -147,18 +168,28 @@ def evaluate(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps: 
     return chain_row(gait_name, pattern, refs, sim.simulate(model, refs, "pid"))
 
 
+#: The (gait, pattern) cases of :func:`compare`: Table 6.1 and 7.1 cycloidal, preview control on Table 6.1's footsteps.
+CASES = (("table6.1", "cycloidal"), ("table7.1", "cycloidal"), ("table6.1", "preview"))
+
+
+def compare_budget(dt: float = 1e-3, steps: int | None = None, cases: tuple[tuple[str, str], ...] = CASES) -> None:
+    """Refuse a comparison whose references of any case exceed the sample cap (:func:`reference_budget`), by
+    arithmetic, before anything is computed."""
+    for g, p in cases:
+        reference_budget(gait.parameters(g), p, dt, steps)
+
+
 def compare(
-    cases: tuple[tuple[str, str], ...] = (
-        ("table6.1", "cycloidal"),
-        ("table7.1", "cycloidal"),
-        ("table6.1", "preview"),
-    ),
+    cases: tuple[tuple[str, str], ...] = CASES,
     models: tuple[str, ...] = MODELS,
     dt: float = 1e-3,
     steps: int | None = None,
 ) -> list[Row]:
     """The comparison table: every (gait, pattern) of ``cases`` on every model (default: Table 6.1 and 7.1
-    cycloidal, preview control on Table 6.1's footsteps; thesis masses, real masses as a chain, whole robot)."""
+    cycloidal, preview control on Table 6.1's footsteps; thesis masses, real masses as a chain, whole robot).
+    Every case's references are estimated first (:func:`reference_budget`): a case beyond the sample cap is
+    refused before anything is simulated."""
+    compare_budget(dt, steps, cases)
     return [evaluate(g, p, m, dt, steps) for g, p in cases for m in models]
 
 
@@ -201,7 +232,12 @@ def cart_table_margin(
     params: gait.GaitParameters, offset: np.ndarray, dt: float = 5e-3
 ) -> tuple[np.ndarray, np.ndarray]:
     """Cart-table ZMP margin (m) of a cycloidal walk every ``dt`` and the step of each sample (module docstring)."""
-    t = np.arange(int(np.floor(params.duration / dt + 1e-9)) + 1) * dt
+    count = validation.sample_budget(
+        f"the cart-table margin ({params.duration:g} s every {dt:g} s)",
+        validation.sample_count(params.duration, dt),
+        walking_pattern.BYTES_PER_SAMPLE,
+    )
+    t = np.arange(count) * dt
     pat = gait.pattern(params, t)
     z_c = params.z_ci + offset[2] + nao_h25.FOOT_HEIGHT
     c = np.asarray(pat.pelvis) + offset

@@ -55,9 +55,17 @@ class WalkSettings:
     pattern: str = "cycloidal"
 
 
+#: The range of the simulation step dt (s): 10 µs to 10 ms.
+DT_RANGE = (1e-5, 1e-2)
+#: The largest random initial-posture offset (rad) of ``perturb``.
+MAX_PERTURB = 0.1
+
+
 def references(settings: WalkSettings) -> gait.References:
-    """The joint references of the settings' gait (with ``steps`` overridden when given), sampled every dt."""
-    validation.real("dt", settings.dt, low=1e-5, high=1e-2, unit="s")
+    """The joint references of the settings' gait (with ``steps`` overridden when given), sampled every dt; their
+    number of samples is estimated first and refused beyond the cap (:func:`naodyn.studies.balance.reference_budget`).
+    """
+    validation.real("dt", settings.dt, low=DT_RANGE[0], high=DT_RANGE[1], unit="s")
     if settings.model == "nao-h25" and (settings.integrator not in ("auto", "implicit-pd") or settings.saturate):
         raise OutOfRange(
             "integrator / saturate",
@@ -65,6 +73,7 @@ def references(settings: WalkSettings) -> gait.References:
             "auto or implicit-pd, without --saturate, for the whole-body model nao-h25",
         )
     params = gait.parameters(settings.gait)
+    balance.reference_budget(params, settings.pattern, settings.dt, settings.steps)  # the sample cap, by arithmetic
     if settings.steps is not None:
         params = replace(params, steps=validation.integer("steps", settings.steps, low=1))
     return balance.pattern_references(params, settings.pattern, settings.model, settings.dt)
@@ -75,7 +84,7 @@ def _perturbed(refs: gait.References, settings: WalkSettings) -> gait.References
     simulation starts: the loop then has to recover from an initial error."""
     if settings.perturb == 0.0:
         return refs
-    perturb = validation.real("perturb", settings.perturb, low=0.0, high=0.1, low_open=True, unit="rad")
+    perturb = validation.real("perturb", settings.perturb, low=0.0, high=MAX_PERTURB, low_open=True, unit="rad")
     seed = validation.integer("seed", settings.seed, low=0)
     q = np.array(refs.q_ref)
     q[0] += np.random.default_rng(seed).uniform(-perturb, perturb, q.shape[1])

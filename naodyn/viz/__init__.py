@@ -4,7 +4,7 @@
 ``recording``  :func:`show` (live viewer), :func:`record_html` / :func:`recording_html` (offline HTML),
                :func:`show_inline` (notebooks)
 ``scene``      :func:`build_scene`: robot, overlays, floor, camera (:func:`camera_view`) and the animation's frames
-               (:func:`frame_rows`)
+               (:func:`frame_rows`, :func:`frame_count`)
 ``robot``      :func:`configurations`: the displayed ``nao-h25`` placed from each row's support ankle
 ``server``     :class:`MeshcatSession`: the meshcat server subprocess, never left running
 ``plots``      the figures of the pattern, the joint references and closed-loop results
@@ -28,6 +28,7 @@ _EXPORTS = {
             "camera_view",
             "CameraView",
             "frame_rows",
+            "frame_count",
             "FPS",
             "REPETITIONS",
             "CAMERA_FOV_DEG",

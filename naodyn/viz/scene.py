@@ -39,6 +39,9 @@ from naodyn.viz.robot import DisplayModel, check_result
 FPS = 30.0
 #: How often a recording loops before it stops (meshcat's default of 1 would play once).
 REPETITIONS = 100_000
+#: Memory of the scene per animation frame (bytes: the configurations, link placements and meshcat's animation
+#: tracks; the peak measured for Table 6.1 at 300 fps, rounded up), for :func:`naodyn.validation.sample_budget`.
+BYTES_PER_FRAME = 30_000
 #: Vertical field of view of meshcat's default camera (deg); the camera distance is chosen for it.
 CAMERA_FOV_DEG = 75.0
 #: Unit vector from the view target towards the camera, world M: in front of the robot, to its right, above.
@@ -68,17 +71,34 @@ _FLOOR_LIFT = 0.002
 
 
 def check_recording(result: Result, fps: float, repetitions: int) -> None:
-    """Refuse a result the viewer cannot draw, a frame rate outside (0, 1/dt] or fewer than one repetition."""
+    """Refuse a result the viewer cannot draw, a frame rate outside (0, 1/dt], fewer than one repetition or more
+    frames than the sample cap (:func:`frame_count`)."""
     check_result(result)
     rate = 1.0 / result.dt if result.dt > 0 else math.inf
     validation.real("fps", fps, low=0.0, high=rate, low_open=True, unit="frames per second (the result's sample rate)")
     validation.integer("repetitions", repetitions, low=1)
+    frame_count(result.t, fps)
+
+
+def frame_count(t: ArrayLike, fps: float) -> int:
+    """Frames of a recording at ``fps`` (1/s) of samples at times ``t``: ⌊(t_last − t₀)·fps⌋ + 1, by arithmetic on
+    the first and last times; refused beyond the cap of :func:`naodyn.validation.sample_budget`
+    (:class:`~naodyn.errors.TooLarge`) before any frame is allocated."""
+    t = np.asarray(t, dtype=float)
+    span = float(t[-1] - t[0])
+    frames = validation.product(span, fps)
+    return validation.sample_budget(
+        f"the animation of {span:g} s at {fps:g} fps",
+        math.floor(frames + 1e-9) + 1 if math.isfinite(frames) else math.inf,
+        BYTES_PER_FRAME,
+    )
 
 
 def frame_rows(t: ArrayLike, fps: float) -> NDArray[np.int_]:
-    """Rows of a result shown by the frames of a recording at ``fps`` (1/s): the sample nearest to t₀ + k/fps."""
+    """Rows of a result shown by the frames of a recording at ``fps`` (1/s): the sample nearest to t₀ + k/fps
+    (:func:`frame_count` of them)."""
     t = np.asarray(t, dtype=float)
-    count = math.floor((t[-1] - t[0]) * fps + 1e-9) + 1
+    count = frame_count(t, fps)
     wanted = t[0] + np.arange(count) / fps
     right = np.clip(np.searchsorted(t, wanted), 1, len(t) - 1) if len(t) > 1 else np.zeros(count, dtype=int)
     if len(t) == 1:
@@ -162,6 +182,12 @@ def _draw_floor(vis: meshcat.Visualizer, box: NDArray[np.float64]) -> None:
     plate = vis["naodyn/floor/plate"]
     plate.set_object(mg.Box([*(hi - lo), 0.004]), mg.MeshLambertMaterial(color=_COLORS["floor"]))
     plate.set_transform(_point([*(lo + hi) / 2, z - 0.002]))
+    size = hi - lo
+    validation.sample_budget(
+        f"the floor grid of {size[0]:g} m x {size[1]:g} m every {FLOOR_GRID:g} m",
+        validation.sample_count(size[0], FLOOR_GRID) + validation.sample_count(size[1], FLOOR_GRID),
+        200,
+    )
     xs = np.arange(lo[0], hi[0] + FLOOR_GRID / 2, FLOOR_GRID)
     ys = np.arange(lo[1], hi[1] + FLOOR_GRID / 2, FLOOR_GRID)
     ends = [((x, lo[1]), (x, hi[1])) for x in xs] + [((lo[0], y), (hi[0], y)) for y in ys]

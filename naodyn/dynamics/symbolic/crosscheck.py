@@ -44,8 +44,20 @@ class States:
         return self.q.shape[0]
 
 
+#: Memory per state (bytes): θ, θ̇, θ̈ of the 12 joints, for the estimate of :func:`naodyn.validation.sample_budget`.
+BYTES_PER_STATE = 3 * 12 * 8
+
+
+def state_budget(count: object) -> int:
+    """``count`` as a number of states: an integer >= 1 within the cap of :func:`naodyn.validation.sample_budget`."""
+    count = validation.integer("number of states", count, low=1)
+    return validation.sample_budget("the random states of the check", count, BYTES_PER_STATE)
+
+
 def random_states(count: int, dof: int, seed: int = 0) -> States:
-    """``count`` seeded random states (ranges in the module docstring)."""
+    """``count`` seeded random states (ranges in the module docstring); more than the sample cap are refused
+    (:class:`~naodyn.errors.TooLarge`)."""
+    count = state_budget(count)
     rng = np.random.default_rng(seed)
     return States(
         rng.uniform(-np.pi, np.pi, (count, dof)), rng.uniform(-2, 2, (count, dof)), rng.uniform(-10, 10, (count, dof))
@@ -157,6 +169,8 @@ def check(
     ``seed``) and, with ``walk``, along the default
     walk's references (:func:`walk_states`); with ``errata``, also each printed-thesis erratum (thesis-legs only)
     against the same Pinocchio model, which measures its effect."""
+    if states is None:
+        state_budget(count)  # before the symbolic model is loaded (or derived)
     robot = model_mod.load(name, support)
     model = lagrange_cache.load(symbolic_chain(name, support, robot))
     batch = states if states is not None else random_states(count, model.dof, seed)
