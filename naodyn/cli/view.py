@@ -9,16 +9,17 @@ import time
 from pathlib import Path
 from typing import Any
 
+from naodyn.cli import options
 from naodyn.io import outputs
 from naodyn.io.result import Result
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Register ``view RESULT [--html FILE] [--fps FPS] [--host ADDRESS]``."""
+    """Register ``view RESULT [--html FILE] [--fps FPS] [--host ADDRESS] [--max-samples N]``."""
     p = subparsers.add_parser("view", help="show a saved walk in a live meshcat viewer, or write its HTML recording")
     p.add_argument("result", type=Path, help="a walk result (.npz) written by naodyn walk")
     p.add_argument("--html", type=Path, metavar="FILE", help="write the offline HTML recording instead of serving it")
-    p.add_argument("--fps", type=float, help="frame rate of the animation (default 30)")
+    p.add_argument("--fps", help="frame rate of the animation, > 0 and at most the result's sample rate (default 30)")
     p.add_argument(
         "--host",
         metavar="ADDRESS",
@@ -26,20 +27,23 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "RISK: meshcat has no authentication; with another address, e.g. 0.0.0.0 (every interface), anyone who can "
         "reach it can open and drive the viewer. Not used by --html",
     )
-    p.set_defaults(run=run)
+    options.add_max_samples(p)
+    p.set_defaults(run=options.capped(run))
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     """Write the recording (``--html``), or serve the live viewer until Ctrl-C.
 
-    ``--fps`` is checked by the viewer against the result's sample rate; ``--host`` must be an IP literal or
-    ``localhost`` (checked before the result is read), and one that is not a loopback address is warned about."""
+    ``--fps`` is checked by the viewer, before anything is drawn or served: a finite rate in (0, the result's
+    sample rate], and the number of frames against the sample cap (``--max-samples``); ``--host`` must be an IP
+    literal or ``localhost`` (checked before the result is read), and one that is not a loopback address is warned
+    about."""
     from naodyn import viz  # meshcat (and IPython) load only for this command
     from naodyn.viz import server
 
     host = server.DEFAULT_HOST if args.host is None else server.check_host(args.host)
-    fps = viz.FPS if args.fps is None else args.fps
+    fps = viz.FPS if args.fps is None else options.number(args.fps)
     if args.html is not None:
         outputs.check_file(args.html, "--html")  # before the result is read and the scene built
     result = Result.load(args.result)
