@@ -142,8 +142,9 @@ def test_check(extra, capsys):
     holds(argv, capsys)
 
 
-class Reached(Exception):
-    """The viewer got past every check: it would start its meshcat server now."""
+class Reached(BaseException):
+    """The viewer got past every check: it would start its meshcat server now (a BaseException, so that the
+    CLI's last-resort handler of unexpected exceptions does not turn it into an internal error)."""
 
 
 @FUZZ
