@@ -210,3 +210,13 @@ class UnsupportedMimicJoint(NaodynError, ValueError):
             f"mimic joint {joint!r}: {reason}; naodyn's dynamics of mimic models need a 1-dof revolute or prismatic "
             "mimicking joint (Pinocchio 4.1's crba, computeCoriolisMatrix and aba are wrong or refused on mimic models)"
         )
+
+
+class InvalidStraightLine(NaodynError, ValueError):
+    """Straight-line code data (a cached entry of the symbolic model) outside the closed grammar of
+    :mod:`naodyn.dynamics.symbolic.program`: it is refused, never compiled."""
+
+
+class UnusableCacheWarning(UserWarning):
+    """A cache folder or entry of the symbolic model that naodyn does not use (the message names the path and the
+    reason); the model is derived in memory instead."""

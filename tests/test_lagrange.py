@@ -6,7 +6,6 @@ quantity over all joints and states (infinity norms over the batch; naodyn.dynam
 
 from __future__ import annotations
 
-import json
 from math import cos, sin
 
 import example_robot_data
@@ -199,58 +198,6 @@ def test_dh_table_engine_against_the_textbook_two_link_arm():
         np.testing.assert_allclose(model.coriolis(q, v), cor, atol=1e-14)
         np.testing.assert_allclose(model.gravity(q), grav, atol=1e-13)
         np.testing.assert_allclose(model.tau(q, v, acc), mass @ acc + cor + grav, atol=1e-13)
-
-
-def two_link(name: str = "cache-test") -> lagrange.SerialChain:
-    rows = [dh.DHJoint(0.0, 0.0, 0.0, 0.0), dh.DHJoint(np.pi / 2, 0.3, 0.0, 0.0)]
-    bodies = [
-        lagrange.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01),
-        lagrange.Body(2, 0.5, np.array([0.1, 0.02, 0]), np.eye(3) * 0.005),
-    ]
-    return lagrange.dh_chain(name, rows, bodies)
-
-
-def test_cache_loads_a_sound_entry_and_rebuilds_a_bad_one(tmp_path, monkeypatch):
-    monkeypatch.setenv("NAODYN_CACHE_DIR", str(tmp_path))
-    chain = two_link()
-    first = lagrange_cache.load(chain)
-    assert not first.loaded_from_cache and first.path.is_file() and first.build_seconds > 0
-    second = lagrange_cache.load(chain)
-    assert second.loaded_from_cache and second.path == first.path
-    q, v, a = [0.3, -0.2], [1.0, 0.5], [0.1, 2.0]
-    np.testing.assert_array_equal(second.tau(q, v, a), first.tau(q, v, a))
-    entry = json.loads(first.path.read_text())
-    # tampered code: still valid JSON and valid Python, but not the code whose checksum was stored
-    entry["source"] = entry["source"].replace("x0 = cos(q0)", "x0 = 1.0001*cos(q0)", 1)
-    assert "1.0001" in entry["source"]
-    first.path.write_text(json.dumps(entry))
-    rebuilt = lagrange_cache.load(chain)
-    assert not rebuilt.loaded_from_cache
-    np.testing.assert_array_equal(rebuilt.tau(q, v, a), first.tau(q, v, a))
-    first.path.write_text("{ not json")
-    assert not lagrange_cache.load(chain).loaded_from_cache
-    assert lagrange_cache.load(chain).loaded_from_cache  # the rebuilt entry is sound again
-
-
-def test_cache_key_covers_the_model_data(tmp_path, monkeypatch):
-    monkeypatch.setenv("NAODYN_CACHE_DIR", str(tmp_path))
-    chain = two_link()
-    heavier = lagrange.SerialChain(
-        chain.name,
-        chain.base,
-        chain.placements,
-        chain.axes,
-        chain.kinds,
-        (chain.bodies[0], lagrange.Body(2, 0.51, chain.bodies[1].com, chain.bodies[1].inertia)),
-    )
-    assert lagrange_cache.cache_key(chain) != lagrange_cache.cache_key(heavier)
-    lagrange_cache.load(chain)
-    assert not lagrange_cache.load(heavier).loaded_from_cache  # a changed mass is a new model
-    entry_path = lagrange_cache.load(chain).path
-    entry = json.loads(entry_path.read_text())
-    entry["key"] = "0" * 64  # e.g. written by another naodyn version
-    entry_path.write_text(json.dumps(entry))
-    assert not lagrange_cache.load(chain).loaded_from_cache
 
 
 def test_bad_input(corrected):
