@@ -268,3 +268,13 @@ class InvalidHost(NaodynError, ValueError):
             "valid: an IPv4 or IPv6 literal such as 127.0.0.1 (the default), ::1, 192.168.1.20 or 0.0.0.0 (every "
             "interface), or localhost (127.0.0.1)"
         )
+
+
+class InvalidStraightLine(NaodynError, ValueError):
+    """Straight-line code data (a cached entry of the symbolic model) outside the closed grammar of
+    :mod:`naodyn.dynamics.symbolic.program`: it is refused, never compiled."""
+
+
+class UnusableCacheWarning(UserWarning):
+    """A cache folder or entry of the symbolic model that naodyn does not use (the message names the path and the
+    reason); the model is derived in memory instead."""
