@@ -136,18 +136,23 @@ class VelocityLimitViolation(NaodynError, ValueError):
 
     ``joint`` is the NAOqi name, ``time`` the time (s, from the start of the exported motion) of the fastest sample,
     ``value`` its speed (rad/s), ``limit`` the joint's velocity limit (rad/s) and ``needed_scale`` the uniform time
-    scale (slow-down factor) at which the motion would fit.
+    scale (slow-down factor) at which the motion would fit. ``time_scale``, when given, is the time scale that was
+    asked for: the message then says that it is too small.
     """
 
-    def __init__(self, joint: str, time: float, value: float, limit: float, needed_scale: float):
+    def __init__(
+        self, joint: str, time: float, value: float, limit: float, needed_scale: float, time_scale: float | None = None
+    ):
         self.joint = joint
         self.time = time
         self.value = value
         self.limit = limit
         self.needed_scale = needed_scale
+        self.time_scale = time_scale
+        cause = "" if time_scale is None else f"time scale {time_scale:g} is too small for NAO's velocity limits: "
         super().__init__(
-            f"{joint} would move at {value:.4f} rad/s at t = {time:.3f} s; valid: |velocity| <= {limit} rad/s; "
-            f"slow the motion down by a time scale >= {needed_scale:.4f} (or use time scale 'auto')"
+            f"{cause}{joint} would move at {value:.4f} rad/s at t = {time:.3f} s; valid: |velocity| <= {limit} rad/s; "
+            f"slow the motion down by a time scale >= {needed_scale:.4g} (or use time scale 'auto')"
         )
 
 

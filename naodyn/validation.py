@@ -81,7 +81,10 @@ def real(
         value = value[()]
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise OutOfRange(what, value, valid)
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an integer beyond the float range (TOML and JSON integers are unbounded)
+        raise OutOfRange(what, value, valid) from None
     if not np.isfinite(x):
         raise OutOfRange(what, x, valid)
     below = low is not None and (x <= low if low_open else x < low)
@@ -107,5 +110,5 @@ def integer(what: str, value: object, *, low: int | None = None, high: int | Non
         raise OutOfRange(what, value, valid)
     n = int(value)
     if (low is not None and n < low) or (high is not None and n > high):
-        raise OutOfRange(what, n, valid)
+        raise OutOfRange(what, float(value) if isinstance(value, (float, np.floating)) else n, valid)
     return n

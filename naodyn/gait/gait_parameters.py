@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from naodyn import validation
-from naodyn.errors import InvalidChoice, InvalidGaitFile, OutOfRange
+from naodyn.errors import InvalidChoice, InvalidGaitFile, NaodynError, OutOfRange
 from naodyn.gait.reach import validate_reach
 from naodyn.gait.walking_pattern import start_kind
 from naodyn.models import nao_h25, params
@@ -89,6 +89,16 @@ class GaitParameters:
         return (self.steps + 1) * self.period
 
 
+#: Largest number of steps of a walk (1000 steps of 6 cm are 30 m: far beyond any experiment of the thesis).
+MAX_STEPS = 1000
+#: Range of the single-support time T1 (s) and the largest step period T: from the 1 ms playback grid of the exports
+#: to 10^6 s (11.6 days per step), where the cycloidal laws (T1² in their accelerations) stay well inside floats.
+MIN_T1, MAX_T1 = 1e-3, 1e6
+_TIMES = "s (from 1 ms, the playback grid, to 10^6 s)"
+#: Largest |length| (m) of a gait parameter before the reach checks: NAO's legs are about 0.2 m long.
+MAX_LENGTH = 1.0
+_LENGTHS = "m (NAO's legs are about 0.2 m long)"
+
 #: GaitParameters' fields as a plain NamedTuple, without validation: the validators evaluate variants of a
 #: parameter set (``RawParameters._replace``) without recursing into ``__post_init__``.
 RawParameters = NamedTuple("RawParameters", [(f.name, f.type) for f in fields(GaitParameters)])
@@ -97,18 +107,26 @@ RawParameters = NamedTuple("RawParameters", [(f.name, f.type) for f in fields(Ga
 def _validate(p: RawParameters) -> RawParameters:
     """Check every parameter; raise OutOfRange / InvalidChoice naming the first bad one and its valid range. Returns
     p with ``steps`` as an int."""
-    p = p._replace(steps=validation.integer("steps", p.steps, low=1))
+    p = p._replace(steps=validation.integer("steps", p.steps, low=1, high=MAX_STEPS))
     validation.choice("first_support", p.first_support, validation.SUPPORTS)
     for name in ("x_ci", "T1", "z_ci", "h_c", "y_ci", "f_c", "s", "h_p", "T"):
         value = getattr(p, name)
         if value is None and name == "T":
             continue
         validation.real(name, value)
+        if name not in ("T1", "T"):
+            validation.real(name, value, low=-MAX_LENGTH, high=MAX_LENGTH, unit=_LENGTHS)
     validation.real("T1", p.T1, low=0, low_open=True, unit="s")
+    validation.real("T1", p.T1, low=MIN_T1, high=MAX_T1, unit=_TIMES)
     if p.T is not None:
         validation.real("T", p.T, low=0, low_open=True, unit="s")
         if p.T < p.T1:
             raise OutOfRange("T", p.T, f">= T1 = {p.T1!r} s (T1 > T: the single support cannot outlast the step)")
+        validation.real("T", p.T, high=MAX_T1, unit=_TIMES)
+    top = params.GEOMETRY.pelvis_height
+    validation.real(
+        "h_c", p.h_c, low=-top, high=top, unit="m (the pelvis cannot rise or sink by more than the legs' length)"
+    )
     validation.real("s", p.s, low=0, unit="m")
     validation.real("h_p", p.h_p, low=0, unit="m")
     validation.real("f_c", p.f_c, low=0, unit="m (the shift toward the support foot)")
@@ -142,14 +160,39 @@ def load_parameters(path: str | Path) -> GaitParameters:
         base = "table-6.1"
         f_c = 0.045
         T = 1.2          # 0.2 s of double support
+
+    A file that is not UTF-8 TOML raises :class:`~naodyn.errors.InvalidGaitFile`; a bad key or value raises the
+    error of :class:`GaitParameters` (``OutOfRange``, ``InvalidChoice``) with the file's name in front.
     """
     try:
         with open(path, "rb") as f:
-            data = tomllib.load(f)
+            raw = f.read(MAX_GAIT_FILE + 1)
     except OSError as exc:
         raise InvalidGaitFile(f"{path}: cannot read the gait file ({exc.strerror or exc})") from exc
-    except tomllib.TOMLDecodeError as exc:
+    if len(raw) > MAX_GAIT_FILE:
+        raise InvalidGaitFile(f"{path}: larger than {MAX_GAIT_FILE} bytes; a gait file is a few lines of TOML")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        bad = raw[exc.start : exc.start + 1]
+        raise InvalidGaitFile(f"{path}: not UTF-8 text (byte {bad!r} at offset {exc.start}); TOML is UTF-8") from exc
+    try:
+        data = tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, ValueError, RecursionError) as exc:
         raise InvalidGaitFile(f"{path}: not valid TOML ({exc})") from exc
+    try:
+        return _parameters_of(data)
+    except NaodynError as exc:
+        exc.args = (f"{path}: {exc}",)  # the same error, naming the file
+        raise
+
+
+#: Largest gait file (bytes).
+MAX_GAIT_FILE = 1 << 20
+
+
+def _parameters_of(data: dict[str, object]) -> GaitParameters:
+    """The parameters of a parsed gait file (:func:`load_parameters`)."""
     names = [f.name for f in fields(GaitParameters)]
     for key in data:
         validation.choice("gait parameter", key, names + ["v_c", "base"])
@@ -159,11 +202,14 @@ def load_parameters(path: str | Path) -> GaitParameters:
     if "v_c" in data:
         if "T1" in data:
             raise OutOfRange("v_c", data["v_c"], "omitted when T1 is given (T1 = s/(2 v_c))")
-        v_c = data.pop("v_c")
-        validation.real("v_c", v_c, low=0, low_open=True, unit="m/s")
-        s = data.get("s", TABLES[base].s if base in TABLES else None)
-        if s is None:
+        v_c = validation.real("v_c", data.pop("v_c"), low=0, low_open=True, unit="m/s")
+        if "s" not in data and base is None:
             raise InvalidChoice("missing gait parameter", "s", names)
+        s = validation.real("s", data["s"] if "s" in data else TABLES[base].s, low=0, unit="m")
+        if s == 0:
+            raise OutOfRange("v_c", v_c, "none for s = 0 m (T1 = s/(2 v_c) would be 0 s); give T1 instead")
+        low, high = s / (2 * MAX_T1), s / (2 * MIN_T1)
+        validation.real("v_c", v_c, low=low, high=high, unit=f"m/s for s = {s!r} m (T1 = s/(2 v_c) in [1 ms, 10^6 s])")
         data["T1"] = s / (2 * v_c)
     if base is not None:
         return replace(TABLES[base], **data)

@@ -1,27 +1,237 @@
-"""Reading naodyn's files: the arrays of an ``.npz``, the text of a file; a file that cannot be read raises the
-caller's error type naming it (:class:`~naodyn.io.result.InvalidResultFile`, ``InvalidExportFile``)."""
+"""Reading naodyn's files: the arrays of an ``.npz`` (:func:`read_arrays`) and their checks (:class:`NpzFields`),
+the lines of a text file (:func:`read_lines`). Whatever is wrong with a file — empty, truncated by an interrupted
+write, not a zip archive, a damaged member, pickled objects, a field of the wrong kind or shape — raises the
+caller's error type (:class:`~naodyn.io.result.InvalidResultFile`, ``InvalidExportFile``) on one line that names
+the file and the field.
+
+The ``.npz`` members are decoded here rather than by :func:`numpy.load`, so that no message of NumPy's leaks (a text
+file renamed ``.npz`` is "not a zip/npz file", not a hint about ``allow_pickle``), pickled data is never loaded,
+and a member's header cannot make naodyn allocate more than the member holds (:data:`MAX_ARRAY_BYTES`).
+"""
 
 from __future__ import annotations
 
+import lzma
+import math
+import struct
+import tokenize
+import zipfile
+import zlib
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from naodyn.errors import NaodynError
+from naodyn import validation
+from naodyn.errors import NaodynError, OutOfRange
+
+#: Largest array (uncompressed bytes) naodyn reads from an ``.npz``: far above any walk (a 100 s walk sampled every
+#: 0.1 ms is 96 MB per joint array) and a bound on what a forged or decompression-bomb member can make it allocate.
+MAX_ARRAY_BYTES = 2**30
+#: Largest number of members of an ``.npz`` naodyn opens (its own files have 20 at most).
+MAX_MEMBERS = 1000
+#: Largest text file (bytes) naodyn reads: exports and gait files are far smaller.
+MAX_TEXT_BYTES = 2**30
+
+_ZIP_SIGNATURES = (b"PK\x03\x04", b"PK\x05\x06")  # a local file header; the end record of an empty archive
+_NPY_SIGNATURE = b"\x93NUMPY"
+#: What the zip and decompression layers raise on damaged data (bad CRC, truncated stream, bad header, ...).
+_DAMAGED = (
+    OSError,
+    EOFError,
+    ValueError,
+    KeyError,
+    RuntimeError,
+    NotImplementedError,
+    OverflowError,
+    zipfile.BadZipFile,
+    TypeError,
+    SyntaxError,  # a NumPy header that is not a Python literal
+    zlib.error,
+    lzma.LZMAError,
+    struct.error,
+    tokenize.TokenError,  # NumPy reads old headers with the tokenizer
+)
 
 
-def read_arrays(path: Path, error: type[NaodynError]) -> dict[str, np.ndarray]:
-    """Every array of an ``.npz`` file (no pickles); an unreadable file raises ``error`` naming it."""
+def read_arrays(path: str | Path, error: type[NaodynError]) -> dict[str, np.ndarray]:
+    """Every array of an ``.npz`` file, by name (no pickles); a file that is not a readable ``.npz`` raises
+    ``error`` naming it and what it is instead (empty, not a zip archive, a lone ``.npy``, truncated, a damaged
+    member)."""
+    path = Path(path)
     try:
-        with np.load(path, allow_pickle=False) as data:
-            return {k: data[k] for k in data.files}
-    except (OSError, ValueError) as exc:
-        raise error(f"{path}: not a readable .npz file ({exc})") from exc
-
-
-def read_lines(path: Path, error: type[NaodynError]) -> list[str]:
-    """The lines of a text file; an unreadable or undecodable file raises ``error`` naming it."""
+        with path.open("rb") as f:
+            head = f.read(8)
+    except OSError as exc:
+        raise error(f"{path}: not a readable .npz file ({exc.strerror or exc})") from exc
+    if not head:
+        raise error(f"{path}: empty file, not an .npz file (an interrupted write leaves one)")
+    if head.startswith(_NPY_SIGNATURE):
+        raise error(f"{path}: a single NumPy array (.npy), not an .npz archive of named arrays")
+    if not head.startswith(_ZIP_SIGNATURES):
+        raise error(f"{path}: not a zip/npz file (it starts with {head[:4]!r}, not the zip signature b'PK\\x03\\x04')")
     try:
-        return path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise error(f"{path}: not a readable text file ({exc})") from exc
+        with zipfile.ZipFile(path) as zf:
+            members = [info for info in zf.infolist() if info.filename.endswith(".npy")]
+            if len(members) > MAX_MEMBERS:
+                raise error(f"{path}: {len(members)} arrays; naodyn reads .npz files of at most {MAX_MEMBERS}")
+            return {info.filename[:-4]: _read_member(zf, info, path, error) for info in members}
+    except NaodynError:
+        raise
+    except _DAMAGED as exc:
+        raise error(f"{path}: damaged zip/npz file, truncated or incomplete (an interrupted write?): {exc}") from exc
+
+
+def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, error: type[NaodynError]) -> np.ndarray:
+    """One ``.npy`` member of an open archive, checked against its declared size before any allocation."""
+    name = info.filename[:-4]
+
+    def damaged(problem: str) -> NaodynError:
+        return error(f"{path}: field {name!r} is damaged ({problem})")
+
+    if info.file_size > MAX_ARRAY_BYTES + 2**16:
+        raise error(f"{path}: field {name!r} is {info.file_size} bytes; naodyn reads arrays of at most 1 GiB")
+    try:
+        with zf.open(info) as fp:
+            version = np.lib.format.read_magic(fp)
+            if version == (1, 0):
+                shape, fortran, dtype = np.lib.format.read_array_header_1_0(fp)
+            elif version == (2, 0):
+                shape, fortran, dtype = np.lib.format.read_array_header_2_0(fp)
+            else:
+                raise damaged(f"NumPy array format {version[0]}.{version[1]}; naodyn reads 1.0 and 2.0")
+            if dtype.hasobject:
+                raise error(f"{path}: field {name!r} holds Python objects (pickled data), which naodyn never loads")
+            count = math.prod(shape)
+            nbytes = count * dtype.itemsize
+            if nbytes > info.file_size:
+                raise damaged(f"its header declares {nbytes} bytes of data, the member holds {info.file_size}")
+            data = fp.read(nbytes)
+            if len(data) != nbytes:
+                raise damaged(f"{len(data)} of {nbytes} bytes of data")
+            if fp.read(1):  # reading to the end also checks the member's CRC
+                raise damaged("data after the array")
+    except NaodynError:
+        raise
+    except _DAMAGED as exc:
+        raise damaged(str(exc) or type(exc).__name__) from exc
+    array = np.frombuffer(data, dtype=dtype, count=count)
+    return array.reshape(shape, order="F" if fortran else "C").copy()
+
+
+def _describe(array: np.ndarray) -> str:
+    kinds = {"b": "booleans", "i": "integers", "u": "integers", "f": "reals", "c": "complex numbers", "U": "text"}
+    what = kinds.get(array.dtype.kind, f"dtype {array.dtype}")
+    return f"a scalar of {what}" if array.ndim == 0 else f"an array of {what} of shape {array.shape}"
+
+
+class NpzFields:
+    """The checks of the fields of one ``.npz`` (``arrays`` from :func:`read_arrays`): each getter returns the
+    field as the reader needs it, or raises ``error`` naming the file, the field and what is wrong with it."""
+
+    def __init__(self, path: str | Path, arrays: dict[str, np.ndarray], error: type[NaodynError]):
+        self.path = Path(path)
+        self.arrays = arrays
+        self.error = error
+
+    def fail(self, name: str, problem: str) -> NaodynError:
+        """The error of field ``name``: ``<file>: field '<name>' <problem>``."""
+        return self.error(f"{self.path}: field {name!r} {problem}")
+
+    def get(self, name: str) -> np.ndarray:
+        """The raw field; a missing one raises."""
+        if name not in self.arrays:
+            raise self.fail(name, "is missing (an incomplete file, or one of another kind)")
+        return self.arrays[name]
+
+    def text(self, name: str, choices: Sequence[str] | None = None) -> str:
+        """A text scalar (one of ``choices`` if given)."""
+        value = self.get(name)
+        if value.shape != () or value.dtype.kind != "U":
+            raise self.fail(name, f"must be a text scalar; it is {_describe(value)}")
+        text = str(value)
+        if choices is not None and text not in choices:
+            raise self.fail(name, f"= {text!r} is not valid; valid: {', '.join(repr(c) for c in choices)}")
+        return text
+
+    def integer(self, name: str, what: str = "") -> int:
+        """An integer scalar."""
+        value = self.get(name)
+        if value.shape != () or value.dtype.kind not in "iu":
+            raise self.fail(name, f"must be an integer scalar{what}; it is {_describe(value)}")
+        return int(value)
+
+    def real(self, name: str, *, low: float | None = None, low_open: bool = False, unit: str = "") -> float:
+        """A finite real scalar, above ``low`` if given."""
+        value = self.get(name)
+        if value.shape != () or value.dtype.kind not in "iuf":
+            raise self.fail(name, f"must be a real scalar ({unit}); it is {_describe(value)}")
+        try:
+            return validation.real(name, value, low=low, low_open=low_open, unit=unit)
+        except OutOfRange as exc:
+            raise self.fail(name, f"= {exc.value!r} is out of range; valid: {exc.valid}") from exc
+
+    def reals(self, name: str, shape: tuple[int, ...], meaning: str, *, allow_nan: bool = False) -> np.ndarray:
+        """A real array of exactly ``shape`` (``meaning`` says what it is, for the error), as float64; every entry
+        finite (``allow_nan``: finite or NaN)."""
+        value = self.get(name)
+        if value.dtype.kind not in "iuf":
+            raise self.fail(name, f"must hold real numbers ({meaning}); it is {_describe(value)}")
+        if value.shape != shape:
+            raise self.fail(name, f"has shape {value.shape}; expected {shape} ({meaning})")
+        array = value.astype(float)
+        bad = ~np.isfinite(array) & ~(np.isnan(array) if allow_nan else False)
+        if bad.any():
+            index = tuple(int(i) for i in np.argwhere(bad)[0])
+            entry = f"{name}[{', '.join(map(str, index))}] = {float(array[index])!r}"
+            valid = "finite or NaN" if allow_nan else "a finite real number"
+            raise self.fail(name, f"has the entry {entry}; every entry must be {valid}")
+        return array
+
+    def texts(self, name: str, shape: tuple[int, ...], choices: Sequence[str], meaning: str) -> np.ndarray:
+        """A text array of exactly ``shape`` whose every entry is one of ``choices``."""
+        value = self.get(name)
+        if value.dtype.kind != "U":
+            raise self.fail(name, f"must hold text ({meaning}); it is {_describe(value)}")
+        if value.shape != shape:
+            raise self.fail(name, f"has shape {value.shape}; expected {shape} ({meaning})")
+        bad = ~np.isin(value, list(choices))
+        if bad.any():
+            i = tuple(int(k) for k in np.argwhere(bad)[0])
+            listed = ", ".join(repr(c) for c in choices)
+            entry = f"{name}[{', '.join(map(str, i))}] = {str(value[i])!r}"
+            raise self.fail(name, f"has the entry {entry}; valid: {listed}")
+        return value
+
+    def increasing(self, name: str, t: np.ndarray, unit: str = "s") -> None:
+        """``t`` (the field ``name``) must be strictly increasing."""
+        steps = np.diff(t)
+        if (steps <= 0).any():
+            i = int(np.flatnonzero(steps <= 0)[0]) + 1
+            now, before = float(t[i]), float(t[i - 1])
+            raise self.fail(
+                name, f"is not strictly increasing: {name}[{i}] = {now!r} {unit} <= {name}[{i - 1}] = {before!r} {unit}"
+            )
+
+
+def read_text(path: str | Path, error: type[NaodynError]) -> str:
+    """The text of a UTF-8 file; an unreadable or undecodable file raises ``error`` naming it (and, for a file that
+    is not UTF-8, the offset of the first bad byte)."""
+    path = Path(path)
+    try:
+        with path.open("rb") as f:
+            data = f.read(MAX_TEXT_BYTES + 1)
+    except OSError as exc:
+        raise error(f"{path}: not a readable text file ({exc.strerror or exc})") from exc
+    if len(data) > MAX_TEXT_BYTES:
+        raise error(f"{path}: larger than {MAX_TEXT_BYTES} bytes; not a naodyn text file")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        bad = data[exc.start : exc.start + 1]
+        raise error(f"{path}: not a UTF-8 text file (byte {bad!r} at offset {exc.start})") from exc
+
+
+def read_lines(path: str | Path, error: type[NaodynError]) -> list[str]:
+    """The lines of a UTF-8 text file (:func:`read_text`)."""
+    return read_text(path, error).splitlines()

@@ -7,6 +7,7 @@ and how they were made (:func:`export_naoqi`; read back by :func:`read_naoqi`, p
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -15,11 +16,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import __version__
-from naodyn.errors import InvalidExportFile
+from naodyn.errors import InvalidExportFile, NaodynError
+from naodyn.io.files import read_text
 from naodyn.io.motion import HYP_TOLERANCE, NAMES, NAOQI_JOINTS, Motion
-from naodyn.io.playback import GRID_PER_S, START_POSTURE, Playback, play
+from naodyn.io.playback import GRID_PER_S, START_POSTURE, Playback, check_key_limits, check_keys, play
 from naodyn.io.report import ExportReport
-from naodyn.io.thinning import DEFAULT_TOLERANCE, interpolation_error, thin
+from naodyn.io.thinning import DEFAULT_TOLERANCE, thin
 
 #: The ``format`` field of a NAOqi export.
 NAOQI_FORMAT = "naodyn-naoqi-angleInterpolation"
@@ -27,19 +29,15 @@ NAOQI_FORMAT = "naodyn-naoqi-angleInterpolation"
 
 def naoqi_document(pb: Playback, tolerance: float = DEFAULT_TOLERANCE) -> dict[str, Any]:
     """The NAOqi JSON document of a playback (see :func:`export_naoqi` for its fields)."""
-    angle_lists, time_lists, counts, worst = [], [], {}, 0.0
+    angle_lists, time_lists, counts = [], [], {}
     budget = pb.key_tolerance(tolerance)
     for name in NAOQI_JOINTS:
-        j = NAMES.index(name)
-        col = pb.angles[:, j]
+        col = pb.angles[:, NAMES.index(name)]
         idx = thin(pb.tau, col, budget, breaks=(pb.lead_index,))[1:]  # τ = 0 is the start posture, not a key
-        times = [int(i) / GRID_PER_S for i in idx]
-        angles = [float(col[i]) for i in idx]
-        for tau, ref in ((pb.tau, col), (pb.reference_tau, pb.motion.angles[:, j])):
-            worst = max(worst, interpolation_error([0.0, *times], [0.0, *angles], tau, ref))
-        angle_lists.append(angles)
-        time_lists.append(times)
+        angle_lists.append([float(col[i]) for i in idx])
+        time_lists.append([int(i) / GRID_PER_S for i in idx])
         counts[name] = len(idx)
+    worst = check_keys(pb, tolerance, dict(zip(NAOQI_JOINTS, zip(time_lists, angle_lists))))
     return {
         "format": NAOQI_FORMAT,
         "version": 1,
@@ -87,7 +85,7 @@ def export_naoqi(
     pb = play(motion, time_scale, lead_in, hyp_tolerance)
     doc = naoqi_document(pb, tolerance)
     path = Path(path)
-    path.write_text(json.dumps(doc, indent=1) + "\n")
+    path.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
     return ExportReport.of_playback(path, "naoqi", pb, doc["key_counts"], doc["max_interpolation_error_rad"], tolerance)
 
 
@@ -110,41 +108,94 @@ class NaoqiKeys:
 
 
 def read_naoqi(path: str | Path) -> NaoqiKeys:
-    """Parse a file written by :func:`export_naoqi`; a malformed one raises :class:`InvalidExportFile`."""
+    """Parse a file written by :func:`export_naoqi`, checking every field it relies on; a malformed or altered
+    file raises :class:`InvalidExportFile` naming the file and the field.
+
+    Checked: UTF-8 JSON; ``format``, ``version`` (1), ``isAbsolute`` (true), ``start_posture`` (StandZero);
+    ``names`` distinct NAOqi leg joints a NAOqi export sends; per joint a non-empty ``angleLists`` and
+    ``timeLists`` entry of equal length, finite numbers, times > 0 s and strictly increasing, the first at
+    ``lead_in_s``; the keys within NAO's position and velocity limits as the robot plays them (from the start posture,
+    :func:`~naodyn.io.playback.check_key_limits`); ``time_scale``, ``lead_in_s``, ``tolerance_rad`` finite and > 0,
+    ``time_scale_mode`` "auto" or "fixed", ``key_counts`` (if present) the length of each list.
+    """
     path = Path(path)
+    text = read_text(path, InvalidExportFile)
     try:
-        doc = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
+        doc = json.loads(text)
+    except (ValueError, RecursionError) as exc:
         raise InvalidExportFile(f"{path}: not a readable JSON file ({exc})") from exc
     if not isinstance(doc, dict) or doc.get("format") != NAOQI_FORMAT:
         raise InvalidExportFile(f"{path}: not a naodyn NAOqi export (format {NAOQI_FORMAT!r})")
+
+    def fail(field: str, problem: str) -> InvalidExportFile:
+        return InvalidExportFile(f"{path}: field {field!r} {problem}")
+
     names, angles, times = doc.get("names"), doc.get("angleLists"), doc.get("timeLists")
     if not (isinstance(names, list) and isinstance(angles, list) and isinstance(times, list)):
         raise InvalidExportFile(f"{path}: 'names', 'angleLists' and 'timeLists' must be lists")
     if not len(names) == len(angles) == len(times):
         raise InvalidExportFile(f"{path}: {len(names)} names, {len(angles)} angle lists, {len(times)} time lists")
-    for name, a, t in zip(names, angles, times):
-        if name not in NAOQI_JOINTS:
+    if not names:
+        raise fail("names", "is empty; a NAOqi export sends at least one joint")
+    t_arrays, a_arrays = [], []
+    for k, (name, a, t) in enumerate(zip(names, angles, times)):
+        if not isinstance(name, str) or name not in NAOQI_JOINTS:
             raise InvalidExportFile(f"{path}: unknown joint {name!r}; valid: {', '.join(NAOQI_JOINTS)}")
+        if names.index(name) != k:
+            raise fail("names", f"lists {name} twice; each joint is sent once")
         if not (isinstance(a, list) and isinstance(t, list) and len(a) == len(t) >= 1):
             raise InvalidExportFile(f"{path}: {name}: angle and time lists must be non-empty and of equal length")
-        try:
-            t_arr, a_arr = np.asarray(t, dtype=float), np.asarray(a, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InvalidExportFile(f"{path}: {name}: angles and times must be numbers ({exc})") from exc
+        t_arr, a_arr = _numbers(t), _numbers(a)
+        if t_arr is None or a_arr is None:
+            raise InvalidExportFile(f"{path}: {name}: angles and times must be numbers")
         if not (np.isfinite(t_arr).all() and np.isfinite(a_arr).all()):
             raise InvalidExportFile(f"{path}: {name}: angles and times must be finite")
         if t_arr[0] <= 0 or np.any(np.diff(t_arr) <= 0):
             raise InvalidExportFile(f"{path}: {name}: times must be > 0 s and strictly increasing")
+        t_arrays.append(t_arr)
+        a_arrays.append(a_arr)
     if doc.get("isAbsolute") is not True:
         raise InvalidExportFile(f"{path}: isAbsolute must be true")
-    return NaoqiKeys(
-        tuple(names),
-        tuple(np.asarray(t, dtype=float) for t in times),
-        tuple(np.asarray(a, dtype=float) for a in angles),
-        True,
-        doc,
-    )
+    if not _is_integer(doc.get("version")) or doc["version"] != 1:
+        raise fail("version", f"= {doc.get('version')!r}; this naodyn reads NAOqi exports of version 1")
+    if doc.get("start_posture") != START_POSTURE:
+        raise fail("start_posture", f"= {doc.get('start_posture')!r}; the keys start from {START_POSTURE!r}")
+    for field in ("time_scale", "lead_in_s", "tolerance_rad"):
+        value = doc.get(field)
+        number = _numbers([value])
+        if number is None or not (math.isfinite(number[0]) and number[0] > 0):
+            raise fail(field, f"= {value!r}; valid: a finite number > 0")
+    if doc.get("time_scale_mode") not in ("auto", "fixed"):
+        raise fail("time_scale_mode", f"= {doc.get('time_scale_mode')!r}; valid: 'auto', 'fixed'")
+    for name, t_arr, a_arr in zip(names, t_arrays, a_arrays):
+        if abs(t_arr[0] - doc["lead_in_s"]) > 1e-9:
+            first = float(t_arr[0])
+            raise fail("timeLists", f"({name}) starts at {first!r} s, not at lead_in_s = {doc['lead_in_s']!r} s")
+        try:
+            check_key_limits(name, t_arr, a_arr, float(doc["time_scale"]))
+        except NaodynError as exc:
+            raise fail("angleLists", f"({name}) breaks NAO's limits: {exc}") from exc
+    counts = doc.get("key_counts")
+    if counts is not None and counts != {name: len(t) for name, t in zip(names, times)}:
+        raise fail("key_counts", "does not match the length of the key lists")
+    return NaoqiKeys(tuple(names), tuple(t_arrays), tuple(a_arrays), True, doc)
+
+
+def _is_number(value: object) -> bool:
+    """A JSON number (not a boolean)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _is_integer(value: object) -> bool:
+    """A JSON integer (not a boolean)."""
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _numbers(values: list[object]) -> NDArray[np.float64] | None:
+    """A list of JSON numbers as floats (an integer too large for a float is inf); None if any is not a number."""
+    if not all(_is_number(v) for v in values):
+        return None
+    return np.array([v if isinstance(v, float) else float(v) if abs(v) < 2**1000 else math.inf for v in values])
 
 
 __all__ = ["NAOQI_FORMAT", "NaoqiKeys", "export_naoqi", "naoqi_document", "read_naoqi"]

@@ -12,8 +12,14 @@
    HipYawPitch, HipRoll, AnkleRoll; 6.40239 rad/s for the pitch joints; docs/sources.md#S-1), else
    :class:`~naodyn.errors.VelocityLimitViolation`. Each key chord's slope is an average of these speeds, so the
    check bounds the piecewise-linear playback of the keys as well as a smooth one that follows the dense curve.
+   The motion's own samples are checked too, at the time scale (a scale that squeezes the walk into less than a
+   grid step leaves no grid speeds to check; the error then names the time scale and the one needed).
    ``time_scale="auto"`` slows the walk uniformly by the smallest factor (rounded up to 0.001, never below 1)
    that fits (:func:`required_time_scale`); the factor is stored in the file.
+5. *What is sent.* After thinning, the keys themselves are checked as the robot plays them (:func:`check_keys`):
+   positions at the keys, the speed of every piecewise-linear segment, the interpolation error against the
+   tolerance, and a tolerance that would drop a joint's motion (only the walk's first and last posture left as its
+   keys) is refused.
 
 Arms and head are not commanded: they stay where ``StandZero`` puts them.
 """
@@ -21,15 +27,26 @@ Arms and head are not commanded: they stay where ``StandZero`` puts them.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
-from naodyn.errors import OutOfRange, VelocityLimitViolation
-from naodyn.io.motion import HYP_TOLERANCE, NAMES, VELOCITY, Motion, check_hip_yaw_pitch, check_positions, commanded
-from naodyn.io.thinning import check_tolerance, interpolation_error
+from naodyn.errors import JointLimitViolation, OutOfRange, VelocityLimitViolation
+from naodyn.io.motion import (
+    HYP_TOLERANCE,
+    LOWER,
+    NAMES,
+    UPPER,
+    VELOCITY,
+    Motion,
+    check_hip_yaw_pitch,
+    check_positions,
+    commanded,
+)
+from naodyn.io.thinning import DEFAULT_TOLERANCE, check_tolerance, interpolation_error
 
 #: The lead-in moves at most 1/LEAD_IN_SAFETY of each joint's velocity limit.
 LEAD_IN_SAFETY = 10.0
@@ -158,6 +175,7 @@ def play(
     scale, mode = _time_scale(motion, time_scale)
     q0 = motion.angles[0]
     n_lead = _lead_in_steps(q0, lead_in)
+    _check_dense_velocities(motion, scale, n_lead / GRID_PER_S)
     n_walk = round(scale * (motion.t[-1] - motion.t[0]) * GRID_PER_S)
     steps = np.arange(n_lead + n_walk + 1)
     walk_t = motion.t[0] + np.maximum(steps - n_lead, 0) / GRID_PER_S / scale
@@ -187,6 +205,104 @@ def _lead_in_steps(q0: NDArray[np.float64], lead_in: float | None) -> int:
     return steps
 
 
+def _check_dense_velocities(motion: Motion, scale: float, lead_in: float) -> None:
+    """Raise VelocityLimitViolation, naming the time scale, when the motion's own samples played at ``scale`` exceed
+    a velocity limit: the check that holds however coarse the 1 ms grid is next to the scaled motion (a walk
+    played in less than a grid step has no grid speeds to check)."""
+    needed = np.abs(np.diff(motion.angles, axis=0)) / np.diff(motion.t)[:, None] / VELOCITY
+    k, j = np.unravel_index(int(np.argmax(needed)), needed.shape)
+    ratio = float(needed[k, j]) / scale
+    if ratio > 1 + 1e-12:
+        raise VelocityLimitViolation(
+            NAMES[j],
+            float(lead_in + scale * (motion.t[k + 1] - motion.t[0])),
+            ratio * float(VELOCITY[j]),
+            float(VELOCITY[j]),
+            float(needed[k, j]),
+            time_scale=scale,
+        )
+
+
+def check_key_limits(
+    name: str,
+    times: ArrayLike,
+    angles: ArrayLike,
+    time_scale: float,
+    precision: float = 0.0,
+    start: tuple[float, float] | None = (0.0, 0.0),
+) -> None:
+    """Check the keys one joint is sent — ``times`` (s, strictly increasing) and ``angles`` (rad) — played as NAOqi
+    and Webots play them: piecewise-linearly from ``start`` (time, angle; default the start posture, 0 rad at
+    τ = 0; None: from the first key). Every key must lie in the joint's range (else
+    :class:`~naodyn.errors.JointLimitViolation`) and every segment's speed within its velocity limit (else
+    :class:`~naodyn.errors.VelocityLimitViolation`, with the time scale that would fit, ``time_scale`` × the
+    excess). ``precision`` (rad) is how far a written angle may be from the computed one (Webots files round to
+    1e-9 rad: 5e-10); the checks allow it."""
+    j = NAMES.index(name)
+    t = np.asarray(times, dtype=float)
+    a = np.asarray(angles, dtype=float)
+    over = np.maximum(a - UPPER[j], LOWER[j] - a)
+    bad = np.flatnonzero(over > precision)
+    if bad.size:
+        k = int(bad[0])
+        raise JointLimitViolation(name, float(t[k]), float(a[k]), (float(LOWER[j]), float(UPPER[j])))
+    tk, ak = (t, a) if start is None else (np.r_[start[0], t], np.r_[start[1], a])
+    span = np.diff(tk)
+    speed = np.abs(np.diff(ak)) / span
+    bad = np.flatnonzero(speed > VELOCITY[j] * (1 + 1e-12) + 2 * precision / span)
+    if bad.size:
+        k = int(bad[0])
+        ratio = float(speed[k] / VELOCITY[j])
+        raise VelocityLimitViolation(name, float(tk[k + 1]), float(speed[k]), float(VELOCITY[j]), time_scale * ratio)
+
+
+def check_keys(
+    pb: Playback,
+    tolerance: float,
+    keys: Mapping[str, tuple[ArrayLike, ArrayLike]],
+    precision: float = 0.0,
+) -> float:
+    """Check what an export sends and return the keys' largest interpolation error (rad).
+
+    ``keys`` maps each joint sent to its key times (s after the call, > 0) and angles (rad), as written. Checked:
+
+    * NAO's limits on the keys as the robot interpolates them (:func:`check_key_limits`), as well as on the dense
+      motion (:func:`play`);
+    * the keys follow the motion within ``tolerance`` (+ ``precision``), on the playback grid and at the motion's
+      own samples (else :class:`~naodyn.errors.OutOfRange` naming the tolerance);
+    * the tolerance does not remove the motion: a joint left with only the walk's first and last posture as keys
+      while its motion is more than a straight line between them (off it by more than
+      :data:`~naodyn.io.thinning.DEFAULT_TOLERANCE`) and it moves by more than the tolerance (or no joint does:
+      a tolerance that covers the whole walk) is refused with :class:`~naodyn.errors.OutOfRange` naming the
+      tolerance and the largest one that keeps the joint's motion.
+    """
+    grid, ref, ref_tau = pb.commanded(), pb.commanded_reference(), pb.reference_tau
+    walk = ref[:, [NAMES.index(name) for name in keys]]
+    excursion = np.ptp(walk, axis=0)
+    largest = float(np.max(excursion))
+    worst = 0.0
+    for (name, (times, angles)), moved in zip(keys.items(), excursion):
+        j = NAMES.index(name)
+        check_key_limits(name, times, angles, pb.time_scale, precision)
+        tk, ak = np.r_[0.0, np.asarray(times, dtype=float)], np.r_[0.0, np.asarray(angles, dtype=float)]
+        error = max(interpolation_error(tk, ak, pb.tau, grid[:, j]), interpolation_error(tk, ak, ref_tau, ref[:, j]))
+        if error > tolerance + precision + 1e-12:
+            raise OutOfRange(
+                "tolerance", tolerance, f">= {error:.6g} rad: the keys of {name} miss its motion by that much"
+            )
+        walk_keys = int(np.count_nonzero(tk >= pb.lead_in - 1e-12))
+        if walk_keys <= 2 and error > DEFAULT_TOLERANCE and moved >= min(tolerance, largest):
+            raise OutOfRange(
+                "tolerance",
+                tolerance,
+                f"< {error:.6g} rad for this motion: at {tolerance:g} rad the keys of {name} are only its first and "
+                f"last posture of the walk, which drops its motion (it moves over {float(moved):.4f} rad and is "
+                f"up to {error:.4f} rad off the straight line between them)",
+            )
+        worst = max(worst, error)
+    return worst
+
+
 def _check_velocities(pb: Playback) -> None:
     """Raise VelocityLimitViolation where the walk part of a playback exceeds a velocity limit (grid speeds)."""
     walk = pb.angles[pb.lead_index :]
@@ -212,6 +328,8 @@ __all__ = [
     "MIN_LEAD_IN",
     "START_POSTURE",
     "Playback",
+    "check_key_limits",
+    "check_keys",
     "check_time_scale",
     "lead_in_time",
     "play",

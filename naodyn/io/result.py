@@ -13,14 +13,18 @@ from pathlib import Path
 import numpy as np
 
 from naodyn.errors import NaodynError
-from naodyn.io.files import read_arrays
+from naodyn.io.files import NpzFields, read_arrays
+from naodyn.models import CHAIN_MODELS, dh
+from naodyn.validation import SUPPORTS
 
 #: Format version written into every result file.
 FORMAT = 1
 
 
 class InvalidResultFile(NaodynError, ValueError):
-    """A file that is not a naodyn walk result (missing array, wrong shape, other format version)."""
+    """A file that is not a valid naodyn walk result: not a readable ``.npz``, a missing or damaged field, one of the
+    wrong kind or shape, a non-finite or out-of-range value, another format version (the message names the file
+    and the field)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,22 +105,75 @@ class Result:
 
     @classmethod
     def load(cls, path: str | Path) -> Result:
-        """Read a result written by :meth:`save`; a file of another kind raises :class:`InvalidResultFile`."""
+        """Read a result written by :meth:`save`, every field checked (:func:`check_fields`); a file of another
+        kind, or a damaged or altered one, raises :class:`InvalidResultFile` naming the file and the field."""
         path = Path(path)
         arrays = read_arrays(path, InvalidResultFile)
-        if int(arrays.get("format", -1)) != FORMAT:
-            raise InvalidResultFile(f"{path}: not a naodyn walk result of format {FORMAT}")
-        missing = [f.name for f in fields(cls) if f.name not in arrays]
-        if missing:
-            raise InvalidResultFile(f"{path}: missing array {missing[0]!r}")
-        values = {f.name: arrays[f.name] for f in fields(cls)}
-        for name in ("model", "controller"):
-            values[name] = str(values[name])
-        values["dt"] = float(values["dt"])
-        result = cls(**values)
-        n = len(result)
-        for f in fields(cls):
-            value = getattr(result, f.name)
-            if isinstance(value, np.ndarray) and value.ndim and value.shape[0] != n:
-                raise InvalidResultFile(f"{path}: array {f.name!r} has {value.shape[0]} rows, t has {n}")
-        return result
+        if "format" not in arrays:
+            raise InvalidResultFile(f"{path}: not a naodyn walk result (no 'format' field)")
+        return cls(**check_fields(NpzFields(path, arrays, InvalidResultFile)))
+
+
+#: The fields of a result by the number of columns of each row: n = the model's joints (12), or a fixed count.
+_ROWS = {
+    "support_ankle": (3, "world position of the support ankle, m"),
+    "q": (None, "joint positions, rad"),
+    "v": (None, "joint velocities, rad/s"),
+    "a": (None, "joint accelerations, rad/s^2"),
+    "tau": (None, "joint torques, N m"),
+    "q_ref": (None, "reference joint positions, rad"),
+    "v_ref": (None, "reference joint velocities, rad/s"),
+    "pelvis_ref": (3, "reference pelvis point, world, m"),
+    "foot_ref": (3, "reference free ankle, world, m"),
+    "wrench": (6, "support foot force and moment, N and N m"),
+}
+
+#: Relative accuracy of ``dt`` as the sampling step of ``t``.
+DT_RTOL = 1e-6
+
+
+def check_fields(f: NpzFields) -> dict[str, object]:
+    """The fields of a saved result, checked: ``format`` the integer :data:`FORMAT`; ``model`` one of
+    :data:`naodyn.models.CHAIN_MODELS`; ``controller`` text; ``dt`` a finite step > 0 s; ``t`` (N,) finite, strictly
+    increasing, N >= 2, sampled every ``dt`` (within :data:`DT_RTOL`); ``step`` (N,) integers >= 0, never
+    decreasing; ``support`` (N,) "right"/"left"; the joint arrays (N, 12) and the world ones (N, 3), ``wrench``
+    (N, 6) finite; ``zmp`` (N, 3) and ``zmp_margin`` (N,) finite or NaN (NaN: no contact force to place the ZMP).
+    Returns the keyword arguments of :class:`Result`."""
+    version = f.integer("format", " (the format version of a naodyn walk result)")
+    if version != FORMAT:
+        raise f.fail("format", f"= {version}: this naodyn reads walk results of format {FORMAT}")
+    out: dict[str, object] = {
+        "model": f.text("model", CHAIN_MODELS),
+        "controller": f.text("controller"),
+        "dt": f.real("dt", low=0, low_open=True, unit="s"),
+    }
+    t = f.get("t")
+    if t.ndim != 1 or t.shape[0] < 2:
+        raise f.fail("t", f"has shape {t.shape}; expected (N,) with N >= 2 samples (time, s)")
+    n = t.shape[0]
+    t = f.reals("t", (n,), "time, s")
+    f.increasing("t", t)
+    dt = out["dt"]
+    off = np.flatnonzero(np.abs(np.diff(t) - dt) > DT_RTOL * dt)
+    if off.size:
+        i = int(off[0])
+        gap = float(t[i + 1] - t[i])
+        raise f.fail("dt", f"= {dt!r} s is not the sampling step of t: t[{i + 1}] - t[{i}] = {gap!r} s")
+    out["t"] = t
+    step = f.get("step")
+    if step.dtype.kind not in "iu":
+        raise f.fail("step", f"must hold integers (step index); it has dtype {step.dtype}")
+    step = f.reals("step", (n,), "step index, one per sample of t").astype(np.int64)
+    if (step < 0).any() or (np.diff(step) < 0).any():
+        i = int(np.flatnonzero(step < 0)[0]) if (step < 0).any() else int(np.flatnonzero(np.diff(step) < 0)[0]) + 1
+        raise f.fail("step", f"has step[{i}] = {step[i]}; step indices are >= 0 and never decrease")
+    out["step"] = step
+    out["support"] = f.texts("support", (n,), SUPPORTS, "support foot, one per sample of t")
+    joints = dh.N_JOINTS
+    for name, (cols, meaning) in _ROWS.items():
+        cols = joints if cols is None else cols
+        where = f"N = {n} samples of t, {cols} columns: {meaning}"
+        out[name] = f.reals(name, (n, cols), where)
+    out["zmp"] = f.reals("zmp", (n, 3), f"N = {n} samples of t, 3 columns: zero-moment point, world, m", allow_nan=True)
+    out["zmp_margin"] = f.reals("zmp_margin", (n,), "one per sample of t: ZMP margin, m", allow_nan=True)
+    return out

@@ -5,19 +5,22 @@ one ``NAME [rad]`` column per leg joint) and NumPy ``.npz`` (:func:`export_npz`:
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 
 import numpy as np
 
-from naodyn.errors import InvalidExportFile
-from naodyn.io.files import read_arrays, read_lines
+from naodyn.errors import InvalidExportFile, NaodynError
+from naodyn.io.files import NpzFields, read_arrays, read_lines
 from naodyn.io.motion import NAMES, Motion
 from naodyn.io.report import ExportReport
+from naodyn.validation import SUPPORTS
 
 #: The ``format`` of an ``.npz`` table and the tag of a CSV table's first comment line.
 TABLE_FORMAT = "naodyn-joint-table"
 
 _CSV_COLUMNS = ["t [s]", "support", *(f"{n} [rad]" for n in NAMES)]
+_UNITS = ("t: s", "angles: rad")
 
 
 def export_csv(motion: Motion, path: str | Path) -> ExportReport:
@@ -25,7 +28,7 @@ def export_csv(motion: Motion, path: str | Path) -> ExportReport:
     <NAME> [rad] …`` (:data:`~naodyn.io.motion.NAMES` order) and one row per sample (t to 1 µs, angles to 1 nrad).
     No limit check: the table is for analysis."""
     path = Path(path)
-    with path.open("w", newline="") as f:
+    with path.open("w", newline="", encoding="utf-8") as f:
         f.write(f"# {TABLE_FORMAT} v1: {motion.source}\n")
         f.write("# time in s; leg joint angles in rad, NAOqi names and signs; support = support foot\n")
         writer = csv.writer(f)
@@ -36,19 +39,69 @@ def export_csv(motion: Motion, path: str | Path) -> ExportReport:
 
 
 def read_csv(path: str | Path) -> Motion:
-    """Parse a CSV written by :func:`export_csv` into a :class:`~naodyn.io.motion.Motion`."""
+    """Parse a CSV written by :func:`export_csv` into a :class:`~naodyn.io.motion.Motion`. Checked: UTF-8 text, the
+    header, then rows of exactly one time, one support side ("right"/"left") and 12 angles, every number finite,
+    at least 2 rows, times strictly increasing; an error names the file, the line and the column."""
     path = Path(path)
-    text = read_lines(path, InvalidExportFile)
-    source = text[0].split(": ", 1)[1] if text and text[0].startswith(f"# {TABLE_FORMAT}") else ""
-    rows = list(csv.reader(ln for ln in text if not ln.startswith("#")))
-    if not rows or rows[0] != _CSV_COLUMNS:
+    lines = read_lines(path, InvalidExportFile)
+    tagged = lines and lines[0].startswith(f"# {TABLE_FORMAT}") and ": " in lines[0]
+    source = lines[0].split(": ", 1)[1] if tagged else ""
+    rows = []
+    for number, line in enumerate(lines, start=1):
+        if line.startswith("#"):
+            continue
+        try:
+            cells = next(csv.reader([line], strict=True), [])
+        except csv.Error as exc:
+            raise InvalidExportFile(f"{path}, line {number}: not a CSV row ({exc})") from exc
+        rows.append((number, cells))
+    if not rows or rows[0][1] != _CSV_COLUMNS:
         raise InvalidExportFile(f"{path}: header must be {','.join(_CSV_COLUMNS)}")
+    t, support, angles = [], [], []
+    for number, cells in rows[1:]:
+        if len(cells) != len(_CSV_COLUMNS):
+            expected = len(_CSV_COLUMNS)
+            raise InvalidExportFile(f"{path}, line {number}: {len(cells)} cells; expected {expected} (the header's)")
+        values = []
+        for column, cell in zip(_CSV_COLUMNS, cells):
+            if column == "support":
+                if cell not in SUPPORTS:
+                    raise InvalidExportFile(
+                        f"{path}, line {number}, column 'support': {cell!r}; valid: {', '.join(map(repr, SUPPORTS))}"
+                    )
+                continue
+            values.append(_finite(cell))
+            if values[-1] is None:
+                raise InvalidExportFile(f"{path}, line {number}, column {column!r}: {cell!r} is not a finite number")
+        t.append(values[0])
+        support.append(cells[1])
+        angles.append(values[1:])
+    if len(t) < 2:
+        raise InvalidExportFile(f"{path}: {len(t)} rows; a joint table has at least 2")
+    for k in range(1, len(t)):
+        if t[k] <= t[k - 1]:
+            raise InvalidExportFile(
+                f"{path}, line {rows[k + 1][0]}, column 't [s]': {t[k]!r} s <= {t[k - 1]!r} s of the row before; "
+                "times must be strictly increasing"
+            )
+    return _motion(path, np.array(t), np.array(support), np.array(angles), source)
+
+
+def _finite(cell: str) -> float | None:
+    """The finite number a CSV cell spells, or None."""
     try:
-        t = np.array([float(r[0]) for r in rows[1:]])
-        angles = np.array([[float(x) for x in r[2:]] for r in rows[1:]])
-    except (ValueError, IndexError) as exc:
+        x = float(cell)
+    except ValueError:
+        return None
+    return x if math.isfinite(x) else None
+
+
+def _motion(path: Path, t: np.ndarray, support: np.ndarray, angles: np.ndarray, source: str) -> Motion:
+    """The motion of checked arrays (a failing check of Motion's own is reported with the file)."""
+    try:
+        return Motion(t, support, angles, source)
+    except NaodynError as exc:
         raise InvalidExportFile(f"{path}: {exc}") from exc
-    return Motion(t, np.array([r[1] for r in rows[1:]]), angles, source)
 
 
 def export_npz(motion: Motion, path: str | Path) -> ExportReport:
@@ -65,24 +118,42 @@ def export_npz(motion: Motion, path: str | Path) -> ExportReport:
             angles=motion.angles,
             names=np.array(NAMES),
             support=motion.support.astype(str),
-            units=np.array(["t: s", "angles: rad"]),
+            units=np.array(_UNITS),
             source=motion.source,
         )
     return ExportReport.of_motion(path, "npz", motion)
 
 
 def read_npz(path: str | Path) -> Motion:
-    """Parse an ``.npz`` written by :func:`export_npz` into a :class:`~naodyn.io.motion.Motion`."""
+    """Parse an ``.npz`` written by :func:`export_npz` into a :class:`~naodyn.io.motion.Motion`. Every field is
+    checked: ``format`` and ``version`` (1), ``names`` (:data:`~naodyn.io.motion.NAMES`), ``units``, ``source``
+    (text), ``t`` (N,) finite and strictly increasing with N >= 2, ``angles`` (N, 12) finite, ``support`` (N,)
+    "right"/"left"; an error names the file and the field."""
     path = Path(path)
     arrays = read_arrays(path, InvalidExportFile)
-    if str(arrays.get("format", "")) != TABLE_FORMAT:
-        raise InvalidExportFile(f"{path}: not a naodyn joint table (format {TABLE_FORMAT!r})")
-    if tuple(arrays.get("names", ())) != NAMES:
-        raise InvalidExportFile(f"{path}: joint names must be {', '.join(NAMES)}")
-    missing = [k for k in ("t", "support", "angles", "source") if k not in arrays]
-    if missing:
-        raise InvalidExportFile(f"{path}: missing array {missing[0]!r}")
-    return Motion(arrays["t"], arrays["support"], arrays["angles"], str(arrays["source"]))
+    f = NpzFields(path, arrays, InvalidExportFile)
+    fmt = arrays.get("format")
+    if fmt is None or fmt.shape != () or fmt.dtype.kind != "U" or str(fmt) != TABLE_FORMAT:
+        raise InvalidExportFile(f"{path}: not a naodyn joint table (field 'format' must be {TABLE_FORMAT!r})")
+    version = f.integer("version", " (the table version, 1)")
+    if version != 1:
+        raise f.fail("version", f"= {version}: this naodyn reads joint tables of version 1")
+    names = f.texts("names", (len(NAMES),), NAMES, "the 12 leg joints")
+    if tuple(names) != NAMES:
+        raise f.fail("names", f"must be {', '.join(NAMES)} in this order")
+    units = f.texts("units", (len(_UNITS),), _UNITS, "the units of t and angles")
+    if tuple(units) != _UNITS:
+        raise f.fail("units", f"must be {', '.join(map(repr, _UNITS))}")
+    source = f.text("source")
+    t = f.get("t")
+    if t.ndim != 1 or t.shape[0] < 2:
+        raise f.fail("t", f"has shape {t.shape}; expected (N,) with N >= 2 samples (time, s)")
+    n = t.shape[0]
+    t = f.reals("t", (n,), "time, s")
+    f.increasing("t", t)
+    angles = f.reals("angles", (n, len(NAMES)), f"N = {n} samples of t, 12 leg joint angles, rad")
+    support = f.texts("support", (n,), SUPPORTS, "support foot, one per sample of t")
+    return _motion(path, t, support, angles, source)
 
 
 __all__ = ["TABLE_FORMAT", "export_csv", "export_npz", "read_csv", "read_npz"]

@@ -9,15 +9,17 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from naodyn.errors import InvalidExportFile
+from naodyn.errors import InvalidExportFile, NaodynError
 from naodyn.io.files import read_lines
 from naodyn.io.motion import HYP_TOLERANCE, NAMES, Motion
-from naodyn.io.playback import START_POSTURE, play
+from naodyn.io.playback import GRID_PER_S, START_POSTURE, check_key_limits, check_keys, play
 from naodyn.io.report import ExportReport
-from naodyn.io.thinning import DEFAULT_TOLERANCE, interpolation_error, thin
+from naodyn.io.thinning import DEFAULT_TOLERANCE, thin
 
 #: The first fields of a ``.motion`` file's header line (the joint names follow).
 WEBOTS_HEADER = "#WEBOTS_MOTION,V1.0"
+#: Largest difference (rad) between an angle and its value as written (9 decimals).
+WRITTEN_PRECISION = 5e-10
 
 
 def _stamp(ms: int) -> str:
@@ -26,11 +28,14 @@ def _stamp(ms: int) -> str:
 
 
 def _parse_stamp(token: str) -> int:
-    """ms of a Webots time stamp [[MM:]SS:]mmm, as Webots' motion.c reads it; -1 if malformed."""
+    """ms of a Webots time stamp [[MM:]SS:]mmm, as Webots' motion.c reads it (ASCII digits; seconds < 60 and
+    milliseconds < 1000 after a larger unit); -1 if malformed."""
     parts = token.split(":")
-    if len(parts) > 3 or not all(p.isdigit() for p in parts):
+    if len(parts) > 3 or not all(p.isascii() and p.isdigit() and len(p) <= 9 for p in parts):
         return -1
     v = [0] * (3 - len(parts)) + [int(p) for p in parts]
+    if (len(parts) >= 2 and v[2] >= 1000) or (len(parts) == 3 and v[1] >= 60):
+        return -1
     return v[0] * 60000 + v[1] * 1000 + v[2]
 
 
@@ -56,20 +61,19 @@ def export_webots(
     jointly: one set of rows for all joints, within ``tolerance`` (rad) for every joint.
     """
     pb = play(motion, time_scale, lead_in, hyp_tolerance)
-    cmd, ref = pb.commanded(), pb.commanded_reference()
+    cmd = pb.commanded()
     idx = thin(pb.tau, cmd, pb.key_tolerance(tolerance), breaks=(pb.lead_index,))
-    worst = max(
-        interpolation_error(pb.tau[idx], cmd[idx, j], tau, y[:, j])
-        for j in range(len(NAMES))
-        for tau, y in ((pb.tau, cmd), (pb.reference_tau, ref))
-    )
     first = f"{START_POSTURE};time_scale={pb.time_scale!r};lead_in_s={pb.lead_in!r};tolerance_rad={tolerance!r}"
     lines = [",".join([WEBOTS_HEADER, *NAMES])]
+    written = np.array([[float(f"{x:.9f}") for x in cmd[i]] for i in idx])  # the values as the file holds them
     for k, i in enumerate(idx):
         label = first if k == 0 else "WalkStart" if i == pb.lead_index else f"Pose{k + 1}"
-        lines.append(",".join([_stamp(int(i)), label, *(f"{x:.9f}" for x in cmd[i])]))
+        lines.append(",".join([_stamp(int(i)), label, *(f"{x:.9f}" for x in written[k])]))
+    # the first pose is the standing zero at τ = 0, the start the keys are checked from
+    keys = {name: (idx[1:] / GRID_PER_S, written[1:, j]) for j, name in enumerate(NAMES)}
+    worst = check_keys(pb, tolerance, keys, precision=WRITTEN_PRECISION)
     path = Path(path)
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return ExportReport.of_playback(path, "webots", pb, {"all": len(idx)}, worst, tolerance)
 
 
@@ -85,23 +89,41 @@ class WebotsMotion:
     @property
     def meta(self) -> dict[str, float]:
         """The export parameters stored in the first pose name by :func:`export_webots` (empty if none)."""
-        fields_ = self.pose_names[0].split(";")[1:]
-        return {k: float(v) for k, v in (f.split("=", 1) for f in fields_ if "=" in f)}
+        return _meta(self.pose_names[0])
 
     def sample(self, tau: ArrayLike) -> NDArray[np.float64]:
         """Angles (len(tau), n) at times τ (s) by Webots' linear interpolation between poses."""
         return np.stack([np.interp(tau, self.times, self.values[:, j]) for j in range(len(self.names))], axis=1)
 
 
+def _meta(label: str) -> dict[str, float]:
+    """The ``key=value`` fields after the first ``;`` of a pose name, as floats (ValueError if one is not)."""
+    fields_ = label.split(";")[1:]
+    return {k: float(v) for k, v in (f.split("=", 1) for f in fields_ if "=" in f)}
+
+
 def read_webots(path: str | Path) -> WebotsMotion:
     """Parse a Webots ``.motion`` file with the checks of Webots' own parser (header, version, increasing times,
-    one value per joint); ``*`` (undefined) values are not accepted. Errors raise :class:`InvalidExportFile`."""
+    one value per joint) and naodyn's; ``*`` (undefined) values are not accepted. Errors raise
+    :class:`InvalidExportFile` naming the file and the line.
+
+    Checked: UTF-8 text; the header ``#WEBOTS_MOTION,V1.0`` and distinct leg joint names (:data:`NAMES`); per pose
+    a time stamp [[MM:]SS:]mmm, strictly increasing, and one finite angle (rad) per joint; at least one pose; the
+    parameters in the first pose name (``time_scale``, ``lead_in_s``, ``tolerance_rad``, if present) finite and
+    > 0; each joint's poses within NAO's position and velocity limits as Webots interpolates them
+    (:func:`~naodyn.io.playback.check_key_limits`, to the file's 1e-9 rad precision).
+    """
     path = Path(path)
     lines = [ln for ln in read_lines(path, InvalidExportFile) if ln.strip()]
     header = lines[0].split(",") if lines else []
     if header[:2] != WEBOTS_HEADER.split(",") or len(header) < 3:
         raise InvalidExportFile(f"{path}: first line must be '{WEBOTS_HEADER},<joint names>'")
     names = tuple(header[2:])
+    for k, name in enumerate(names):
+        if name not in NAMES:
+            raise InvalidExportFile(f"{path}, line 1: unknown joint {name!r}; valid: {', '.join(NAMES)}")
+        if names.index(name) != k:
+            raise InvalidExportFile(f"{path}, line 1: joint {name} appears twice")
     times, labels, values = [], [], []
     for number, line in enumerate(lines[1:], start=2):
         cells = line.split(",")
@@ -121,7 +143,22 @@ def read_webots(path: str | Path) -> WebotsMotion:
         labels.append(cells[1])
     if not times:
         raise InvalidExportFile(f"{path}: no pose")
-    return WebotsMotion(names, np.asarray(times) / 1000, tuple(labels), np.asarray(values))
+    try:
+        meta = _meta(labels[0])
+    except ValueError as exc:
+        raise InvalidExportFile(f"{path}, line 2: pose name {labels[0]!r}: a parameter is not a number") from exc
+    for key in ("time_scale", "lead_in_s", "tolerance_rad"):
+        if key in meta and not (np.isfinite(meta[key]) and meta[key] > 0):
+            raise InvalidExportFile(f"{path}, line 2: pose name parameter {key} = {meta[key]!r}; valid: > 0")
+    motion = WebotsMotion(names, np.asarray(times) / 1000, tuple(labels), np.asarray(values))
+    for j, name in enumerate(names):
+        try:
+            check_key_limits(
+                name, motion.times, motion.values[:, j], meta.get("time_scale", 1.0), WRITTEN_PRECISION, start=None
+            )
+        except NaodynError as exc:
+            raise InvalidExportFile(f"{path}: the poses of {name} break NAO's limits: {exc}") from exc
+    return motion
 
 
 __all__ = ["WEBOTS_HEADER", "WebotsMotion", "export_webots", "read_webots"]
