@@ -92,7 +92,7 @@ def real(
         raise OutOfRange(what, value, valid)
     try:
         x = float(value)
-    except OverflowError:  # an int beyond the floats
+    except OverflowError:  # an integer beyond the float range (TOML and JSON integers are unbounded)
         raise OutOfRange(what, value, valid) from None
     if not np.isfinite(x):
         raise OutOfRange(what, x, valid)
@@ -119,7 +119,7 @@ def integer(what: str, value: object, *, low: int | None = None, high: int | Non
         raise OutOfRange(what, value, valid)
     n = int(value)
     if (low is not None and n < low) or (high is not None and n > high):
-        raise OutOfRange(what, n, valid)
+        raise OutOfRange(what, float(value) if isinstance(value, (float, np.floating)) else n, valid)
     return n
 
 
