@@ -283,3 +283,13 @@ class InvalidStraightLine(NaodynError, ValueError):
 class UnusableCacheWarning(UserWarning):
     """A cache folder or entry of the symbolic model that naodyn does not use (the message names the path and the
     reason); the model is derived in memory instead."""
+
+
+class MissingParameter(NaodynError, ValueError):
+    """A required parameter that a file (e.g. a gait TOML file) does not give."""
+
+    def __init__(self, what: str, name: str, required: Iterable[str], hint: str = ""):
+        self.what = what
+        self.name = name
+        self.required = tuple(required)
+        super().__init__(f"missing {what} {name!r}; required: {', '.join(self.required)}{hint}")

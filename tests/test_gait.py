@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from naodyn import gait, kinematics
-from naodyn.errors import InvalidChoice, OutOfRange
+from naodyn.errors import InvalidChoice, MissingParameter, OutOfRange
 from naodyn.models import joint_map, params
 
 TABLES = {"6.1": gait.TABLE_6_1, "7.1": gait.TABLE_7_1}
@@ -218,7 +218,7 @@ def test_toml_parameters(tmp_path):
     with pytest.raises(OutOfRange, match=r"T1 = -3.0 is out of range; valid: > 0 s"):
         gait.load_parameters(f)
     f.write_text("steps = 2\n")
-    with pytest.raises(InvalidChoice, match="missing gait parameter 'x_ci'"):
+    with pytest.raises(MissingParameter, match="missing gait parameter 'x_ci'; required: steps, x_ci, T1"):
         gait.load_parameters(f)
 
 

@@ -27,11 +27,6 @@ from naodyn.io import (
 from naodyn.io.playback import grid_budget
 from naodyn.validation import parse_number
 
-#: The smallest ``--time-scale``: a walk played 100 times faster (it must still fit NAO's velocity limits).
-MIN_TIME_SCALE = 0.01
-#: The loosest key thinning tolerance (rad) of ``--tolerance``: 0.1 rad (5.7°); looser keys would not be the walk.
-MAX_TOLERANCE = 0.1
-
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register ``export FORMAT [--gait SPEC | --result FILE] --out FILE [--time-scale auto|FACTOR]
@@ -53,12 +48,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, type=Path, help="output file")
     p.add_argument(
         "--time-scale",
-        help=f"naoqi/webots: slow-down factor >= {MIN_TIME_SCALE:g}, or auto (smallest that fits the velocity limits); "
+        help="naoqi/webots: slow-down factor > 0 (a walk faster than NAO's velocity limits allow is refused with the "
+        "factor it needs), or auto (smallest that fits the velocity limits); "
         "default 1; the playback grid (1 ms) is capped by --max-samples",
     )
     p.add_argument(
         "--tolerance",
-        help=f"naoqi/webots: key thinning tolerance in rad, in (0, {MAX_TOLERANCE:g}] (default {DEFAULT_TOLERANCE})",
+        help=f"naoqi/webots: key thinning tolerance in rad, > 0 (default {DEFAULT_TOLERANCE}); one that removes the "
+        "motion is refused",
     )
     p.add_argument(
         "--lead-in",
@@ -110,11 +107,9 @@ def run(args: argparse.Namespace) -> int:
         time_scale = check_time_scale(parse_number(args.time_scale), "--time-scale")  # type: ignore[arg-type]
     if time_scale != "auto":
         time_scale = options.real(
-            "--time-scale", time_scale, low=MIN_TIME_SCALE, unit="(a factor; > 1 slows the walk down), or auto"
+            "--time-scale", time_scale, low=0, low_open=True, unit="(a factor; > 1 slows the walk down), or auto"
         )
-    tolerance = options.real(
-        "--tolerance", args.tolerance, default=DEFAULT_TOLERANCE, low=0, high=MAX_TOLERANCE, low_open=True, unit="rad"
-    )
+    tolerance = options.real("--tolerance", args.tolerance, default=DEFAULT_TOLERANCE, low=0, low_open=True, unit="rad")
     lead_in = None if args.lead_in is None else options.real("--lead-in", args.lead_in, low=0, low_open=True, unit="s")
     budget = None
     if args.format in ("naoqi", "webots") and isinstance(time_scale, float):  # the playback grid, before the refs

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from naodyn import validation
-from naodyn.errors import InvalidChoice, InvalidGaitFile, NaodynError, OutOfRange
+from naodyn.errors import InvalidChoice, InvalidGaitFile, MissingParameter, NaodynError, OutOfRange
 from naodyn.gait.reach import validate_reach
 from naodyn.gait.walking_pattern import start_kind
 from naodyn.models import nao_h25, params
@@ -193,6 +193,10 @@ def load_parameters(path: str | Path) -> GaitParameters:
 MAX_GAIT_FILE = 1 << 20
 
 
+#: How a gait file can leave parameters out.
+_BASE_HINT = '; or start from a table with base = "table-6.1" or "table-7.1" and give only what differs'
+
+
 def _parameters_of(data: dict[str, Any]) -> GaitParameters:
     """The parameters of a parsed gait file (:func:`load_parameters`)."""
     names = [f.name for f in fields(GaitParameters)]
@@ -206,7 +210,7 @@ def _parameters_of(data: dict[str, Any]) -> GaitParameters:
             raise OutOfRange("v_c", data["v_c"], "omitted when T1 is given (T1 = s/(2 v_c))")
         v_c = validation.real("v_c", data.pop("v_c"), low=0, low_open=True, unit="m/s")
         if "s" not in data and base is None:
-            raise InvalidChoice("missing gait parameter", "s", names)
+            raise MissingParameter("gait parameter", "s", ["s (to turn v_c into T1 = s/(2 v_c))"], _BASE_HINT)
         s = validation.real("s", data["s"] if "s" in data else TABLES[base].s, low=0, unit="m")
         if s == 0:
             raise OutOfRange("v_c", v_c, "none for s = 0 m (T1 = s/(2 v_c) would be 0 s); give T1 instead")
@@ -215,9 +219,11 @@ def _parameters_of(data: dict[str, Any]) -> GaitParameters:
         data["T1"] = s / (2 * v_c)
     if base is not None:
         return replace(TABLES[base], **data)
-    missing = [n for n in names if n not in data and n not in ("T", "first_support")]
+    required = [n for n in names if n not in ("T", "first_support")]
+    missing = [n for n in required if n not in data]
     if missing:
-        raise InvalidChoice("missing gait parameter", missing[0], names)
+        shown = ["T1 (or v_c)" if n == "T1" else n for n in required]
+        raise MissingParameter("gait parameter", missing[0], shown, _BASE_HINT)
     return GaitParameters(**data)
 
 
