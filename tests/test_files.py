@@ -240,7 +240,7 @@ def test_naodyn_view_and_export_refuse_nan_times_on_one_line(files, tmp_path, ca
         (b'base = "table-6.1"\nv_c = 0.03\ns = nan\n', "s = nan is out of range"),
         (b'base = "table-6.1"\nv_c = 0.03\ns = 0.0\n', "v_c = 0.03 is out of range; valid: none for s = 0 m"),
         (b'base = "table-6.1"\nh_c = 1e300\n', "h_c = 1e+300 is out of range"),
-        (b'base = "table-6.1"\nsteps = 100000000000\n', "steps = 100000000000 is out of range"),
+        (b'base = "table-6.1"\nsteps = 100000000000\n', "the pattern of a 100,000,000,000-step walk"),
         (b'base = "table-6.1"\nT1 = ' + b"9" * 400 + b"\n", "T1 = 999"),
         (b'base = "table-6.1"\nT1 = 1979-05-27\n', "T1 = datetime.date(1979, 5, 27) is out of range"),
         (b"base = [1]\n", "unknown base parameter set [1]"),

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from naodyn import cli, gait, validation
+from naodyn import cli, gait, validation, viz
 from naodyn.errors import OutOfRange, TooLarge
 from naodyn.io.result import Result
 
@@ -138,7 +138,7 @@ def test_export_lead_in(tmp_path, capsys):
 
 
 def test_export_of_a_result_whose_last_time_is_huge(tmp_path, capsys):
-    path = make_result([0.0, 1e-3, 1e12]).save(tmp_path / "big.npz")
+    path = make_result([0.0, 5e11, 1e12], dt=5e11).save(tmp_path / "big.npz")  # a valid file: evenly sampled
     err = refused(["export", "naoqi", "--result", str(path), "--out", str(tmp_path / "x.json")], capsys)
     assert "1e+12 s walk x time scale 1) would need 1.00e+15 samples" in err and CAP in err
 
@@ -151,13 +151,21 @@ def test_check_states(capsys):
 
 @pytest.mark.parametrize("html", [True, False])
 def test_view_of_a_result_whose_last_time_is_huge(tmp_path, capsys, html):
-    """Refused before any meshcat server starts (the live viewer too)."""
-    path = make_result([0.0, 1e-3, 1e12]).save(tmp_path / "big.npz")
+    """Refused before any meshcat server starts (the live viewer too). A saved result is sampled every dt, so its
+    frames never outnumber its samples: the file whose last time jumps to 1e12 s is refused by its reader (naming
+    dt), and the frame cap guards results built in Python."""
+    result = make_result([0.0, 1e-3, 1e12])
+    path = result.save(tmp_path / "big.npz")
     argv = ["view", str(path)] + (["--html", str(tmp_path / "x.html")] if html else [])
     err = refused(argv, capsys)
-    assert "the animation of 1e+12 s at 30 fps would need 30,000,000,000,001 samples (about 900 PB)" in err
-    assert CAP in err
+    assert "big.npz: field 'dt' = 0.001 s is not the sampling step of t" in err
     assert not (tmp_path / "x.html").exists()
+    with pytest.raises(TooLarge) as refusal:
+        viz.recording_html(result)
+    assert "the animation of 1e+12 s at 30 fps would need 30,000,000,000,001 samples (about 900 PB)" in str(
+        refusal.value
+    )
+    assert CAP in str(refusal.value)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -213,7 +221,7 @@ def test_check_and_walk_take_max_samples(tmp_path, capsys):
 
 @pytest.mark.parametrize(
     "text,shown",
-    [("0", "0"), ("-5", "-5"), ("1.5", "1.5"), ("nan", "nan"), ("inf", "inf"), ("1e10", "10000000000"), ("x", "'x'")],
+    [("0", "0"), ("-5", "-5"), ("1.5", "1.5"), ("nan", "nan"), ("inf", "inf"), ("1e10", "10000000000.0"), ("x", "'x'")],
 )
 def test_max_samples_is_ranged(text, shown, capsys):
     err = refused(["check", f"--max-samples={text}"], capsys)

@@ -95,8 +95,6 @@ class GaitParameters(RawParameters):
         return RawParameters(**{f.name: getattr(self, f.name) for f in fields(RawParameters)})
 
 
-#: Largest number of steps of a walk (1000 steps of 6 cm are 30 m: far beyond any experiment of the thesis).
-MAX_STEPS = 1000
 #: Range of the single-support time T1 (s) and the largest step period T: from the 1 ms playback grid of the exports
 #: to 10^6 s (11.6 days per step), where the cycloidal laws (T1² in their accelerations) stay well inside floats.
 MIN_T1, MAX_T1 = 1e-3, 1e6
@@ -109,7 +107,7 @@ _LENGTHS = "m (NAO's legs are about 0.2 m long)"
 def _validate(p: RawParameters) -> RawParameters:
     """Check every parameter; raise OutOfRange / InvalidChoice naming the first bad one and its valid range. Returns
     p with ``steps`` as an int."""
-    p = replace(p, steps=validation.integer("steps", p.steps, low=1, high=MAX_STEPS))
+    p = replace(p, steps=validation.integer("steps", p.steps, low=1))
     validation.choice("first_support", p.first_support, validation.SUPPORTS)
     for name in ("x_ci", "T1", "z_ci", "h_c", "y_ci", "f_c", "s", "h_p", "T"):
         value = getattr(p, name)
