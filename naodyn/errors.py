@@ -293,3 +293,7 @@ class MissingParameter(NaodynError, ValueError):
         self.name = name
         self.required = tuple(required)
         super().__init__(f"missing {what} {name!r}; required: {', '.join(self.required)}{hint}")
+
+
+class UsageError(NaodynError, ValueError):
+    """A command line the ``naodyn`` parser cannot read (an unknown option or command, a missing value)."""

@@ -104,3 +104,17 @@ def test_check_exits_1_when_the_tolerance_is_not_met(capsys):
 def test_check_bad_options(argv, message, capsys):
     assert cli.main(argv) == 2
     assert capsys.readouterr().err == f"naodyn: error: {message}\n"
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["walk", "--bogus"], "unrecognized arguments: --bogus (see naodyn -h)"),
+        (["frobnicate"], "argument COMMAND: invalid choice: 'frobnicate'"),
+        (["walk", "--dt"], "argument --dt: expected one argument (see naodyn walk -h)"),
+    ],
+)
+def test_a_command_line_argparse_cannot_read_is_one_line_too(argv, message, capsys):
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("naodyn: error: ") and message in err and err.count("\n") == 1

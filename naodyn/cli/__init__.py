@@ -13,11 +13,20 @@ import argparse
 import sys
 import traceback
 from collections.abc import Sequence
+from typing import NoReturn
 
-from naodyn.errors import NaodynError
+from naodyn.errors import NaodynError, UsageError
 
 #: Exit status of an unexpected exception (a bug), of bad input, and of Ctrl-C (128 + SIGINT).
 EXIT_INTERNAL, EXIT_ERROR, EXIT_INTERRUPTED = 1, 2, 130
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors as :class:`~naodyn.errors.UsageError`: one line like every other bad input (argparse
+    itself prints the usage and exits); the subcommands' parsers are of this class too."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{message} (see {self.prog} -h)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -25,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
     from naodyn import __version__
     from naodyn.cli import check, export, info, view, walk  # in main's reach: a Ctrl-C while importing is handled
 
-    parser = argparse.ArgumentParser(prog="naodyn", description="Rigid-body dynamics of the NAO legs (Pinocchio).")
+    parser = _Parser(prog="naodyn", description="Rigid-body dynamics of the NAO legs (Pinocchio).")
     parser.add_argument("--version", action="version", version=f"naodyn {__version__}")
     debug = "on an unexpected error (a bug), print its traceback instead of one line"
     parser.add_argument("--debug", action="store_true", help=debug)
