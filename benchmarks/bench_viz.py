@@ -13,40 +13,15 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 from _timing import save, seconds
 
 from naodyn import gait, viz
 from naodyn.io.result import Result
-from naodyn.models import nao_h25
 
 
 def reference_walk(p: gait.GaitParameters, dt: float = 1e-3) -> Result:
-    """The walk of gait parameters ``p`` as a Result with q = q_ref and the ZMP at the support ankle on the floor."""
-    refs = gait.references(p, dt)
-    n = len(refs.t)
-    zmp = np.array(refs.support_ankle, dtype=float)
-    zmp[:, 2] = -nao_h25.FOOT_HEIGHT
-    return Result(
-        model="thesis-legs",
-        controller="reference",
-        dt=dt,
-        t=np.array(refs.t),
-        step=np.array(refs.step),
-        support=np.array(refs.support),
-        support_ankle=np.array(refs.support_ankle),
-        q=np.array(refs.q_ref),
-        v=np.array(refs.v_ref),
-        a=np.array(refs.a_ref),
-        tau=np.zeros((n, 12)),
-        q_ref=np.array(refs.q_ref),
-        v_ref=np.array(refs.v_ref),
-        pelvis_ref=np.array(refs.pelvis),
-        foot_ref=np.array(refs.foot),
-        wrench=np.zeros((n, 6)),
-        zmp=zmp,
-        zmp_margin=np.zeros(n),
-    )
+    """The walk of gait parameters ``p`` as a Result that tracks its references exactly."""
+    return Result.from_references(gait.references(p, dt))
 
 
 def measure(name: str, walk: Result, folder: Path) -> dict[str, float]:

@@ -25,6 +25,7 @@ from naodyn import cli, errors, gait
 from naodyn import io as export
 from naodyn.errors import NaodynError
 from naodyn.io.result import InvalidResultFile, Result
+from naodyn.models import nao_h25
 
 #: Examples per fuzz test: 100 by default (the whole set runs in seconds); NAODYN_FUZZ_EXAMPLES=5000 for a long hunt.
 FUZZ = settings(
@@ -45,31 +46,11 @@ def refs() -> gait.References:
 
 
 def walk_result(refs: gait.References) -> Result:
-    n = len(refs.t)
-    margin = np.zeros(n)
-    margin[3] = np.nan  # no contact force: the ZMP cannot be placed
-    zmp = np.array(refs.support_ankle, dtype=float)
-    zmp[3] = np.nan
-    return Result(
-        model="thesis-legs",
-        controller="reference",
-        dt=0.01,
-        t=np.array(refs.t),
-        step=np.array(refs.step),
-        support=np.array(refs.support),
-        support_ankle=np.array(refs.support_ankle),
-        q=np.array(refs.q_ref),
-        v=np.array(refs.v_ref),
-        a=np.array(refs.a_ref),
-        tau=np.zeros((n, 12)),
-        q_ref=np.array(refs.q_ref),
-        v_ref=np.array(refs.v_ref),
-        pelvis_ref=np.array(refs.pelvis),
-        foot_ref=np.array(refs.foot),
-        wrench=np.zeros((n, 6)),
-        zmp=zmp,
-        zmp_margin=margin,
-    )
+    """The references as a result, with one sample without contact force (NaN ZMP and margin, as a run may have)."""
+    result = Result.from_references(refs)
+    result.zmp[3] = np.nan
+    result.zmp_margin[3] = np.nan
+    return result
 
 
 @pytest.fixture(scope="module")
@@ -581,3 +562,21 @@ def test_fuzz_gait_bytes(scratch, raw):
     path = scratch / "bytes.toml"
     path.write_bytes(b'base = "table-6.1"\n' + raw)
     outcome(gait.load_parameters, path)
+
+
+def test_a_result_from_references_tracks_them_and_round_trips(tmp_path):
+    refs = gait.references(gait.TABLE_6_1, 0.01)
+    result = Result.from_references(refs)
+    assert result.dt == pytest.approx(0.01, rel=1e-12) and result.controller == "reference"
+    np.testing.assert_array_equal(result.q, refs.q_ref)
+    np.testing.assert_array_equal(result.error, np.zeros_like(result.q))
+    np.testing.assert_allclose(result.zmp[:, :2], np.asarray(refs.support_ankle)[:, :2], atol=0)
+    np.testing.assert_allclose(result.zmp[:, 2], np.asarray(refs.support_ankle)[:, 2] - nao_h25.FOOT_HEIGHT)
+    # the ankle's projection is 38 mm from the sole's nearest edge (the inner one)
+    np.testing.assert_allclose(
+        result.zmp_margin,
+        min(nao_h25.SOLE_INNER, nao_h25.SOLE_OUTER, nao_h25.SOLE_BACK, nao_h25.SOLE_FRONT),
+        atol=1e-15,
+    )
+    loaded = Result.load(result.save(tmp_path / "refs.npz"))
+    np.testing.assert_array_equal(loaded.q, result.q)

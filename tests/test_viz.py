@@ -42,7 +42,7 @@ from naodyn.errors import (
     OutputNotWritable,
 )
 from naodyn.io.result import InvalidResultFile, Result
-from naodyn.models import nao_h25, urdfgen
+from naodyn.models import urdfgen
 from naodyn.viz.server import check_host
 
 CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
@@ -67,32 +67,9 @@ SERVERS = ("naodyn/viz/_meshcat_server.py", "meshcat.servers.zmqserver")
 
 @cache
 def reference_walk(model: str = "thesis-legs") -> Result:
-    """The Table 6.1 walk at 1 kHz as a Result that tracks its references exactly (q = q_ref); the ZMP is put at
-    the support ankle on the sole plane, torques and wrenches are zero (the viewer draws none of them)."""
-    refs = gait.references(gait.TABLE_6_1, dt=1e-3, model=model)
-    n = len(refs.t)
-    zmp = np.array(refs.support_ankle, dtype=float)
-    zmp[:, 2] = -nao_h25.FOOT_HEIGHT
-    return Result(
-        model=model,
-        controller="reference",
-        dt=1e-3,
-        t=np.array(refs.t),
-        step=np.array(refs.step),
-        support=np.array(refs.support),
-        support_ankle=np.array(refs.support_ankle),
-        q=np.array(refs.q_ref),
-        v=np.array(refs.v_ref),
-        a=np.array(refs.a_ref),
-        tau=np.zeros((n, 12)),
-        q_ref=np.array(refs.q_ref),
-        v_ref=np.array(refs.v_ref),
-        pelvis_ref=np.array(refs.pelvis),
-        foot_ref=np.array(refs.foot),
-        wrench=np.zeros((n, 6)),
-        zmp=zmp,
-        zmp_margin=np.zeros(n),
-    )
+    """The Table 6.1 walk at 1 kHz as a Result that tracks its references exactly (q = q_ref); the ZMP at the support
+    ankle on the sole plane, torques and wrenches zero (the viewer draws none of them)."""
+    return Result.from_references(gait.references(gait.TABLE_6_1, dt=1e-3, model=model))
 
 
 def _processes() -> dict[int, str]:

@@ -9,15 +9,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from naodyn.errors import NaodynError
 from naodyn.io.files import NpzFields, read_arrays
 from naodyn.io.outputs import atomic_file
-from naodyn.models import CHAIN_MODELS, dh
+from naodyn.models import CHAIN_MODELS, dh, nao_h25
 from naodyn.validation import SUPPORTS
+
+if TYPE_CHECKING:
+    from naodyn.gait import References
 
 #: Format version written into every result file.
 FORMAT = 1
@@ -75,6 +78,42 @@ class Result:
 
     def __len__(self) -> int:
         return self.t.shape[0]
+
+    @classmethod
+    def from_references(cls, refs: References) -> Result:
+        """The joint references as a walk that tracks them exactly, to view, plot or export a gait without
+        simulating it: q, v, a = θ_d, θ̇_d, θ̈_d; no torque and no wrench (``controller = "reference"``); the ZMP at
+        the support ankle's projection on the sole plane (FootHeight below the ankle) and its margin to the sole's
+        edge. ``dt`` is the references' sampling step."""
+        from naodyn.sim import contact  # the sole rectangle; sim imports this module, so not at the top
+
+        n = len(refs.t)
+        ankle = np.array(refs.support_ankle, dtype=float)
+        support = np.array(refs.support)
+        zmp = ankle - [0.0, 0.0, nao_h25.FOOT_HEIGHT]
+        margin = np.empty(n)
+        for side in SUPPORTS:
+            margin[support == side] = contact.sole_margin(side, 0.0, 0.0)
+        return cls(
+            model=refs.model,
+            controller="reference",
+            dt=float(refs.t[1] - refs.t[0]),
+            t=np.array(refs.t, dtype=float),
+            step=np.array(refs.step),
+            support=support,
+            support_ankle=ankle,
+            q=np.array(refs.q_ref),
+            v=np.array(refs.v_ref),
+            a=np.array(refs.a_ref),
+            tau=np.zeros((n, 12)),
+            q_ref=np.array(refs.q_ref),
+            v_ref=np.array(refs.v_ref),
+            pelvis_ref=np.array(refs.pelvis),
+            foot_ref=np.array(refs.foot),
+            wrench=np.zeros((n, 6)),
+            zmp=zmp,
+            zmp_margin=margin,
+        )
 
     @property
     def error(self) -> np.ndarray:
