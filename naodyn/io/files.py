@@ -203,15 +203,20 @@ class NpzFields:
             raise self.fail(name, f"has the entry {entry}; valid: {listed}")
         return value
 
-    def increasing(self, name: str, t: np.ndarray, unit: str = "s") -> None:
-        """``t`` (the field ``name``) must be strictly increasing."""
+    def times(self, name: str = "t") -> np.ndarray:
+        """The sample times (s): a finite, strictly increasing vector of at least 2 samples."""
+        t = self.get(name)
+        if t.ndim != 1 or t.shape[0] < 2:
+            raise self.fail(name, f"has shape {t.shape}; expected (N,) with N >= 2 samples (time, s)")
+        t = self.reals(name, t.shape, "time, s")
         steps = np.diff(t)
         if (steps <= 0).any():
             i = int(np.flatnonzero(steps <= 0)[0]) + 1
             now, before = float(t[i]), float(t[i - 1])
             raise self.fail(
-                name, f"is not strictly increasing: {name}[{i}] = {now!r} {unit} <= {name}[{i - 1}] = {before!r} {unit}"
+                name, f"is not strictly increasing: {name}[{i}] = {now!r} s <= {name}[{i - 1}] = {before!r} s"
             )
+        return t
 
 
 def read_text(path: str | Path, error: type[NaodynError]) -> str:

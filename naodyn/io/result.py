@@ -186,12 +186,8 @@ def check_fields(f: NpzFields) -> dict[str, Any]:
         raise f.fail("format", f"= {version}: this naodyn reads walk results of format {FORMAT}")
     dt = f.real("dt", low=0, low_open=True, unit="s")
     out: dict[str, Any] = {"model": f.text("model", CHAIN_MODELS), "controller": f.text("controller"), "dt": dt}
-    t = f.get("t")
-    if t.ndim != 1 or t.shape[0] < 2:
-        raise f.fail("t", f"has shape {t.shape}; expected (N,) with N >= 2 samples (time, s)")
+    t = f.times()
     n = t.shape[0]
-    t = f.reals("t", (n,), "time, s")
-    f.increasing("t", t)
     off = np.flatnonzero(np.abs(np.diff(t) - dt) > DT_RTOL * dt)
     if off.size:
         i = int(off[0])

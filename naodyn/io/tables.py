@@ -149,12 +149,8 @@ def read_npz(path: str | Path) -> Motion:
     if tuple(units) != _UNITS:
         raise f.fail("units", f"must be {', '.join(map(repr, _UNITS))}")
     source = f.text("source")
-    t = f.get("t")
-    if t.ndim != 1 or t.shape[0] < 2:
-        raise f.fail("t", f"has shape {t.shape}; expected (N,) with N >= 2 samples (time, s)")
+    t = f.times()
     n = t.shape[0]
-    t = f.reals("t", (n,), "time, s")
-    f.increasing("t", t)
     angles = f.reals("angles", (n, len(NAMES)), f"N = {n} samples of t, 12 leg joint angles, rad")
     support = f.texts("support", (n,), SUPPORTS, "support foot, one per sample of t")
     return _motion(path, t, support, angles, source)
