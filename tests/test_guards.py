@@ -95,7 +95,7 @@ def test_gait_file_with_a_long_period(tmp_path, capsys):
     err = refused(["walk", "--gait", str(toml), "--no-html", "--out", str(tmp_path / "w")], capsys)
     assert "4-step walk (50000 s every 0.001 s) would need 50,000,001 samples" in err and CAP in err
     err = refused(["export", "csv", "--gait", str(toml), "--out", str(tmp_path / "x.csv")], capsys)
-    assert "the gait references (50000 s every 0.001 s) would need 50,000,001 samples" in err and CAP in err
+    assert "4-step walk (50000 s every 0.001 s) would need 50,000,001 samples" in err and CAP in err
 
 
 def test_gait_file_with_many_steps(tmp_path, capsys):
@@ -117,7 +117,7 @@ def test_walk_preview_pattern(tmp_path, capsys):
 
 def test_export_dt(tmp_path, capsys):
     err = refused(["export", "csv", "--dt", "1e-9", "--out", str(tmp_path / "x.csv")], capsys)
-    assert "the gait references (100 s every 1e-09 s) would need 100,000,000,001 samples (about 220 TB)" in err
+    assert "4-step walk (100 s every 1e-09 s) would need 100,000,000,001 samples (about 220 TB)" in err
     assert CAP in err
     err = refused(["export", "npz", "--dt", "5e-324", "--out", str(tmp_path / "x.npz")], capsys)
     assert "would need inf samples (unbounded memory)" in err and CAP in err

@@ -127,7 +127,7 @@ def test_a_reused_folder_holds_only_the_new_run(walk_dir, tmp_path, capsys):
     chain = {"summary.json", "result.npz", "result.csv", "tracking.png", "error.png", "torque.png", "zmp.png"}
     cases = [
         (["--no-html"], chain),
-        (["--model", "nao-h25"], {"summary.json", "wholebody.npz"}),
+        (["--model", "nao-h25", "--no-html"], chain),
     ]
     for options, names in cases:
         assert cli.main(["walk", "--steps", "1", *options, "--out", str(out)]) == 0

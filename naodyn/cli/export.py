@@ -29,9 +29,9 @@ from naodyn.validation import parse_number
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Register ``export FORMAT [--gait SPEC | --result FILE] --out FILE [--time-scale auto|FACTOR]
-    [--tolerance RAD] [--lead-in S] [--dt S] [--signal q|q_ref] [--max-samples N]``; the parsed arguments run
-    :func:`run` (``args.run(args)``)."""
+    """Register ``export FORMAT [--gait SPEC [--pattern P] [--model M] | --result FILE] --out FILE
+    [--time-scale auto|FACTOR] [--tolerance RAD] [--lead-in S] [--dt S] [--signal q|q_ref] [--max-samples N]``;
+    the parsed arguments run :func:`run` (``args.run(args)``)."""
     p = subparsers.add_parser(
         "export",
         help="write a walk for the real NAO (NAOqi JSON), Webots (.motion), or as a CSV/NPZ table",
@@ -43,7 +43,17 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="table6.1, table7.1 or FILE.toml: export the gait's joint references "
         "(default table7.1, the thesis' robot experiment)",
     )
-    p.add_argument("--result", help="RESULT.npz: export a simulated walk instead (see --signal)")
+    p.add_argument(
+        "--pattern",
+        help="with --gait: the pelvis pattern, cycloidal (default, thesis ch. 4) or preview (Kajita ZMP preview "
+        "control, as naodyn walk --pattern preview)",
+    )
+    p.add_argument(
+        "--model",
+        help="with --gait --pattern preview: the masses the preview control plans with, thesis-legs (default), "
+        "nao-h25-legs or nao-h25 (as naodyn walk --model)",
+    )
+    p.add_argument("--result", help="RESULT.npz: export a simulated walk instead, chain or whole body (see --signal)")
     p.add_argument("--signal", help="with --result: q (simulated positions, default) or q_ref (its references)")
     p.add_argument("--out", required=True, type=Path, help="output file")
     p.add_argument(
@@ -76,19 +86,26 @@ def _motion(args: argparse.Namespace, budget: Callable[[float], object] | None =
     if args.result is not None:
         if args.gait is not None:
             raise OutOfRange("--gait", args.gait, "omitted when --result is given (one source per export)")
-        if args.dt is not None:
-            raise OutOfRange("--dt", args.dt, "omitted with --result (a result has its own sampling)")
+        for option, text in (("--dt", args.dt), ("--pattern", args.pattern), ("--model", args.model)):
+            if text is not None:
+                raise OutOfRange(option, text, "omitted with --result (a result has its own sampling and pattern)")
         signal = "q" if args.signal is None else args.signal
         return Motion.from_result(Result.load(args.result), signal, source=f"result {args.result}")
     if args.signal is not None:
         raise OutOfRange("--signal", args.signal, "omitted with --gait (it selects a --result signal)")
+    from naodyn.studies import balance  # the simulators load only for an export of a gait
+
     spec = "table7.1" if args.gait is None else args.gait
+    pattern = "cycloidal" if args.pattern is None else validation.choice("--pattern", args.pattern, balance.PATTERNS)
+    model = "thesis-legs" if args.model is None else validation.choice("--model", args.model, balance.MODELS)
     dt = options.real("--dt", args.dt, default=0.001, low=0, low_open=True, unit="s")
     params = gait.parameters(spec)
+    balance.reference_budget(params, pattern, dt, None)  # the sample cap, by arithmetic
     if budget is not None:
         budget(params.duration)
-    refs = gait.references(params, dt)
-    return Motion.from_references(refs, source=f"gait {spec}, references every {dt:g} s ({refs.model})")
+    refs = balance.pattern_references(params, pattern, model, dt)
+    source = f"gait {spec} ({pattern} pattern), references every {dt:g} s ({refs.model})"
+    return Motion.from_references(refs, source=source)
 
 
 def run(args: argparse.Namespace) -> int:

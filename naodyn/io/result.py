@@ -3,6 +3,11 @@
 One row per sample. Joint arrays are θ1 … θ12 in thesis order, each row in the chain of that sample's support
 side (``support``); world quantities are in the walk's world frame M (x forward, y left, z up, origin between the
 feet at ankle height at the start), where the support ankle of each sample sits at ``support_ankle``.
+
+The format is one for every walk: a chain run (``thesis-legs``, ``nao-h25-legs``: :mod:`naodyn.sim.chain`) and a
+whole-body run (``nao-h25``: :mod:`naodyn.sim.wholebody`) share every field, so every consumer — ``naodyn view``,
+``naodyn export``, the figures, ``naodyn verify`` — reads both alike; a whole-body run adds its floating-base state
+and both soles' contacts (:class:`BodyState`, field ``body``).
 """
 
 from __future__ import annotations
@@ -16,11 +21,12 @@ import numpy as np
 from naodyn.errors import NaodynError
 from naodyn.io.files import NpzFields, read_arrays
 from naodyn.io.outputs import atomic_file
-from naodyn.models import CHAIN_MODELS, dh, nao_h25
+from naodyn.models import CHAIN_MODELS, MODELS, dh, from_naoqi_array, load, nao_h25
 from naodyn.validation import SUPPORTS
 
 if TYPE_CHECKING:
     from naodyn.gait import References
+    from naodyn.sim.wholebody import WholeBodyResult
 
 #: Format version written into every result file.
 FORMAT = 1
@@ -30,6 +36,33 @@ class InvalidResultFile(NaodynError, ValueError):
     """A file that is not a valid naodyn walk result: not a readable ``.npz``, a missing or damaged field, one of the
     wrong kind or shape, a non-finite or out-of-range value, another format version (the message names the file
     and the field)."""
+
+
+@dataclass(frozen=True, eq=False)
+class BodyState:
+    """What a whole-body run (model ``nao-h25``) records beyond the chain fields, one row per sample; soles in the
+    order right, left (:data:`naodyn.validation.SUPPORTS`).
+
+    ===================  ============  ============================================================================
+    field                shape         meaning (units)
+    ===================  ============  ============================================================================
+    ``q``                (N, 19)       configuration of ``nao-h25`` (uncoupled): torso free-flyer (position m,
+                                       quaternion x, y, z, w), then the 12 leg angles (rad, NAOqi order)
+    ``v``                (N, 18)       its velocity (torso twist in the torso frame, m/s and rad/s; leg rad/s)
+    ``contact``          (N, 2)        True where the sole is in contact
+    ``sole_wrench``      (N, 2, 6)     ground wrench on each sole (force N, moment N·m about the sole origin),
+                                       sole frame; zero when not in contact
+    ``sole``             (N, 2, 4, 4)  world placement of each sole frame (homogeneous)
+    ``coupling_torque``  (N,)          the hip yaw-pitch coupling torque λ_c (N·m)
+    ===================  ============  ============================================================================
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    contact: np.ndarray
+    sole_wrench: np.ndarray
+    sole: np.ndarray
+    coupling_torque: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,13 +81,17 @@ class Result:
     ``q_ref``, ``v_ref``      (N, n)   references tracked (rad, rad/s)
     ``pelvis_ref``            (N, 3)   reference pelvis point P, world (m)
     ``foot_ref``              (N, 3)   reference free ankle, world (m)
-    ``wrench``                (N, 6)   force (N) and moment (N·m) the support foot exerts on the ankle, world
-                                       axes, moment about the support ankle
+    ``wrench``                (N, 6)   ground reaction, force (N) and moment (N·m) about the support ankle,
+                                       world axes: on the support foot (chain), on all soles in contact
+                                       (whole body)
     ``zmp``                   (N, 3)   zero-moment point on the sole plane, world (m)
-    ``zmp_margin``            (N,)     signed distance from the ZMP to the sole rectangle's edge (m; > 0 inside)
+    ``zmp_margin``            (N,)     signed distance from the ZMP to the edge of the support polygon (m; > 0
+                                       inside): the support sole's rectangle (chain); the soles in contact,
+                                       their convex hull in double support (whole body)
     ========================  =======  ====================================================================
 
-    ``model``, ``controller`` and ``dt`` (s) say how it was made.
+    ``model``, ``controller`` and ``dt`` (s) say how it was made; ``body`` (:class:`BodyState`) is set for a
+    whole-body run (``model = "nao-h25"``) and None for a chain run.
     """
 
     model: str
@@ -75,6 +112,7 @@ class Result:
     wrench: np.ndarray
     zmp: np.ndarray
     zmp_margin: np.ndarray
+    body: BodyState | None = None
 
     def __len__(self) -> int:
         return self.t.shape[0]
@@ -115,6 +153,54 @@ class Result:
             zmp_margin=margin,
         )
 
+    @classmethod
+    def from_wholebody(cls, run: WholeBodyResult, refs: References, controller: str) -> Result:
+        """A whole-body run (:func:`naodyn.sim.wholebody.simulate` on ``refs``) as a result: its leg angles,
+        velocities, accelerations and torques as θ of each row's support chain (θ_j = s_j·q_NAOqi,
+        :func:`naodyn.models.from_naoqi_array`), the support ankle where the support sole is (FootHeight above it
+        along the sole normal), the total ground reaction about it, the run's ZMP and its margin to the support
+        polygon, and its :class:`BodyState`."""
+        support = np.asarray(run.support).astype(str)
+        n = len(support)
+        side = (support == "left").astype(int)  # column of the support sole in SUPPORTS order (right, left)
+        support_sole = run.sole[np.arange(n), side]
+        ankle = support_sole[:, :3, 3] + nao_h25.FOOT_HEIGHT * support_sole[:, :3, 2]
+        from naodyn.sim import contact  # sim imports this module, so not at the top
+
+        total = contact.world_wrench(run.wrench, run.sole).sum(axis=1)  # moment about the world origin
+        total[:, 3:] -= np.cross(ankle, total[:, :3])
+        m = load("nao-h25", coupled=False).model
+        legs = [m.joints[m.getJointId(name)].idx_v for name in nao_h25.LEG_JOINTS]
+        v, a = run.v[:, legs], run.a[:, legs]
+        return cls(
+            model="nao-h25",
+            controller=controller,
+            dt=float(run.t[1] - run.t[0]),
+            t=np.array(run.t, dtype=float),
+            step=np.array(run.step),
+            support=support,
+            support_ankle=ankle,
+            q=from_naoqi_array(run.legs, support),
+            v=from_naoqi_array(v, support),
+            a=from_naoqi_array(a, support),
+            tau=from_naoqi_array(run.tau, support),
+            q_ref=np.array(refs.q_ref, dtype=float),
+            v_ref=np.array(refs.v_ref, dtype=float),
+            pelvis_ref=np.array(refs.pelvis, dtype=float),
+            foot_ref=np.array(refs.foot, dtype=float),
+            wrench=total,
+            zmp=np.array(run.zmp, dtype=float),
+            zmp_margin=np.array(run.zmp_margin, dtype=float),
+            body=BodyState(
+                q=np.array(run.q, dtype=float),
+                v=np.array(run.v, dtype=float),
+                contact=np.array(run.contact, dtype=bool),
+                sole_wrench=np.array(run.wrench, dtype=float),
+                sole=np.array(run.sole, dtype=float),
+                coupling_torque=np.array(run.coupling_torque, dtype=float),
+            ),
+        )
+
     @property
     def error(self) -> np.ndarray:
         """Tracking error θ_d − θ (rad), (N, n)."""
@@ -140,7 +226,9 @@ class Result:
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_suffix(path.suffix + ".npz")
-        arrays = {f.name: getattr(self, f.name) for f in fields(self)}
+        arrays = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "body"}
+        if self.body is not None:
+            arrays.update({f"body_{f.name}": getattr(self.body, f.name) for f in fields(BodyState)})
         with atomic_file(path) as tmp:
             np.savez_compressed(tmp, format=FORMAT, **arrays)
         return path
@@ -185,7 +273,7 @@ def check_fields(f: NpzFields) -> dict[str, Any]:
     if version != FORMAT:
         raise f.fail("format", f"= {version}: this naodyn reads walk results of format {FORMAT}")
     dt = f.real("dt", low=0, low_open=True, unit="s")
-    out: dict[str, Any] = {"model": f.text("model", CHAIN_MODELS), "controller": f.text("controller"), "dt": dt}
+    out: dict[str, Any] = {"model": f.text("model", MODELS), "controller": f.text("controller"), "dt": dt}
     t = f.times()
     n = t.shape[0]
     off = np.flatnonzero(np.abs(np.diff(t) - dt) > DT_RTOL * dt)
@@ -210,4 +298,43 @@ def check_fields(f: NpzFields) -> dict[str, Any]:
         out[name] = f.reals(name, (n, cols), where)
     out["zmp"] = f.reals("zmp", (n, 3), f"N = {n} samples of t, 3 columns: zero-moment point, world, m", allow_nan=True)
     out["zmp_margin"] = f.reals("zmp_margin", (n,), "one per sample of t: ZMP margin, m", allow_nan=True)
+    names = [f"body_{field.name}" for field in fields(BodyState)]
+    if out["model"] in CHAIN_MODELS:
+        extra = [name for name in names if name in f.arrays]
+        if extra:
+            raise f.fail(extra[0], f"belongs to a whole-body result; a {out['model']} (chain) result has none")
+        return out
+    out["body"] = _check_body(f, n)
     return out
+
+
+#: Largest |‖quaternion‖ − 1| of a saved torso pose, and largest |RᵀR − I| of a saved sole placement.
+UNIT_TOL = 1e-9
+
+
+def _check_body(f: NpzFields, n: int) -> BodyState:
+    """The :class:`BodyState` fields of a whole-body result: shapes, finite, unit quaternions, rigid placements,
+    booleans for the contacts."""
+    q = f.reals("body_q", (n, 19), f"N = {n} samples of t, 19 columns: nao-h25 configuration")
+    norm = np.abs(np.linalg.norm(q[:, 3:7], axis=1) - 1.0)
+    if (norm > UNIT_TOL).any():
+        i = int(np.argmax(norm))
+        raise f.fail("body_q", f"row {i} has a torso quaternion of norm {1 + norm[i]!r}; a rotation has norm 1")
+    contact = f.get("body_contact")
+    if contact.dtype.kind != "b" or contact.shape != (n, 2):
+        raise f.fail("body_contact", f"must be booleans of shape {(n, 2)} (sole in contact, right and left)")
+    sole = f.reals("body_sole", (n, 2, 4, 4), f"N = {n} samples of t: right and left sole placements, 4 x 4")
+    rigid = np.abs(np.einsum("nkji,nkjl->nkil", sole[..., :3, :3], sole[..., :3, :3]) - np.eye(3)).max(axis=(2, 3))
+    rigid = np.maximum(rigid, np.abs(sole[..., 3, :] - [0.0, 0.0, 0.0, 1.0]).max(axis=-1))
+    if (rigid > UNIT_TOL).any():
+        i, k = (int(x) for x in np.unravel_index(np.argmax(rigid), rigid.shape))
+        off = f"|R^T R - I| or the last row off by {rigid[i, k]!r}"
+        raise f.fail("body_sole", f"[{i}, {k}] is not a rigid placement ({off})")
+    return BodyState(
+        q=q,
+        v=f.reals("body_v", (n, 18), f"N = {n} samples of t, 18 columns: nao-h25 velocity"),
+        contact=contact.copy(),
+        sole_wrench=f.reals("body_sole_wrench", (n, 2, 6), f"N = {n} samples of t: right and left sole wrenches"),
+        sole=sole,
+        coupling_torque=f.reals("body_coupling_torque", (n,), "one per sample of t: hip yaw-pitch coupling, N m"),
+    )

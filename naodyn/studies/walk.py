@@ -13,7 +13,8 @@ model (:mod:`naodyn.sim.chain`), and writes into one folder:
 ``summary.json`` also has a ``balance`` section (:class:`naodyn.studies.balance.Row`: ZMP margin to the support polygon,
 peak τ/limit, tracking error, contact admissibility and its first failure). ``pattern="preview"`` walks the same
 footsteps with Kajita's preview control (:mod:`naodyn.gait.preview`). ``model="nao-h25"`` runs the whole robot on its
-soles (:mod:`naodyn.sim.wholebody`) and writes ``wholebody.npz`` and ``summary.json`` only (:func:`wholebody_summary`).
+soles (:mod:`naodyn.sim.wholebody`) and writes the same files (its ``result.npz`` also holds the floating-base state
+and both soles' contacts, :class:`naodyn.io.result.BodyState`), with a whole-body summary (:func:`wholebody_summary`).
 
 The folder holds exactly one complete run: its ``summary.json`` lists every file of it under ``files``
 (:func:`naodyn.io.outputs.atomic_folder` swaps the new folder in only when every file is written).
@@ -31,7 +32,7 @@ import numpy as np
 
 from naodyn import gait, kinematics, validation
 from naodyn.errors import OutOfRange
-from naodyn.io.outputs import MARKER, atomic_file, atomic_folder, write_text
+from naodyn.io.outputs import MARKER, atomic_folder, write_text
 from naodyn.io.result import Result
 from naodyn.models import load
 from naodyn.sim import chain as sim
@@ -161,7 +162,7 @@ def run(
     out = Path(out)
     with atomic_folder(out) as folder:
         if settings.model == "nao-h25":
-            report, names = _run_wholebody(settings, folder, refs, start, progress)
+            report, names = _run_wholebody(settings, folder, html, progress, recorder, refs, start)
         else:
             report, names = _run_chain(settings, folder, html, progress, recorder, refs, start)
         _write_summary(report, names, out, folder, settings, compare)
@@ -187,10 +188,23 @@ def _run_chain(
         saturate=settings.saturate,
         progress=progress,
     )
+    names = write_result_files(result, folder, html, recorder)
+    report = summary(result, settings, time.perf_counter() - start)
+    report["balance"] = balance.chain_row(settings.gait, settings.pattern, refs, result).as_dict()
+    return report, names
+
+
+def write_result_files(
+    result: Result, folder: Path, html: bool = True, recorder: Callable[[Result, Path], Path] | None = None
+) -> list[str]:
+    """Write a walk's ``result.npz``, ``result.csv``, figures (tracking, error, torque against the motor limits,
+    ZMP) and, if ``html``, its recording ``walk.html`` into ``folder`` — the same files for a chain and a
+    whole-body run; return their names."""
     result.save(folder / "result.npz")
     result.to_csv(folder / "result.csv")
     names = ["result.npz", "result.csv"]
-    limits = load(settings.model, "right").model.upperEffortLimit
+    chain = "nao-h25-legs" if result.model == "nao-h25" else result.model
+    limits = load(chain, "right").model.upperEffortLimit
     for kind in plots.RESULT_FIGURES:
         plots.result_figure(result, kind, limits if kind == "torque" else None, folder / f"{kind}.png")
         names.append(f"{kind}.png")
@@ -203,9 +217,7 @@ def _run_chain(
             recorder = record_html
         recorder(result, folder / "walk.html")
         names.append("walk.html")
-    report = summary(result, settings, time.perf_counter() - start)
-    report["balance"] = balance.chain_row(settings.gait, settings.pattern, refs, result).as_dict()
-    return report, names
+    return names
 
 
 def _write_summary(
@@ -222,6 +234,11 @@ def _write_summary(
         raise RuntimeError(f"the walk folder holds {found}, its summary lists {sorted(report['files'])}")
 
 
+def _wholebody_controller(settings: WalkSettings) -> str:
+    """How a whole-body run was controlled, as its result and summary say it."""
+    return f"{settings.controller} (implicit-pd, whole body)"
+
+
 def wholebody_summary(result: wholebody.WholeBodyResult, settings: WalkSettings, wall_seconds: float) -> dict:
     """The numbers of ``summary.json`` for the whole robot (``--model nao-h25``): per leg joint (NAOqi names) the
     tracking error and peak |τ| against the motor (the two hip yaw-pitch joints as their one motor), the hip
@@ -231,7 +248,7 @@ def wholebody_summary(result: wholebody.WholeBodyResult, settings: WalkSettings,
     err = result.error
     duration = float(result.t[-1] - result.t[0])
     return {
-        "settings": {**settings.__dict__, "controller_used": f"{settings.controller} (implicit-pd, whole body)"},
+        "settings": {**settings.__dict__, "controller_used": _wholebody_controller(settings)},
         "samples": len(result.t),
         "duration_s": duration,
         "joints": [
@@ -270,15 +287,15 @@ def wholebody_summary(result: wholebody.WholeBodyResult, settings: WalkSettings,
 def _run_wholebody(
     settings: WalkSettings,
     folder: Path,
+    html: bool,
+    progress: Callable[[int, int], None] | None,
+    recorder: Callable[[Result, Path], Path] | None,
     refs: gait.References,
     start: float,
-    progress: Callable[[int, int], None] | None,
 ) -> tuple[dict, list[str]]:
-    """``run`` for ``nao-h25``: the whole-body contact simulation; writes ``wholebody.npz`` into ``folder`` (the
-    summary follows)."""
-    result = wholebody.simulate(refs, settings.controller, progress=progress)
-    arrays = {k: v for k, v in result.__dict__.items() if isinstance(v, np.ndarray)}
-    with atomic_file(folder / "wholebody.npz") as tmp:
-        # NumPy's stub types **kwds as ArrayLike next to allow_pickle: bool, so mypy checks the arrays against both
-        np.savez_compressed(tmp, **arrays)  # type: ignore[arg-type]
-    return wholebody_summary(result, settings, time.perf_counter() - start), ["wholebody.npz"]
+    """``run`` for ``nao-h25``: the whole-body contact simulation, written as the same files as a chain run
+    (:func:`write_result_files`; the result's ``body`` holds the floating-base state and both soles)."""
+    run = wholebody.simulate(refs, settings.controller, progress=progress)
+    result = Result.from_wholebody(run, refs, _wholebody_controller(settings))
+    names = write_result_files(result, folder, html, recorder)
+    return wholebody_summary(run, settings, time.perf_counter() - start), names

@@ -22,6 +22,7 @@ from naodyn import validation
 from naodyn.gait import Pattern, References
 from naodyn.io.outputs import atomic_file
 from naodyn.io.result import Result
+from naodyn.models import joint_map, nao_h25, to_naoqi_array
 
 #: Quantity name → (References attribute, axis label with unit).
 QUANTITIES = {
@@ -146,6 +147,7 @@ def result_figure(
     validation.choice("result figure", kind, RESULT_FIGURES)
     numbers, label = RESULT_FIGURES[kind]
     n = result.q.shape[1]
+    motor = _hip_yaw_pitch_motor(result) if kind == "torque" and result.body is not None else {}
     fig = Figure(figsize=(13, 9), layout="constrained")
     axes = fig.subplots(4, 3, sharex=True).ravel()
     for j, ax in enumerate(axes[:n]):
@@ -157,6 +159,9 @@ def result_figure(
             ax.plot(result.t, 1e3 * result.error[:, j], color="tab:red", linewidth=0.9)
         else:
             ax.plot(result.t, result.tau[:, j], color="tab:green", linewidth=0.9)
+            if j in motor:
+                ax.plot(result.t, motor[j], color="tab:purple", linewidth=0.9, label="motor τ_L + τ_R")
+                ax.legend(fontsize=7)
             if limits is not None:
                 for sign in (-1, 1):
                     ax.axhline(sign * limits[j], color="0.4", linestyle="--", linewidth=0.8)
@@ -172,22 +177,48 @@ def result_figure(
     return _save(fig, path)
 
 
+def _hip_yaw_pitch_motor(result: Result) -> dict[int, NDArray[np.float64]]:
+    """The one hip yaw-pitch motor's torque τ_LHipYawPitch + τ_RHipYawPitch (N·m, docs/sources.md#S-3f) of a
+    whole-body result, by the θ panel of each hip yaw-pitch joint, in that panel's sign (θ_j = s_j·q_NAOqi)."""
+    tau = to_naoqi_array(result.tau, result.support)
+    names = nao_h25.LEG_JOINTS
+    motor = tau[:, names.index("LHipYawPitch")] + tau[:, names.index("RHipYawPitch")]
+    out: dict[int, NDArray[np.float64]] = {}
+    for side in validation.SUPPORTS:
+        rows = result.support == side
+        jm = joint_map(side)
+        for j, (name, sign) in enumerate(zip(jm.names, jm.signs)):
+            if "HipYawPitch" in name:
+                out.setdefault(j, np.empty(len(result.t)))[rows] = sign * motor[rows]
+    return out
+
+
 def zmp_figure(result: Result, path: str | Path | None = None) -> Figure:
-    """The ZMP on the floor (x, y in m, world) with the sole rectangle of every support phase (docs/sources.md#S-1c),
-    and its signed margin to the sole's edge over time (mm, > 0 inside)."""
+    """The ZMP on the floor (x, y in m, world) with the sole rectangles it was checked against
+    (docs/sources.md#S-1c), and its signed margin over time (mm, > 0 inside): the support sole of every phase for a
+    chain run; every sole while in contact for a whole-body run (both soles in double support, where the margin is
+    to their convex hull)."""
     from naodyn.sim import contact
 
     fig = Figure(figsize=(11, 4.5), layout="constrained")
     top, bottom = fig.subplots(1, 2, width_ratios=[1.3, 1])
+    colors = {"right": "tab:blue", "left": "tab:orange"}
     bounds = np.r_[0, np.flatnonzero(np.diff(result.step)) + 1, len(result.t)]
     for i0, i1 in zip(bounds[:-1], bounds[1:]):
-        ax, ay = result.support_ankle[i0, :2]
-        x_lo, x_hi, y_lo, y_hi = contact.sole_rectangle(str(result.support[i0]))
-        xs = ax + np.array([x_lo, x_hi, x_hi, x_lo, x_lo])
-        ys = ay + np.array([y_lo, y_lo, y_hi, y_hi, y_lo])
-        color = "tab:blue" if result.support[i0] == "right" else "tab:orange"
-        top.plot(xs, ys, color=color, linewidth=1)
-        top.plot(result.zmp[i0:i1, 0], result.zmp[i0:i1, 1], color=color, linewidth=1.2)
+        side = str(result.support[i0])
+        if result.body is None:
+            ax, ay = result.support_ankle[i0, :2]
+            x_lo, x_hi, y_lo, y_hi = contact.sole_rectangle(side)
+            xs = ax + np.array([x_lo, x_hi, x_hi, x_lo, x_lo])
+            ys = ay + np.array([y_lo, y_lo, y_hi, y_hi, y_lo])
+            top.plot(xs, ys, color=colors[side], linewidth=1)
+        top.plot(result.zmp[i0:i1, 0], result.zmp[i0:i1, 1], color=colors[side], linewidth=1.2)
+    if result.body is not None:
+        for i, side in enumerate(validation.SUPPORTS):
+            on = result.body.contact[:, i]
+            for k in np.flatnonzero(on & ~np.r_[False, on[:-1]]):  # where each contact is made
+                corners = contact.sole_corners(side, result.body.sole[k, i])
+                top.fill(corners[:, 0], corners[:, 1], facecolor="none", edgecolor=colors[side], linewidth=1)
     top.set_aspect("equal")
     top.set_xlabel("x (m)")
     top.set_ylabel("y (m)")
@@ -196,5 +227,6 @@ def zmp_figure(result: Result, path: str | Path | None = None) -> Figure:
     bottom.plot(result.t, 1e3 * result.zmp_margin, color="tab:purple", linewidth=1)
     bottom.axhline(0.0, color="k", linewidth=0.8)
     bottom.set_xlabel("t (s)")
-    bottom.set_ylabel("ZMP margin to the sole edge (mm)")
+    edge = "the sole edge" if result.body is None else "the support polygon"
+    bottom.set_ylabel(f"ZMP margin to {edge} (mm)")
     return _save(fig, path)

@@ -2,7 +2,8 @@
 
 One ``nao-h25`` model (free-flyer at the torso, the 12 leg joints independent) with the URDF's primitive geometry.
 Its joint values are the NAOqi angles of each row, ``joint_map(support).to_naoqi(q)``; its torso is placed so that
-the support ankle sits at the row's ``support_ankle``, world-aligned (the chain's fixed base, foot flat). The
+the support ankle sits at the row's ``support_ankle``, world-aligned (the chain's fixed base, foot flat); a whole-body
+run is shown in its own simulated configurations (``Result.body.q``). The
 support foot therefore stays where it landed and the robot walks forward across every support switch, with no jump
 (:func:`configurations`). The sole plates are made translucent (:data:`SOLE_OPACITY`) so that the overlays on the
 floor show through them.
@@ -72,6 +73,8 @@ class DisplayModel:
         """Configurations (nq = 19) of the given rows of a checked result, see :func:`configurations`."""
         m, d = self.model, self._data
         rows = np.asarray(rows, dtype=int)
+        if result.body is not None:  # a whole-body run: the simulated configuration of this very model
+            return np.array(result.body.q[rows], dtype=float)
         out = np.empty((len(rows), m.nq))
         for k, i in enumerate(rows):
             side = str(result.support[i])
@@ -90,7 +93,7 @@ class DisplayModel:
         points: list[NDArray[np.float64]] = []
         for q in np.asarray(qs, dtype=float):
             pin.framesForwardKinematics(m, d, q)
-            points.extend(d.oMf[f].translation for f in range(m.nframes))
+            points.extend(d.oMf[f].translation.copy() for f in range(m.nframes))  # a copy: oMf is overwritten
         return np.array(points)
 
 
@@ -111,7 +114,8 @@ def configurations(result: Result, rows: ArrayLike | None = None) -> NDArray[np.
     Entries 7 … 18 are the NAOqi leg angles (rad) of each row, ``joint_map(support).to_naoqi(q)``; entries 0 … 6
     the torso's free-flyer pose (position in m, unit quaternion x, y, z, w), chosen so that the support ankle of
     the row is at ``support_ankle`` and world-aligned — the placement of the chain's fixed base:
-    T_torso = T(support_ankle) · (T_ankle^torso(q))⁻¹.
+    T_torso = T(support_ankle) · (T_ankle^torso(q))⁻¹. A whole-body run (``result.body``) shows its simulated
+    configurations as they are (the support sole may tilt or slide there).
     """
     check_result(result)
     rows = np.arange(len(result)) if rows is None else np.asarray(rows, dtype=int)
