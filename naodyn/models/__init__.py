@@ -1,13 +1,13 @@
 """The robot models: the thesis' numbers and the real NAO H25's, the leg chain, its URDFs and their Pinocchio models.
 
 Modules: ``params`` (the thesis' Tables 3.5 and 3.8–3.10), ``nao_h25`` (the real NAO H25 V5's figures), ``dh`` (the
-modified-DH leg chain of Table 3.1 and eq. 3.1), ``urdfgen`` and ``visuals`` (the URDFs under ``urdf/``),
-``loader`` (:func:`load`, :data:`MODELS`), ``coupling`` (the hip yaw-pitch mimic joint and its uncoupled twin) and
-``naoqi_map`` (θ ↔ NAOqi joint angles).
+modified-DH leg chain of Table 3.1 and eq. 3.1), ``urdfgen`` and ``visuals`` (the URDFs under ``urdf/``), ``mjcfgen``
+(the MuJoCo model beside them), ``loader`` (:func:`load`, :func:`mujoco_model`, :data:`MODELS`), ``coupling`` (the
+hip yaw-pitch mimic joint and its uncoupled twin) and ``naoqi_map`` (θ ↔ NAOqi joint angles).
 """
 
 from naodyn.models.coupling import Coupling
-from naodyn.models.loader import CHAIN_MODELS, MODELS, load, urdf_path
+from naodyn.models.loader import CHAIN_MODELS, MODELS, load, mujoco_model, set_stiffness, urdf_path
 from naodyn.models.naoqi_map import (
     JointMap,
     from_naoqi_array,
@@ -27,8 +27,10 @@ __all__ = [
     "from_naoqi_array",
     "joint_map",
     "load",
+    "mujoco_model",
     "naoqi_columns",
     "naoqi_names",
+    "set_stiffness",
     "to_naoqi_array",
     "urdf_path",
 ]

@@ -17,6 +17,7 @@ coupled by default: its URDF declares RHipYawPitch ``<mimic>`` of LHipYawPitch a
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -26,6 +27,9 @@ from naodyn import validation
 from naodyn.models import dh
 from naodyn.models.files import URDF_DIR
 from naodyn.models.params import GRAVITY
+
+if TYPE_CHECKING:
+    import mujoco
 
 #: The models :func:`load` knows.
 MODELS = ("thesis-legs", "nao-h25-legs", "nao-h25")
@@ -84,3 +88,32 @@ def load(name: str, support: str = "right", coupled: bool | None = None) -> Robo
     model = pin.transformJointIntoMimic(robot.model, j6, j7, scaling, 0.0)
     _finish(model)
     return RobotWrapper(model, robot.collision_model, robot.visual_model)
+
+
+def mujoco_model(stiffness: float | None = None) -> mujoco.MjModel:
+    """The MuJoCo model of the NAO H25 V5 on a floor (``urdf/nao_h25.mjcf.xml``, :mod:`naodyn.models.mjcfgen`).
+
+    Args:
+        stiffness: servo stiffness k_p (N·m/rad), finite and > 0, of every motor; None: the file's,
+            :data:`naodyn.models.mjcfgen.DEFAULT_STIFFNESS`. Set in the loaded model (``actuator_gainprm[:, 0] = k_p``,
+            ``actuator_biasprm[:, 1] = −k_p``) with the damping k_v rescaled by √(k_p / k_p0), which keeps the servos'
+            damping ratio (:func:`set_stiffness`).
+    """
+    import mujoco
+
+    from naodyn.models import mjcfgen  # it imports naodyn.io (through urdfgen), which imports this package
+
+    model = mujoco.MjModel.from_xml_path(str(URDF_DIR / mjcfgen.MJCF_FILE))
+    if stiffness is not None:
+        set_stiffness(model, stiffness)
+    return model
+
+
+def set_stiffness(model: mujoco.MjModel, stiffness: float) -> None:
+    """Set every position servo of a MuJoCo model loaded by :func:`mujoco_model` to k_p = ``stiffness`` (N·m/rad,
+    finite, > 0): τ = k_p (q_target − q) − k_v q̇ with k_v ∝ √k_p (constant damping ratio)."""
+    kp = validation.real("servo stiffness", stiffness, low=0, low_open=True, unit="N m/rad")
+    old = model.actuator_gainprm[:, 0].copy()
+    model.actuator_gainprm[:, 0] = kp
+    model.actuator_biasprm[:, 1] = -kp
+    model.actuator_biasprm[:, 2] *= np.sqrt(kp / old)

@@ -1,7 +1,7 @@
 """Writes naodyn's URDF models (``urdf/``) from :mod:`~naodyn.models.params`, :mod:`~naodyn.models.nao_h25` and
 :mod:`~naodyn.models.dh`.
 
-Five files, all generated here (run ``python -m naodyn.models.urdfgen`` to rewrite them; a test checks that the
+Five URDFs, all generated here (run ``python -m naodyn.models.urdfgen`` to rewrite them; a test checks that the
 committed files equal what this module writes):
 
 * ``nao_legs_thesis_{right,left}_support.urdf`` — the thesis chain (``thesis-legs``): fixed base at the support
@@ -14,6 +14,8 @@ committed files equal what this module writes):
   :data:`naodyn.models.nao_h25.ARM_HEAD_POSTURE` lumped on frame 6; the support foot's mass sits on the fixed base.
 * ``nao_h25.urdf`` — the whole NAO H25 V5 (``nao-h25``), rooted at the torso (load it with a free-flyer root joint),
   joint values = NAOqi angles, RHipYawPitch declared ``<mimic>`` of LHipYawPitch (one motor).
+
+The MuJoCo model ``nao_h25.mjcf.xml`` (:mod:`naodyn.models.mjcfgen`) is written, checked and regenerated with them.
 
 World frame M of the chains: x forward, y left, z up, origin between the ankles at ankle height; the support ankle
 sits at y = −d7 (right support) or +d7 (left support). The floor is at z = −FootHeight.
@@ -358,17 +360,20 @@ def nao_h25_urdf() -> str:
 
 
 def generated_files() -> dict[str, str]:
-    """File name → URDF text of every model naodyn ships."""
+    """File name → text of every model naodyn ships: the URDFs and the MJCF of :mod:`naodyn.models.mjcfgen`."""
+    from naodyn.models import mjcfgen  # it writes with this module's helpers, so not at the top
+
     files = {}
     for support in validation.SUPPORTS:
         files[f"nao_legs_thesis_{support}_support.urdf"] = leg_chain_urdf(support, "thesis")
         files[f"nao_h25_legs_{support}_support.urdf"] = leg_chain_urdf(support, "nao-h25")
     files["nao_h25.urdf"] = nao_h25_urdf()
+    files[mjcfgen.MJCF_FILE] = mjcfgen.nao_h25_mjcf()
     return files
 
 
 def write(directory: Path = URDF_DIR) -> list[Path]:
-    """Write every generated URDF into ``directory``; return the paths written."""
+    """Write every generated model file into ``directory``; return the paths written."""
     directory.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, text in generated_files().items():
@@ -389,7 +394,7 @@ def check(directory: Path = URDF_DIR) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m naodyn.models.urdfgen", description="Regenerate naodyn's URDF models."
+        prog="python -m naodyn.models.urdfgen", description="Regenerate naodyn's URDF and MJCF models."
     )
     parser.add_argument("--out", type=Path, default=URDF_DIR, help="output folder (default: the repository's urdf/)")
     parser.add_argument("--check", action="store_true", help="only check that the files are up to date")

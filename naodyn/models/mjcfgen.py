@@ -1,0 +1,199 @@
+"""Writes the MuJoCo (MJCF) model of the NAO H25 V5, ``urdf/nao_h25.mjcf.xml``, from the figures of
+:mod:`naodyn.models.nao_h25` — the same data :func:`naodyn.models.urdfgen.nao_h25_urdf` writes into
+``nao_h25.urdf`` — for the independent physics check of ``naodyn verify`` (:mod:`naodyn.verify`).
+
+The file is one of :func:`naodyn.models.urdfgen.generated_files` (``python -m naodyn.models.urdfgen`` rewrites it; a
+test checks the committed file equals this module's output). It lives in ``urdf/``, the folder of naodyn's shipped
+robot models (installed as the ``naodyn.urdf`` package), rather than in a folder of its own.
+
+**Bodies.** The torso body carries a ``<freejoint/>`` and the torso's inertia with the neck, head and both arms fused
+at :data:`~naodyn.models.nao_h25.ARM_HEAD_POSTURE` (one rigid body: the sum of the link inertias moved to the torso
+frame, the same lumping Pinocchio applies to the URDF's fixed joints). Fused rather than welded child bodies so that
+every MuJoCo body is one Pinocchio body of ``naodyn.load("nao-h25", coupled=False)``, compared one to one by
+``tests/test_mujoco_model.py``. The 12 leg bodies follow the URDF: body frame at the joint origin (parallel to the
+parent at q = 0), the joint's axis and position range (docs/sources.md#S-1, #S-10), mass, CoM and full inertia
+about the CoM (``fullinertia``; MuJoCo diagonalises it into ``body_inertia`` and ``body_iquat``). No armature, no
+joint damping or friction: the rigid-body model is naodyn's.
+
+**Contact.** A box per sole at the sole frame (``l_sole``/``r_sole`` sites, FootHeight = 45.19 mm below the ankle,
+docs/sources.md#S-3a): the sole rectangle of :func:`naodyn.sim.contact.sole_rectangle` (0.157 × 0.088 m,
+docs/sources.md#S-1c), :data:`SOLE_THICKNESS` thick, its bottom face on the sole frame; friction
+:data:`~naodyn.models.nao_h25.SOLE_FRICTION` = 0.7 (docs/sources.md#S-11) on the soles and the floor plane (MuJoCo
+takes the larger of the two geoms' coefficients). Soles collide with the floor only (``contype``/``conaffinity``).
+A ``touch`` sensor per sole sums the normal force of the contacts in a site box around the sole.
+
+**Motors.** One motor drives both hip yaw-pitch joints (docs/sources.md#S-3f): a joint ``<equality>``
+RHipYawPitch = LHipYawPitch and one position actuator on LHipYawPitch; position actuators on the other ten leg
+joints: τ = clamp(k_p (q_target − q) − k_v q̇, ±effort), ``forcerange`` = ± the joint's effort limit (NAO's motor
+torque, docs/sources.md#S-1). k_v = 2 ζ √(k_p m_j) with ζ = :data:`DAMPING_RATIO` (MuJoCo's ``dampratio``: m_j the
+joint's reflected inertia at q = 0), so the damping ratio stays ζ when k_p changes
+(:func:`naodyn.models.mujoco_model` rescales k_v by √(k_p / k_p0)).
+
+**Default stiffness** k_p = :data:`DEFAULT_STIFFNESS` = 50 N·m/rad: the motors' torque limits (3.0–3.3 N·m) are
+reached at a position error of 3.8°, and the ~1 N·m the knees and ankles hold while standing costs about 1° of
+error, the order of the real NAO's position servo at full stiffness; ``naodyn verify --stiffness`` sweeps it.
+
+**Options.** Timestep :data:`TIMESTEP` = 0.5 ms (half the 1 kHz control period: the stiffest servo on the lightest
+link, AnkleRoll of a swinging foot, ≈ 2.8e-4 kg·m², has ω = √(k_p/I) ≈ 730 rad/s at k_p = 150, ω·dt ≈ 0.37),
+``implicitfast`` integrator (the actuators' k_v damping integrated implicitly), gravity −:data:`~naodyn.GRAVITY` along
+z, angles in radians.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pinocchio as pin
+
+from naodyn.models import nao_h25
+from naodyn.models.params import GRAVITY
+from naodyn.models.urdfgen import _num, _nums, nao_rest_poses
+
+#: File name of the MJCF model under ``urdf/``.
+MJCF_FILE = "nao_h25.mjcf.xml"
+
+#: Servo stiffness k_p of the file (N·m/rad), see the module docstring.
+DEFAULT_STIFFNESS = 50.0
+
+#: Damping ratio ζ of the servos (MuJoCo ``dampratio``).
+DAMPING_RATIO = 1.0
+
+#: MuJoCo timestep (s).
+TIMESTEP = 5e-4
+
+#: Thickness of the sole boxes (m).
+SOLE_THICKNESS = 0.01
+
+#: The bodies fused into the torso body (fixed at ARM_HEAD_POSTURE).
+TORSO_BODIES = ("torso",) + tuple(j.child for j in nao_h25.JOINTS if j.name in nao_h25.ARM_HEAD_POSTURE)
+
+#: The sole sites by foot body.
+SOLE_SITES = {"l_ankle": "l_sole", "r_ankle": "r_sole"}
+
+#: The motors: every leg joint but RHipYawPitch, which follows LHipYawPitch (one motor, docs/sources.md#S-3f).
+MOTORS = tuple(n for n in nao_h25.LEG_JOINTS if n != nao_h25.HIP_YAW_PITCH_MIMIC[0])
+
+
+def torso_inertia() -> pin.Inertia:
+    """The torso with the neck, head and arms at ARM_HEAD_POSTURE, about the torso frame: Σ_b ^torso X_b I_b."""
+    poses = nao_rest_poses()
+    torso = poses["torso"].inverse()
+    total = pin.Inertia.Zero()
+    for body in TORSO_BODIES:
+        li = nao_h25.LINKS[body]
+        total += (torso * poses[body]).act(pin.Inertia(li.mass, np.array(li.com, dtype=float), li.inertia))
+    return total
+
+
+def _inertial(body: ET.Element, inertia: pin.Inertia) -> None:
+    i = inertia.inertia
+    ET.SubElement(
+        body,
+        "inertial",
+        pos=_nums(inertia.lever),
+        mass=_num(inertia.mass),
+        fullinertia=_nums([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]),
+    )
+
+
+def _link_inertia(body: str) -> pin.Inertia:
+    li = nao_h25.LINKS[body]
+    return pin.Inertia(li.mass, np.array(li.com, dtype=float), li.inertia)
+
+
+def _sole(body: ET.Element, foot: str) -> None:
+    """The sole box, its site (the sole frame) and the touch-sensor site of a foot body."""
+    from naodyn.sim.contact import sole_rectangle  # the sole rectangle; sim imports the models, so not at the top
+
+    side = "left" if foot == "l_ankle" else "right"
+    x_lo, x_hi, y_lo, y_hi = sole_rectangle(side)
+    z = -nao_h25.FOOT_HEIGHT
+    centre = ((x_lo + x_hi) / 2, (y_lo + y_hi) / 2, z + SOLE_THICKNESS / 2)
+    half = ((x_hi - x_lo) / 2, (y_hi - y_lo) / 2, SOLE_THICKNESS / 2)
+    friction = nao_h25.SOLE_FRICTION
+    ET.SubElement(
+        body,
+        "geom",
+        name=f"{SOLE_SITES[foot]}_box",
+        type="box",
+        pos=_nums(centre),
+        size=_nums(half),
+        friction=f"{_num(friction)} 0.005 0.0001",
+        contype="1",
+        conaffinity="0",
+        rgba="0.2 0.4 0.8 1",
+    )
+    ET.SubElement(body, "site", name=SOLE_SITES[foot], pos=_nums((0.0, 0.0, z)), size="0.005")
+    touch = (half[0] + 0.002, half[1] + 0.002, half[2] + 0.005)  # covers the contact points below the bottom face
+    ET.SubElement(body, "site", name=f"{SOLE_SITES[foot]}_touch", type="box", pos=_nums(centre), size=_nums(touch))
+
+
+def nao_h25_mjcf(stiffness: float = DEFAULT_STIFFNESS) -> str:
+    """The MJCF text of the NAO H25 V5 on a floor (see the module docstring); ``stiffness`` = k_p (N·m/rad)."""
+    root = ET.Element("mujoco", model="nao_h25_v5")
+    root.append(
+        ET.Comment(
+            " Generated by naodyn.models.mjcfgen; do not edit. NAO H25 V5 from published figures (S-1 masses, CoM, "
+            "inertia about the CoM, origins, axes; S-10 position limits; S-1 effort limits as servo torque limits). "
+            "Joint values are NAOqi angles. Torso with head and arms fused at "
+            "naodyn.models.nao_h25.ARM_HEAD_POSTURE. RHipYawPitch = LHipYawPitch (joint equality, one motor, S-3f). "
+        )
+    )
+    ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
+    ET.SubElement(
+        root, "option", timestep=_num(TIMESTEP), gravity=_nums((0.0, 0.0, -GRAVITY)), integrator="implicitfast"
+    )
+    world = ET.SubElement(root, "worldbody")
+    friction = nao_h25.SOLE_FRICTION
+    ET.SubElement(
+        world,
+        "geom",
+        name="floor",
+        type="plane",
+        size="0 0 0.05",
+        friction=f"{_num(friction)} 0.005 0.0001",
+        contype="0",
+        conaffinity="1",
+        rgba="0.8 0.8 0.8 1",
+    )
+    torso = ET.SubElement(world, "body", name="torso")
+    ET.SubElement(torso, "freejoint", name="root")
+    _inertial(torso, torso_inertia())
+    bodies = {"torso": torso}
+    for j in nao_h25.JOINTS:
+        if j.name not in nao_h25.LEG_JOINTS:
+            continue
+        body = ET.SubElement(bodies[j.parent], "body", name=j.child, pos=_nums(j.origin))
+        bodies[j.child] = body
+        _inertial(body, _link_inertia(j.child))
+        ET.SubElement(body, "joint", name=j.name, type="hinge", axis=_nums(j.axis), range=_nums((j.lower, j.upper)))
+        if j.child in SOLE_SITES:
+            _sole(body, j.child)
+    mimic, mimicked, multiplier, offset = nao_h25.HIP_YAW_PITCH_MIMIC
+    equality = ET.SubElement(root, "equality")
+    ET.SubElement(
+        equality,
+        "joint",
+        name="hip_yaw_pitch_motor",
+        joint1=mimic,
+        joint2=mimicked,
+        polycoef=_nums((offset, multiplier, 0, 0, 0)),
+    )
+    actuator = ET.SubElement(root, "actuator")
+    for name in MOTORS:
+        effort = nao_h25.JOINT_BY_NAME[name].effort
+        ET.SubElement(
+            actuator,
+            "position",
+            name=name,
+            joint=name,
+            kp=_num(stiffness),
+            dampratio=_num(DAMPING_RATIO),
+            forcerange=_nums((-effort, effort)),
+        )
+    sensor = ET.SubElement(root, "sensor")
+    for site in SOLE_SITES.values():
+        ET.SubElement(sensor, "touch", name=f"{site}_force", site=f"{site}_touch")
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="unicode") + "\n"
