@@ -244,6 +244,18 @@ class SimulationDiverged(NaodynError, RuntimeError):
         )
 
 
+class PhysicsCheckDiverged(NaodynError, RuntimeError):
+    """A MuJoCo run of ``naodyn verify`` that issued a warning (a non-finite or huge acceleration, a full contact or
+    constraint buffer) or whose state became non-finite, at time ``time`` (s) with servo stiffness ``stiffness``."""
+
+    def __init__(self, time: float, stiffness: float, problem: str):
+        self.time, self.stiffness, self.problem = time, stiffness, problem
+        super().__init__(
+            f"the MuJoCo run diverged at t = {time:.4f} s (servo stiffness {stiffness:g} N m/rad): {problem}; "
+            "try a lower --stiffness"
+        )
+
+
 class InvalidGaitFile(NaodynError, ValueError):
     """A gait parameter file that cannot be read or is not valid TOML."""
 

@@ -64,7 +64,7 @@
     </body>
   </worldbody>
   <equality>
-    <joint name="hip_yaw_pitch_motor" joint1="RHipYawPitch" joint2="LHipYawPitch" polycoef="0 1 0 0 0" />
+    <joint name="hip_yaw_pitch_motor" joint1="RHipYawPitch" joint2="LHipYawPitch" polycoef="0 1 0 0 0" solref="0.002 1" solimp="0.99 0.999 0.001" />
   </equality>
   <actuator>
     <position name="LHipYawPitch" joint="LHipYawPitch" kp="50" dampratio="1" forcerange="-3.348 3.348" />

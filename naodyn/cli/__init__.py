@@ -1,4 +1,5 @@
-"""The ``naodyn`` command: one module per subcommand (``info``, ``check``, ``walk``, ``view``, ``export``).
+"""The ``naodyn`` command: one module per subcommand (``info``, ``check``, ``walk``, ``view``, ``export``,
+``verify``).
 
 Every subcommand prints what it did and where it wrote its files. Bad input (an unknown model or option value, an
 output that cannot be written) prints one line, ``naodyn: error: ...``, and exits with status 2 — never a
@@ -32,14 +33,21 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every subcommand; the parsed arguments run their command (``args.run(args)``)."""
     from naodyn import __version__
-    from naodyn.cli import check, export, info, view, walk  # in main's reach: a Ctrl-C while importing is handled
+    from naodyn.cli import (
+        check,
+        export,
+        info,
+        verify,
+        view,
+        walk,
+    )  # in main's reach: a Ctrl-C while importing is handled
 
     parser = _Parser(prog="naodyn", description="Rigid-body dynamics of the NAO legs (Pinocchio).")
     parser.add_argument("--version", action="version", version=f"naodyn {__version__}")
     debug = "on an unexpected error (a bug), print its traceback instead of one line"
     parser.add_argument("--debug", action="store_true", help=debug)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for command in (info, check, walk, view, export):
+    for command in (info, check, walk, view, export, verify):
         # also after the command name; SUPPRESS keeps a --debug given before it
         command.add_parser(sub).add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
     return parser

@@ -62,6 +62,10 @@ DAMPING_RATIO = 1.0
 #: MuJoCo timestep (s).
 TIMESTEP = 5e-4
 
+#: ``solref`` (time constant s, damping ratio) and ``solimp`` of the hip yaw-pitch equality: a stiff coupling (4
+#: timesteps; MuJoCo's default 0.02 s lets the two joints part by 0.06 rad under the walk's loads, this by < 1e-3).
+EQUALITY_SOLREF, EQUALITY_SOLIMP = (0.002, 1.0), (0.99, 0.999, 0.001)
+
 #: Thickness of the sole boxes (m).
 SOLE_THICKNESS = 0.01
 
@@ -179,6 +183,8 @@ def nao_h25_mjcf(stiffness: float = DEFAULT_STIFFNESS) -> str:
         joint1=mimic,
         joint2=mimicked,
         polycoef=_nums((offset, multiplier, 0, 0, 0)),
+        solref=_nums(EQUALITY_SOLREF),
+        solimp=_nums(EQUALITY_SOLIMP),
     )
     actuator = ET.SubElement(root, "actuator")
     for name in MOTORS:

@@ -1,0 +1,62 @@
+"""``naodyn verify``: check a walk in MuJoCo (soft contacts, NAO's torque-limited position servos) and write its
+findings (:mod:`naodyn.verify`)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from naodyn.cli import options
+from naodyn.io import outputs
+from naodyn.models.mjcfgen import DEFAULT_STIFFNESS
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Register ``verify FILE [--out DIR] [--stiffness KP[,KP...]] [--settle S] [--max-samples N]``."""
+    p = subparsers.add_parser(
+        "verify",
+        help="check a walk in MuJoCo (soft contacts, torque-limited servos): does the robot stay up?",
+        description="Play a walk in MuJoCo as position-servo targets and report tilt, slip, travel and servo torque.",
+    )
+    p.add_argument("file", metavar="FILE", help="a walk result RESULT.npz, a NAOqi export .json or a Webots .motion")
+    p.add_argument("--out", type=Path, default=Path("naodyn-verify"), help="output folder (default ./naodyn-verify/)")
+    p.add_argument(
+        "--stiffness",
+        help=f"servo stiffness k_p in N m/rad, > 0, or several separated by commas (one run each; default "
+        f"{DEFAULT_STIFFNESS:g})",
+    )
+    p.add_argument(
+        "--settle", help="time in s the first posture is held before the walk plays, in [0, 10] (default 0.5)"
+    )
+    options.add_max_samples(p)
+    p.set_defaults(run=options.capped(run))
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check ``--out`` first, then the options, then verify and print one line per stiffness."""
+    outputs.check_folder(args.out, "--out", marker="verify.json")
+    from naodyn import verify
+    from naodyn.verify.physics import SETTLE
+
+    texts = [DEFAULT_STIFFNESS] if args.stiffness is None else str(args.stiffness).split(",")
+    stiffnesses = [options.real("--stiffness", text, low=0, low_open=True, unit="N m/rad") for text in texts]
+    settle = options.real("--settle", args.settle, default=SETTLE, low=0, high=verify.MAX_SETTLE, unit="s")
+    report, written = verify.verify(args.file, args.out, stiffnesses, settle)
+    print(f"naodyn verify: {report['source']} ({report['kind']}, {report['duration_s']:.2f} s) in MuJoCo")
+    print(
+        f"{'k_p N m/rad':>11s} {'upright':>7s} {'torso deg':>9s} {'foot deg':>8s} {'slip mm':>7s} "
+        f"{'travel m':>8s} {'planned m':>9s} {'peak tau/limit':>14s}"
+    )
+    for r in report["runs"]:
+        foot = "-" if r["max_foot_tilt_deg"] is None else f"{r['max_foot_tilt_deg']:.1f}"
+        slip = "-" if r["max_foot_slip_mm"] is None else f"{r['max_foot_slip_mm']:.1f}"
+        print(
+            f"{r['stiffness_Nm_per_rad']:11g} {'yes' if r['upright'] else 'NO':>7s} {r['max_torso_tilt_deg']:9.1f} "
+            f"{foot:>8s} {slip:>7s} {r['travel_m']:8.3f} {r['planned_travel_m']:9.3f} "
+            f"{max(r['peak_servo_tau_to_limit'].values()):14.2f}"
+        )
+    for path in written.values():
+        print(f"wrote {path}")
+    return 0

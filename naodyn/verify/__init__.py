@@ -1,0 +1,126 @@
+"""``naodyn verify``: an independent physics check of a walk with MuJoCo — soft sole contacts with friction and NAO's
+position servos limited to its motor torques — against naodyn's own rigid-contact model.
+
+:func:`verify` reads a walk file (:mod:`naodyn.verify.inputs`: a walk result ``.npz``, a NAOqi ``.json`` or a
+Webots ``.motion`` export), replays it kinematically with ideal feet (the planned travel), runs MuJoCo on it once per
+servo stiffness (:mod:`naodyn.verify.physics`) and writes ``verify.json`` (the findings of each run) and
+``verify.png`` (torso tilt, loaded-foot tilt, servo torque / limit and travel over time) into the output folder.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from naodyn import validation
+from naodyn.errors import OutOfRange
+from naodyn.io.outputs import atomic_folder
+from naodyn.models import mjcfgen, nao_h25
+from naodyn.verify import inputs, physics
+from naodyn.verify.inputs import CONTROL_PERIOD, KinematicWalk, Targets
+from naodyn.verify.physics import SETTLE, Run
+
+#: The file that marks a folder as the output of an earlier ``naodyn verify``.
+MARKER = "verify.json"
+
+#: Largest settling time (s) and number of stiffnesses of one call.
+MAX_SETTLE, MAX_STIFFNESSES = 10.0, 16
+
+
+def check_stiffnesses(values: Sequence[object]) -> tuple[float, ...]:
+    """Servo stiffnesses (N·m/rad): 1 to MAX_STIFFNESSES finite values > 0."""
+    if not 1 <= len(values) <= MAX_STIFFNESSES:
+        raise OutOfRange("number of stiffnesses", len(values), f"1 to {MAX_STIFFNESSES}")
+    return tuple(validation.real("servo stiffness", v, low=0, low_open=True, unit="N m/rad") for v in values)
+
+
+def figure(runs: Sequence[Run], kinematic: KinematicWalk, path: Path) -> None:
+    """``verify.png``: torso tilt, the largest loaded-foot tilt, the largest servo |τ| / limit and the torso's
+    forward travel (with the planned one) against time, one line per stiffness."""
+    fig = Figure(figsize=(9, 10), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True)
+    limit = np.array([nao_h25.JOINT_BY_NAME[n].effort for n in mjcfgen.MOTORS])
+    for run in runs:
+        label = f"k_p = {run.stiffness:g} N m/rad"
+        axes[0].plot(run.t, np.degrees(physics.torso_tilt(run)), label=label)
+        feet = np.degrees(physics.foot_tilt(run))
+        axes[1].plot(run.t, np.fmax(feet[0], feet[1]), label=label)
+        axes[2].plot(run.t, (np.abs(run.tau) / limit).max(axis=1), label=label)
+        axes[3].plot(run.t, run.torso[:, 0] - run.torso[0, 0], label=label)
+    settle = runs[0].settle
+    plan_t = settle + CONTROL_PERIOD * np.arange(1, len(kinematic.q) + 1)
+    axes[3].plot(plan_t, kinematic.q[:, 0] - kinematic.q[0, 0], "k--", label="planned (ideal feet)")
+    axes[0].axhline(physics.UPRIGHT_TILT_DEG, color="r", linewidth=0.8)
+    titles = (
+        "torso tilt (deg)",
+        "loaded-foot tilt (deg, larger foot)",
+        "servo |tau| / limit (largest motor)",
+        "torso forward travel (m)",
+    )
+    for ax, title in zip(axes, titles):
+        ax.set_ylabel(title)
+        ax.axvline(settle, color="0.7", linewidth=0.8)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[3].legend(fontsize=8)
+    axes[3].set_xlabel("time (s); the walk starts after the settling (grey line)")
+    fig.savefig(path, dpi=90)
+
+
+def verify(
+    path: str | Path,
+    out: str | Path,
+    stiffnesses: Sequence[float] = (mjcfgen.DEFAULT_STIFFNESS,),
+    settle: float = SETTLE,
+) -> tuple[dict[str, Any], dict[str, Path]]:
+    """Check the walk file ``path`` in MuJoCo at each servo stiffness (N·m/rad) after ``settle`` s of settling;
+    write ``verify.json`` and ``verify.png`` into ``out`` (replaced whole, :func:`naodyn.io.outputs.atomic_folder`;
+    an existing folder must be empty or an earlier verify output). Returns (report, name → path)."""
+    kps = check_stiffnesses(stiffnesses)
+    settle = validation.real("settling time", settle, low=0, high=MAX_SETTLE, unit="s")
+    targets = inputs.read(path)
+    return verify_targets(targets, out, kps, settle)
+
+
+def verify_targets(
+    targets: Targets, out: str | Path, stiffnesses: Sequence[float], settle: float = SETTLE
+) -> tuple[dict[str, Any], dict[str, Path]]:
+    """:func:`verify` on servo targets already read."""
+    kps = check_stiffnesses(stiffnesses)
+    kinematic = inputs.kinematic_walk(targets)
+    runs = [physics.simulate(targets, kinematic, kp, settle) for kp in kps]
+    report = {
+        "source": targets.source,
+        "kind": targets.kind,
+        "duration_s": float(targets.t[-1]),
+        "support_phases": "from the result" if targets.support is not None else "inferred: the lower sole supports",
+        "double_support_start": kinematic.double_start,
+        "settings": {
+            "engine": "MuJoCo, naodyn.models.mujoco_model (urdf/nao_h25.mjcf.xml)",
+            "timestep_s": mjcfgen.TIMESTEP,
+            "control_period_s": CONTROL_PERIOD,
+            "settle_s": settle,
+            "servo_damping_ratio": mjcfgen.DAMPING_RATIO,
+            "sole_friction": nao_h25.SOLE_FRICTION,
+            "upright": f"torso tilt < {physics.UPRIGHT_TILT_DEG:g} deg and torso height > "
+            f"{physics.UPRIGHT_HEIGHT_FRACTION:g} x its initial height throughout",
+            "loaded_foot": f"sole normal force >= {physics.LOAD_FRACTION:g} x the robot's weight",
+            "slip": "largest horizontal motion of a loaded sole from where its loaded interval began",
+            "travel": "torso world-x displacement from the end of the settling to the end",
+            "planned_travel": "the joint trajectory with each support sole fixed flat on the floor",
+        },
+        "runs": [physics.measure(run, kinematic) for run in runs],
+    }
+    with atomic_folder(out, "--out", marker=MARKER) as folder:
+        (folder / MARKER).write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+        figure(runs, kinematic, folder / "verify.png")
+    out = Path(out)
+    return report, {"report": out / MARKER, "figure": out / "verify.png"}
+
+
+__all__ = ["MARKER", "check_stiffnesses", "verify", "verify_targets"]

@@ -1,0 +1,166 @@
+"""What ``naodyn verify`` plays: a walk file read as the motors' targets on the 1 ms control grid, and the travel its
+joint trajectory makes with ideal feet.
+
+**Files** (:func:`read`, by suffix, :data:`KINDS`):
+
+* ``.npz`` — a naodyn walk result (:meth:`naodyn.io.result.Result.load`, :meth:`naodyn.io.motion.Motion.from_result`:
+  its simulated positions q), linear between samples; the support side of each sample is the result's;
+* ``.json`` — a NAOqi export (:func:`naodyn.io.naoqi.read_naoqi`), played as naodyn's playback model has NAOqi play
+  it: piecewise-linear between keys from the standing zero at τ = 0 (:meth:`~naodyn.io.naoqi.NaoqiKeys.sample`);
+* ``.motion`` — a Webots export (:func:`naodyn.io.webots.read_webots`), linear between poses.
+
+The exports carry no support side: it is inferred by the kinematics (:func:`kinematic_walk`). Every target is
+commanded as the motors receive it: RHipYawPitch = LHipYawPitch (:func:`naodyn.io.motion.commanded`).
+
+**Planned travel** (:func:`kinematic_walk`): the joint trajectory replayed with each support sole fixed flat on the
+floor during its phase. At sample k the torso is placed so that the support sole is at its fixed placement S:
+^W M_torso = S (^torso M_sole(q_k))⁻¹ (:meth:`naodyn.sim.floating_base.WholeBody.configuration`). At a support
+switch the new support sole is fixed where the kinematics puts it, projected flat on the floor (its x, y and yaw
+kept, z = 0, no roll or pitch). Without given phases (exports), the support switches to the other sole when that sole
+would go more than :data:`SWITCH_DEPTH` below the floor: the lower foot carries the robot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from naodyn import validation
+from naodyn.io.motion import NAMES, Motion, commanded
+from naodyn.io.naoqi import read_naoqi
+from naodyn.io.result import Result
+from naodyn.io.webots import read_webots
+
+#: Control period (s): the servo targets change every 1 ms (1 kHz, NAO's DCM cycle is 10 ms; Webots' grid is 1 ms).
+CONTROL_PERIOD = 1e-3
+
+#: The file kinds ``naodyn verify`` reads, by suffix.
+KINDS = {".npz": "naodyn walk result", ".json": "NAOqi export", ".motion": "Webots export"}
+
+#: Depth (m) below the floor at which the other sole takes over the support when the phases are inferred.
+SWITCH_DEPTH = 5e-4
+
+#: Largest height (m) of the other sole above (or below) the floor, and its largest tilt (rad), at which a motion
+#: starts in double support.
+DOUBLE_SUPPORT_HEIGHT, DOUBLE_SUPPORT_TILT = 1e-3, 1e-2
+
+
+@dataclass(frozen=True, eq=False)
+class Targets:
+    """Servo targets on the control grid: ``t`` (N,) s from 0, every :data:`CONTROL_PERIOD`; ``angles`` (N, 12)
+    rad, columns :data:`naodyn.io.motion.NAMES` (RHipYawPitch = LHipYawPitch); ``support`` (N,) "right"/"left", or
+    None (to infer); ``source`` the file and ``kind`` its kind (:data:`KINDS`)."""
+
+    t: NDArray[np.float64]
+    angles: NDArray[np.float64]
+    support: NDArray[np.str_] | None
+    source: str
+    kind: str
+
+
+def _grid(start: float, stop: float) -> NDArray[np.float64]:
+    """Times start, start + CONTROL_PERIOD, … up to stop (within 1e-9 s)."""
+    n = int(np.floor((stop - start) / CONTROL_PERIOD + 1e-9)) + 1
+    return start + CONTROL_PERIOD * np.arange(n, dtype=np.float64)
+
+
+def from_motion(motion: Motion, source: str, kind: str = KINDS[".npz"]) -> Targets:
+    """The targets of a :class:`~naodyn.io.motion.Motion`: linear between its samples, each grid time with the
+    support of the last sample at or before it."""
+    t = _grid(float(motion.t[0]), float(motion.t[-1]))
+    angles = np.column_stack([np.interp(t, motion.t, motion.angles[:, j]) for j in range(len(NAMES))])
+    rows = np.searchsorted(motion.t, t + 1e-9, side="right") - 1
+    return Targets(t - t[0], commanded(angles), motion.support[rows], source, kind)
+
+
+def read(path: str | Path) -> Targets:
+    """The servo targets of a walk file (module docstring); an unknown suffix raises
+    :class:`~naodyn.errors.InvalidChoice`, a bad file the reader's error (naming the file and the field)."""
+    path = Path(path)
+    kind = validation.choice("walk file kind (suffix)", path.suffix.lower(), tuple(KINDS))
+    if kind == ".npz":
+        return from_motion(Motion.from_result(Result.load(path), source=f"result {path}"), str(path))
+    if kind == ".json":
+        keys = read_naoqi(path)
+        t = _grid(0.0, float(max(times[-1] for times in keys.times)))
+        sent = keys.sample(t)
+        angles = np.zeros((len(t), len(NAMES)))
+        for k, name in enumerate(keys.names):
+            angles[:, NAMES.index(name)] = sent[:, k]
+    else:
+        webots = read_webots(path)
+        t = _grid(float(webots.times[0]), float(webots.times[-1]))
+        sent = webots.sample(t)
+        angles = np.zeros((len(t), len(NAMES)))
+        for k, name in enumerate(webots.names):
+            angles[:, NAMES.index(name)] = sent[:, k]
+        t = t - t[0]
+    return Targets(t, commanded(angles), None, str(path), KINDS[kind])
+
+
+def _flat(placement: pin.SE3) -> pin.SE3:
+    """A sole placement projected flat on the floor: its x, y and yaw, z = 0."""
+    yaw = float(np.arctan2(placement.rotation[1, 0], placement.rotation[0, 0]))
+    x, y = placement.translation[:2]
+    return pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.array([x, y, 0.0]))
+
+
+@dataclass(frozen=True, eq=False)
+class KinematicWalk:
+    """The joint trajectory with ideal feet (module docstring): ``q`` (N, 19) Pinocchio configurations of
+    ``naodyn.load("nao-h25", coupled=False)``; ``support`` (N,) the support side of each sample; ``double_start``:
+    the first posture has both soles on the floor (within DOUBLE_SUPPORT_HEIGHT and DOUBLE_SUPPORT_TILT)."""
+
+    q: NDArray[np.float64]
+    support: NDArray[np.str_]
+    double_start: bool
+
+    @property
+    def travel(self) -> float:
+        """Forward (world x) travel of the torso from the first sample to the last (m)."""
+        return float(self.q[-1, 0] - self.q[0, 0])
+
+
+def kinematic_walk(targets: Targets) -> KinematicWalk:
+    """Replay ``targets`` with each support sole fixed flat on the floor (module docstring). The first support sole
+    is at the world origin, x forward; a first posture whose other sole is below the floor is lifted onto it."""
+    from naodyn.sim.floating_base import SOLES, WholeBody
+
+    wb = WholeBody(coupled=False)
+    m, d = wb.model, wb.data
+    n = len(targets.t)
+    q_out = np.empty((n, m.nq))
+    sides = np.empty(n, dtype="<U5")
+    side = "right" if targets.support is None else str(targets.support[0])
+    sole = pin.SE3.Identity()
+    q = pin.neutral(m)  # the torso at the identity: FK gives the soles in the torso frame
+    sole_ids = {s: m.getFrameId(name) for s, name in SOLES.items()}
+    double_start = False
+    for k in range(n):
+        q[wb.leg_q] = targets.angles[k]
+        pin.framesForwardKinematics(m, d, q)
+        local = {s: d.oMf[f].copy() for s, f in sole_ids.items()}
+        other = validation.other_side(side)
+        base = sole * local[side].inverse()
+        if targets.support is not None and targets.support[k] != side:
+            sole, side = _flat(base * local[other]), other
+            base = sole * local[side].inverse()
+        elif targets.support is None and (base * local[other]).translation[2] < -SWITCH_DEPTH and k > 0:
+            sole, side = _flat(base * local[other]), other
+            base = sole * local[side].inverse()
+        if k == 0:
+            foot = base * local[other]
+            height = float(foot.translation[2])
+            tilt = float(np.arccos(np.clip(foot.rotation[2, 2], -1.0, 1.0)))
+            double_start = abs(height) <= DOUBLE_SUPPORT_HEIGHT and tilt <= DOUBLE_SUPPORT_TILT
+            if height < 0:
+                sole = pin.SE3(sole.rotation, sole.translation - [0.0, 0.0, height])
+                base = sole * local[side].inverse()
+        q_out[k] = q
+        q_out[k, :7] = pin.SE3ToXYZQUAT(base)
+        sides[k] = side
+    return KinematicWalk(q_out, sides, double_start)

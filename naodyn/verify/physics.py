@@ -1,0 +1,185 @@
+"""The MuJoCo run of ``naodyn verify`` and what is measured on it.
+
+**Run** (:func:`simulate`). The MuJoCo model :func:`naodyn.models.mujoco_model` (soft sole contacts with friction
+0.7, 11 position servos limited to NAO's motor torques, timestep 0.5 ms) starts at the first posture of the
+kinematic walk (:func:`naodyn.verify.inputs.kinematic_walk`: the support sole flat on the floor, and the other one
+too when the motion starts in double support), at rest. The servos hold the first posture for :data:`SETTLE` s (the
+soft contacts take the weight: the soles sink ~1 mm and the servos deflect under gravity), then play the targets:
+the control updates every 1 ms (two MuJoCo steps per control period). A MuJoCo warning (a non-finite or huge
+acceleration, a full contact or constraint buffer) stops the run with :class:`~naodyn.errors.PhysicsCheckDiverged`.
+
+**Measures** (:func:`measure`), over the whole run (settling included):
+
+* torso tilt: the angle between the torso's z axis and the vertical, arccos(R_zz);
+* ``upright``: torso tilt < :data:`UPRIGHT_TILT_DEG` and torso height > :data:`UPRIGHT_HEIGHT_FRACTION` of its
+  initial height at every control tick;
+* a *loaded* foot: its sole's normal force (MuJoCo ``touch`` sensor) ≥ :data:`LOAD_FRACTION` of the weight m g;
+  its tilt, arccos(R_zz) of the sole frame, and its slip: over each interval during which it stays loaded, the
+  largest horizontal distance of the sole frame from where it was when the interval began;
+* travel: the forward (world x) displacement of the torso from the end of the settling to the end, against the
+  planned travel of the kinematic walk;
+* servo torque: peak |τ| / effort limit per motor (1.0: the motor saturated).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from naodyn import models, validation
+from naodyn.errors import PhysicsCheckDiverged
+from naodyn.io.motion import NAMES
+from naodyn.models import mjcfgen, nao_h25
+from naodyn.models.params import GRAVITY
+from naodyn.verify.inputs import CONTROL_PERIOD, KinematicWalk, Targets
+
+#: Time (s) the servos hold the first posture before the targets play.
+SETTLE = 0.5
+#: Upright: torso tilt below this (deg) and torso height above this fraction of the initial one, throughout.
+UPRIGHT_TILT_DEG, UPRIGHT_HEIGHT_FRACTION = 30.0, 0.6
+#: A foot is loaded when its normal force is at least this fraction of the robot's weight.
+LOAD_FRACTION = 0.25
+#: Memory of the recorded run per control tick (bytes), for :func:`naodyn.validation.sample_budget`.
+BYTES_PER_TICK = 400
+
+_SOLES = ("left", "right")
+_SITES = {"left": "l_sole", "right": "r_sole"}
+
+
+@dataclass(frozen=True, eq=False)
+class Run:
+    """A MuJoCo run, one row per control tick: ``t`` (K,) s from the start (the targets start at ``settle``);
+    ``torso`` (K, 7) position (m) and quaternion (w x y z); ``sole_pos`` (2, K, 3) m and ``sole_zz`` (2, K) the
+    z-z entry of each sole's rotation, left then right; ``force`` (2, K) the soles' normal forces (N); ``tau`` (K,
+    11) the servo torques (N·m), motors :data:`naodyn.models.mjcfgen.MOTORS`; ``hyp`` (K,) LHipYawPitch −
+    RHipYawPitch (rad); ``stiffness`` (N·m/rad); ``weight`` m g (N)."""
+
+    t: NDArray[np.float64]
+    torso: NDArray[np.float64]
+    sole_pos: NDArray[np.float64]
+    sole_zz: NDArray[np.float64]
+    force: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    hyp: NDArray[np.float64]
+    settle: float
+    stiffness: float
+    weight: float
+
+
+def _warnings(d: mujoco.MjData) -> list[str]:
+    return [
+        f"{mujoco.mjtWarning(i).name} ({d.warning[i].number} times)"
+        for i in range(mujoco.mjtWarning.mjNWARNING)
+        if d.warning[i].number
+    ]
+
+
+def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settle: float = SETTLE) -> Run:
+    """Run MuJoCo on ``targets`` from the first posture of ``kinematic`` at servo stiffness ``stiffness``
+    (N·m/rad) after ``settle`` s of holding it (module docstring)."""
+    m = models.mujoco_model(stiffness)
+    d = mujoco.MjData(m)
+    q0 = kinematic.q[0]
+    d.qpos[:3], d.qpos[3], d.qpos[4:7] = q0[:3], q0[6], q0[3:6]  # Pinocchio xyzw → MuJoCo wxyz
+    for j, name in enumerate(NAMES):
+        d.qpos[m.jnt_qposadr[m.joint(name).id]] = targets.angles[0, j]
+    mujoco.mj_forward(m, d)
+    columns = np.array([NAMES.index(name) for name in mjcfgen.MOTORS])
+    substeps = round(CONTROL_PERIOD / m.opt.timestep)
+    n_settle = round(settle / CONTROL_PERIOD)
+    ticks = n_settle + len(targets.t)
+    validation.sample_budget(
+        f"the MuJoCo run ({settle:g} s settling + {len(targets.t)} control ticks)", ticks, BYTES_PER_TICK
+    )
+    sites = [m.site(_SITES[s]).id for s in _SOLES]
+    touch = [m.sensor(f"{_SITES[s]}_force").adr[0] for s in _SOLES]
+    hyp = (m.jnt_qposadr[m.joint("LHipYawPitch").id], m.jnt_qposadr[m.joint("RHipYawPitch").id])
+    t = np.empty(ticks)
+    torso = np.empty((ticks, 7))
+    sole_pos = np.empty((2, ticks, 3))
+    sole_zz = np.empty((2, ticks))
+    force = np.empty((2, ticks))
+    tau = np.empty((ticks, m.nu))
+    defect = np.empty(ticks)
+    commands = targets.angles[:, columns]
+    for k in range(ticks):
+        d.ctrl[:] = commands[max(k - n_settle, 0)]
+        mujoco.mj_step(m, d, substeps)
+        problems = _warnings(d)
+        if problems or not np.isfinite(d.qpos).all():
+            raise PhysicsCheckDiverged(float(d.time), stiffness, ", ".join(problems) or "non-finite state")
+        t[k] = d.time
+        torso[k] = d.qpos[:7]
+        sole_pos[:, k] = d.site_xpos[sites]
+        sole_zz[:, k] = d.site_xmat[sites, 8]
+        force[:, k] = d.sensordata[touch]
+        tau[k] = d.actuator_force
+        defect[k] = d.qpos[hyp[0]] - d.qpos[hyp[1]]
+    weight = float(m.body_mass.sum() * GRAVITY)
+    return Run(t, torso, sole_pos, sole_zz, force, tau, defect, settle, float(stiffness), weight)
+
+
+def torso_tilt(run: Run) -> NDArray[np.float64]:
+    """Torso tilt (rad) per tick: arccos(R_zz), R_zz = 1 − 2(x² + y²) of the unit quaternion (w, x, y, z)."""
+    x, y = run.torso[:, 4], run.torso[:, 5]
+    return np.arccos(np.clip(1 - 2 * (x**2 + y**2), -1.0, 1.0))
+
+
+def loaded(run: Run) -> NDArray[np.bool_]:
+    """(2, K): each sole (left, right) carries at least LOAD_FRACTION of the weight."""
+    return run.force >= LOAD_FRACTION * run.weight
+
+
+def foot_tilt(run: Run) -> NDArray[np.float64]:
+    """(2, K) sole tilt (rad), NaN where the foot is not loaded."""
+    return np.where(loaded(run), np.arccos(np.clip(run.sole_zz, -1.0, 1.0)), np.nan)
+
+
+def slip(run: Run) -> NDArray[np.float64]:
+    """(2, K) horizontal distance (m) of each loaded sole from where it was when its loaded interval began (NaN
+    where not loaded)."""
+    out = np.full(run.force.shape, np.nan)
+    for s, on in enumerate(loaded(run)):
+        starts = np.flatnonzero(on & ~np.r_[False, on[:-1]])
+        ends = np.flatnonzero(on & ~np.r_[on[1:], False]) + 1
+        for a, b in zip(starts, ends):
+            out[s, a:b] = np.linalg.norm(run.sole_pos[s, a:b, :2] - run.sole_pos[s, a, :2], axis=1)
+    return out
+
+
+def measure(run: Run, kinematic: KinematicWalk) -> dict[str, Any]:
+    """The findings of one run (module docstring), JSON-ready."""
+    tilt = np.degrees(torso_tilt(run))
+    height = run.torso[:, 2]
+    h0 = float(kinematic.q[0, 2])
+    ok = (tilt < UPRIGHT_TILT_DEG) & (height > UPRIGHT_HEIGHT_FRACTION * h0)
+    fall = None if ok.all() else float(run.t[int(np.argmin(ok))])
+    feet = np.degrees(foot_tilt(run))
+    slips = slip(run)
+    start = round(run.settle / CONTROL_PERIOD) - 1 if run.settle > 0 else 0
+    x0 = float(run.torso[start, 0]) if run.settle > 0 else float(kinematic.q[0, 0])
+    peaks = np.abs(run.tau).max(axis=0) / np.array([nao_h25.JOINT_BY_NAME[n].effort for n in mjcfgen.MOTORS])
+    any_loaded = loaded(run).any(axis=0)
+
+    def nanmax(a: NDArray[np.float64]) -> float | None:
+        return None if np.isnan(a).all() else float(np.nanmax(a))
+
+    worst_slip = nanmax(slips)
+    return {
+        "stiffness_Nm_per_rad": run.stiffness,
+        "upright": bool(ok.all()),
+        "first_not_upright_s": fall,
+        "max_torso_tilt_deg": float(tilt.max()),
+        "min_torso_height_fraction": float(height.min() / h0),
+        "max_foot_tilt_deg": nanmax(feet),
+        "max_foot_slip_mm": None if worst_slip is None else 1e3 * worst_slip,
+        "travel_m": float(run.torso[-1, 0] - x0),
+        "planned_travel_m": kinematic.travel,
+        "time_without_loaded_foot_s": float((~any_loaded).sum() * CONTROL_PERIOD),
+        "hip_yaw_pitch_max_defect_rad": float(np.abs(run.hyp).max()),
+        "peak_servo_tau_to_limit": {name: float(p) for name, p in zip(mjcfgen.MOTORS, peaks)},
+    }

@@ -1,0 +1,145 @@
+"""naodyn verify: the MuJoCo check detects a robot that falls and one that stands; the command end to end on a walk
+result and its NAOqi export; bad inputs."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+import pytest
+
+from naodyn import cli, gait
+from naodyn.errors import PhysicsCheckDiverged
+from naodyn.io import export_naoqi
+from naodyn.io.motion import NAMES, Motion
+from naodyn.io.result import Result
+from naodyn.verify import inputs, physics
+
+
+def _targets(angles: np.ndarray) -> inputs.Targets:
+    """Targets on the 1 ms grid, right support throughout."""
+    t = inputs.CONTROL_PERIOD * np.arange(len(angles))
+    return inputs.Targets(t, angles, np.full(len(t), "right"), "test", "test")
+
+
+def _lean(duration: float, pitch: float) -> np.ndarray:
+    """Stand at the zero posture, then tilt the legs about both ankles by ``pitch`` (rad; < 0 leans forward in NAOqi
+    AnklePitch) over ``duration`` s (quasi-static: 0.25 rad/s at most)."""
+    n = round(duration / inputs.CONTROL_PERIOD) + 1
+    angles = np.zeros((n, len(NAMES)))
+    ramp = pitch * np.clip(np.linspace(-0.2, 1.0, n), 0.0, 1.0)
+    for name in ("LAnklePitch", "RAnklePitch"):
+        angles[:, NAMES.index(name)] = ramp
+    return angles
+
+
+def _check(angles: np.ndarray, stiffness: float = 50.0) -> dict:
+    targets = _targets(angles)
+    walk = inputs.kinematic_walk(targets)
+    return physics.measure(physics.simulate(targets, walk, stiffness), walk)
+
+
+def test_standing_still_stays_upright_without_travel_or_slip():
+    report = _check(np.zeros((1001, len(NAMES))))
+    assert report["upright"] and report["first_not_upright_s"] is None
+    assert report["max_torso_tilt_deg"] < 2.0 and report["max_foot_tilt_deg"] < 1.0
+    assert abs(report["travel_m"]) < 1e-3 and abs(report["planned_travel_m"]) < 1e-12
+    assert report["max_foot_slip_mm"] < 0.5
+    assert max(report["peak_servo_tau_to_limit"].values()) < 0.5
+
+
+def test_leaning_past_the_toes_falls():
+    """Ankles tilt the whole body forward by 0.6 rad in 3 s: the CoM (≈ 0.26 m above the ankles) passes the toes
+    (0.11 m ahead) at ≈ 0.45 rad, quasi-statically: the robot tips over forward."""
+    report = _check(_lean(3.0, -0.6))
+    assert not report["upright"]
+    assert report["first_not_upright_s"] > physics.SETTLE + 1.0  # not at once: only once the CoM is past the toes
+    assert report["max_torso_tilt_deg"] > physics.UPRIGHT_TILT_DEG
+    assert report["planned_travel_m"] > 0.1  # the kinematic torso goes forward: ideal feet do not tip
+
+
+def test_leaning_inside_the_sole_stays_upright():
+    report = _check(_lean(2.0, -0.15))
+    assert report["upright"] and report["max_torso_tilt_deg"] < 12.0
+
+
+def test_a_diverging_run_is_an_error(monkeypatch):
+    step = mujoco.mj_step
+
+    def poisoned(m, d, n):
+        step(m, d, n)
+        if d.time > 0.1:
+            d.qpos[0] = np.nan
+
+    monkeypatch.setattr(physics.mujoco, "mj_step", poisoned)
+    with pytest.raises(PhysicsCheckDiverged, match=r"t = 0\.10\d+ s .*non-finite"):
+        _check(np.zeros((200, len(NAMES))))
+
+
+@pytest.fixture(scope="module")
+def short_walk(tmp_path_factory):
+    """A 2-step Table 6.1 walk (3 s; references as a result) and its NAOqi export."""
+    folder = tmp_path_factory.mktemp("walk")
+    refs = gait.references(replace(gait.parameters("table6.1"), steps=2), 1e-3, "nao-h25-legs")
+    Result.from_references(refs).save(folder / "walk.npz")
+    export_naoqi(Motion.from_references(refs), folder / "walk.json", time_scale="auto")
+    return folder
+
+
+def test_cli_on_a_result_sweeps_stiffness(short_walk, tmp_path, capsys):
+    out = tmp_path / "v"
+    assert cli.main(["verify", str(short_walk / "walk.npz"), "--out", str(out), "--stiffness", "40,120"]) == 0
+    report = json.loads((out / "verify.json").read_text())
+    assert (out / "verify.png").stat().st_size > 10_000
+    assert [r["stiffness_Nm_per_rad"] for r in report["runs"]] == [40.0, 120.0]
+    assert report["kind"] == "naodyn walk result" and report["double_support_start"]
+    for r in report["runs"]:
+        assert r["upright"], r
+        assert set(r["peak_servo_tau_to_limit"]) == set(NAMES) - {"RHipYawPitch"}
+        assert 0.5 * r["planned_travel_m"] < r["travel_m"] < 1.2 * r["planned_travel_m"]
+    assert report["runs"][0]["planned_travel_m"] == pytest.approx(0.1, abs=0.03)
+    out_text = capsys.readouterr().out
+    assert "wrote" in out_text and "upright" in out_text
+    assert cli.main(["verify", str(short_walk / "walk.npz"), "--out", str(out)]) == 0  # an earlier output: replaced
+
+
+def test_cli_on_a_naoqi_export(short_walk, tmp_path):
+    out = tmp_path / "v"
+    assert cli.main(["verify", str(short_walk / "walk.json"), "--out", str(out)]) == 0
+    report = json.loads((out / "verify.json").read_text())
+    assert report["kind"] == "NAOqi export" and report["support_phases"].startswith("inferred")
+    (run,) = report["runs"]
+    assert run["upright"] and run["planned_travel_m"] > 0.05
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["walk.txt"], "unknown walk file kind (suffix) '.txt'"),
+        (["walk.npz", "--stiffness", "abc"], "--stiffness = 'abc'"),
+        (["walk.npz", "--stiffness", "50,-1"], "--stiffness = -1.0 is out of range"),
+        (["walk.npz", "--stiffness", "50,"], "--stiffness = ''"),
+        (["walk.npz", "--settle", "20"], "--settle = 20.0 is out of range"),
+        (["missing.npz"], "missing.npz"),
+    ],
+)
+def test_bad_inputs_are_one_line_errors(short_walk, tmp_path, capsys, args, message):
+    (tmp_path / "walk.txt").write_text("x")
+    argv = ["verify", *(str(short_walk / a) if a.startswith(("walk.", "missing")) else a for a in args)]
+    if args[0] == "walk.txt":
+        argv[1] = str(tmp_path / "walk.txt")
+    assert cli.main([*argv, "--out", str(tmp_path / "v")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("naodyn: error:") and message in err and err.count("\n") == 1, err
+
+
+def test_out_not_writable(short_walk, tmp_path, capsys):
+    (tmp_path / "theirs").mkdir()
+    (tmp_path / "theirs" / "notes.txt").write_text("keep")
+    (tmp_path / "file").write_text("x")
+    for out in (tmp_path / "theirs", tmp_path / "file"):
+        assert cli.main(["verify", str(short_walk / "walk.npz"), "--out", str(out)]) == 2
+        assert "cannot write --out" in capsys.readouterr().err
+    assert (tmp_path / "theirs" / "notes.txt").read_text() == "keep"
