@@ -31,7 +31,8 @@ joint's reflected inertia at q = 0), so the damping ratio stays ζ when k_p chan
 
 **Default stiffness** k_p = :data:`DEFAULT_STIFFNESS` = 50 N·m/rad: the motors' torque limits (3.0–3.3 N·m) are
 reached at a position error of 3.8°, and the ~1 N·m the knees and ankles hold while standing costs about 1° of
-error, the order of the real NAO's position servo at full stiffness; ``naodyn verify --stiffness`` sweeps it.
+error. It is a modelling choice, not a measured NAO figure (Aldebaran publishes no servo gain): ``naodyn verify
+--stiffness`` sweeps it.
 
 **Options.** Timestep :data:`TIMESTEP` = 0.5 ms (half the 1 kHz control period: the stiffest servo on the lightest
 link, AnkleRoll of a swinging foot, ≈ 2.8e-4 kg·m², has ω = √(k_p/I) ≈ 730 rad/s at k_p = 150, ω·dt ≈ 0.37),

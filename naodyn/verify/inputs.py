@@ -35,7 +35,8 @@ from naodyn.io.naoqi import read_naoqi
 from naodyn.io.result import Result
 from naodyn.io.webots import read_webots
 
-#: Control period (s): the servo targets change every 1 ms (1 kHz, NAO's DCM cycle is 10 ms; Webots' grid is 1 ms).
+#: Control period (s): the servo targets change every 1 ms (1 kHz), the grid of naodyn's playback and of Webots
+#: ``.motion`` files (:data:`naodyn.io.playback.GRID`).
 CONTROL_PERIOD = 1e-3
 
 #: The file kinds ``naodyn verify`` reads, by suffix.

@@ -4,7 +4,7 @@
 0.7, 11 position servos limited to NAO's motor torques, timestep 0.5 ms) starts at the first posture of the
 kinematic walk (:func:`naodyn.verify.inputs.kinematic_walk`: the support sole flat on the floor, and the other one
 too when the motion starts in double support), at rest. The servos hold the first posture for :data:`SETTLE` s (the
-soft contacts take the weight: the soles sink ~1 mm and the servos deflect under gravity), then play the targets:
+soft contacts take the weight and the servos deflect under gravity), then play the targets:
 the control updates every 1 ms (two MuJoCo steps per control period). A MuJoCo warning (a non-finite or huge
 acceleration, a full contact or constraint buffer) stops the run with :class:`~naodyn.errors.PhysicsCheckDiverged`.
 
