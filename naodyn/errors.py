@@ -297,3 +297,19 @@ class MissingParameter(NaodynError, ValueError):
 
 class UsageError(NaodynError, ValueError):
     """A command line the ``naodyn`` parser cannot read (an unknown option or command, a missing value)."""
+
+
+class InfeasibleControl(NaodynError, RuntimeError):
+    """A whole-body QP (:mod:`naodyn.control.whole_body`) that ProxQP did not solve: at time ``time`` (s) it ended with
+    ``status`` (e.g. ``PROXQP_PRIMAL_INFEASIBLE``); ``constraint`` names the constraint family whose removal alone
+    makes it solvable (one of :data:`naodyn.control.whole_body.FAMILIES`: torque-limit, unilateral-contact,
+    friction, centre-of-pressure), or None if no single one does."""
+
+    def __init__(self, time: float, status: str, constraint: str | None):
+        self.time, self.status, self.constraint = time, status, constraint
+        cause = (
+            f"the {constraint} constraints make it infeasible (it solves without them)"
+            if constraint is not None
+            else "no single constraint family explains it (it stays unsolved with each one dropped)"
+        )
+        super().__init__(f"whole-body QP not solved at t = {time:.4f} s ({status}): {cause}")

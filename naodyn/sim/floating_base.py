@@ -130,6 +130,10 @@ class WholeBody:
         self._cdatas = [c.createData() for c in cmodels]
         pin.initConstraintDynamics(m, self.data, self._cmodels, self._cdatas)
 
+    def contact_placements(self) -> dict[str, pin.SE3]:
+        """The reference placement of each sole in contact, by side (the placement its contact was made at)."""
+        return {side: cm.joint2_placement for side, cm in zip(self.sides, self._cmodels)}
+
     def _solve(
         self, q: NDArray[np.float64], v: NDArray[np.float64], tau: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -73,10 +73,15 @@ class ImplicitPD:
     def clip(self, tau: NDArray[np.float64], limit: NDArray[np.float64]) -> NDArray[np.float64]:
         """τ clipped at ±``limit``. A clipped joint's torque no longer depends on its acceleration, so its implicit
         damping is dropped (the armature changes only when the set of clipped joints does)."""
-        wanted = np.where(np.abs(tau) > limit, 0.0, self.engaged)
+        self.drop(np.abs(tau) > limit)
+        return np.clip(tau, -limit, limit)
+
+    def drop(self, clipped: NDArray[np.bool_]) -> None:
+        """No implicit damping on the ``clipped`` joints (a saturated torque does not depend on the acceleration),
+        the engaged one on the others; the armature changes only when the set of clipped joints does."""
+        wanted = np.where(clipped, 0.0, self.engaged)
         if not np.array_equal(wanted, self.damping):
             self._fold(wanted)
-        return np.clip(tau, -limit, limit)
 
     def torque(self, tau: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.float64]:
         """The torque the joints receive, τ − D·a (``a`` the controlled joints' accelerations)."""

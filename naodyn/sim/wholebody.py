@@ -37,8 +37,9 @@ from numpy.typing import NDArray
 
 from naodyn import models, validation
 from naodyn.control import joint_space as control
+from naodyn.control import whole_body
 from naodyn.control.base import Controller, ControllerFactory
-from naodyn.errors import SimulationDiverged
+from naodyn.errors import OutOfRange, SimulationDiverged
 from naodyn.gait import References
 from naodyn.models import nao_h25
 from naodyn.sim import contact
@@ -109,23 +110,39 @@ def naoqi_references(refs: References) -> tuple[np.ndarray, np.ndarray, np.ndarr
 BYTES_PER_SAMPLE = 2_800
 
 
+#: The controllers :func:`simulate` takes by name: the joint-space ones and the whole-body QP.
+CONTROLLERS = control.CONTROLLERS + whole_body.CONTROLLERS
+
+
 def simulate(
     references: References,
-    controller: str | ControllerFactory = "pid",
+    controller: str | ControllerFactory | whole_body.WholeBodyQP = "pid",
     coupled: bool = True,
     max_velocity: float = 1000.0,
     progress: Callable[[int, int], None] | None = None,
+    saturate: bool = False,
 ) -> WholeBodyResult:
     """Track ``references`` (:func:`naodyn.gait.references` or :func:`naodyn.gait.preview.references`) with
-    the whole NAO on its soles, ``controller`` a name of :data:`naodyn.control.joint_space.CONTROLLERS` or a factory
-    chain model → :class:`naodyn.control.base.Controller` (module docstring). ``progress(done, total)`` is called
-    every 500 steps. References of more samples than the cap of :func:`naodyn.validation.sample_budget` are
-    refused (:class:`~naodyn.errors.TooLarge`) before anything is allocated."""
+    the whole NAO on its soles, ``controller`` a name of :data:`CONTROLLERS`, a factory chain model →
+    :class:`naodyn.control.base.Controller` (module docstring) or a :class:`naodyn.control.whole_body.WholeBodyQP`
+    (``"qp"``: one with the default gains and weights; :func:`_simulate_qp`). ``saturate`` (joint-space controllers
+    only: the QP keeps the limits itself) clips each motor at its effort limit (:func:`_saturate`).
+    ``progress(done, total)`` is called every 500 steps. References of more samples than the cap of
+    :func:`naodyn.validation.sample_budget` are refused (:class:`~naodyn.errors.TooLarge`) before anything is
+    allocated."""
     t = np.asarray(references.t, dtype=float)
     n = validation.integer("number of reference samples", t.shape[0], low=2)
     validation.sample_budget("the whole-body simulation", n, BYTES_PER_SAMPLE)
     dt = float(t[1] - t[0])
     validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
+    validation.choice("saturate", saturate, (True, False))
+    if isinstance(controller, str):
+        validation.choice("controller", controller, CONTROLLERS)
+    if controller == "qp" or isinstance(controller, whole_body.WholeBodyQP):
+        if saturate:
+            raise OutOfRange("saturate", saturate, "False with the QP controller (it keeps the torque limits itself)")
+        qp = whole_body.WholeBodyQP(coupled=coupled) if isinstance(controller, str) else controller
+        return _simulate_qp(references, qp, max_velocity, progress)
     factory = control.controller_factory(controller) if isinstance(controller, str) else controller
     ctrls = {side: factory(models.load("nao-h25-legs", side).model) for side in validation.SUPPORTS}
     maps = {side: models.naoqi_columns(side) for side in validation.SUPPORTS}
@@ -165,8 +182,12 @@ def simulate(
         tau_theta = ctrl.torque(t[k] + dt, implicit.predict(legs_q, legs_v)[cols] * signs, legs_v[cols] * signs, nxt)
         tau = np.empty(12)
         tau[cols] = tau_theta * signs
+        if saturate:
+            tau = _saturate(tau, implicit)
         a, forces, lam = body.dynamics(q, v, tau, dt)
         tau = implicit.torque(tau, a[body.leg_v])
+        if saturate:
+            tau = _motor_clip(tau)[0]
         out_q[k], out_v[k], out_a[k], out_tau[k], out_lam[k] = q, v, a, tau, lam
         for i, s in enumerate(order):
             sole[k, i] = (body.data.oMi[m.frames[ids[i]].parentJoint] * m.frames[ids[i]].placement).homogeneous
@@ -182,6 +203,86 @@ def simulate(
             progress(k + 1, n)
     implicit.release()
     return _result(references, body, out_q, out_v, out_a, qr, out_tau, out_lam, in_contact, wrench, sole)
+
+
+_HYP = (nao_h25.LEG_JOINTS.index("LHipYawPitch"), nao_h25.LEG_JOINTS.index("RHipYawPitch"))
+_LEG_LIMITS = np.array([nao_h25.JOINT_BY_NAME[name].effort for name in nao_h25.LEG_JOINTS])
+
+
+def _motor_clip(tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Leg torques (NAOqi order) with each motor at most its effort limit (docs/sources.md#S-1): a joint clipped
+    at ±limit, the hip yaw-pitch motor's sum τ_L + τ_R scaled (both joints by the same factor) to ±limit; and which
+    joints were clipped."""
+    clipped = np.abs(tau) > _LEG_LIMITS
+    out = np.clip(tau, -_LEG_LIMITS, _LEG_LIMITS)
+    i, j = _HYP
+    total, limit = tau[i] + tau[j], _LEG_LIMITS[i]
+    clipped[i] = clipped[j] = abs(total) > limit
+    if clipped[i]:
+        out[i], out[j] = tau[i] * limit / abs(total), tau[j] * limit / abs(total)
+    else:
+        out[i], out[j] = tau[i], tau[j]
+    return out, clipped
+
+
+def _saturate(tau: NDArray[np.float64], implicit: ImplicitPD) -> NDArray[np.float64]:
+    """The motor saturation of a joint-space run, the analogue of the chain's (:meth:`ImplicitPD.clip`): the torques
+    clipped per motor (:func:`_motor_clip`), and a clipped joint's implicit damping dropped (its torque no longer
+    depends on its acceleration). The applied torque τ − D·a of an unclipped joint is clipped once more after the
+    dynamics, as the chain records it."""
+    out, clipped = _motor_clip(tau)
+    implicit.drop(clipped)
+    return out
+
+
+def _simulate_qp(
+    references: References,
+    qp: whole_body.WholeBodyQP,
+    max_velocity: float,
+    progress: Callable[[int, int], None] | None,
+) -> WholeBodyResult:
+    """The whole-body QP in closed loop on the same plant: each step the QP (:mod:`naodyn.control.whole_body`) at the
+    state, its joint torques T τ_m into :meth:`WholeBody.dynamics` (armature zero), semi-implicit Euler. The plant's
+    a equals the QP's to the solver's accuracy; the largest difference of the run is kept in
+    ``qp.stats.plant_mismatch`` (rad/s² or m/s²)."""
+    t = np.asarray(references.t, dtype=float)
+    n, dt = len(t), float(t[1] - t[0])
+    body = WholeBody(qp.coupled)
+    m = body.model
+    step = ImplicitPD(m, dt, body.leg_v)  # armature zero: the plain semi-implicit Euler step
+    refs = whole_body.task_references(references)
+    support = np.asarray(references.support).astype(str)
+    double = contact.double_support(references)
+    side0 = support[0]
+    sole0 = pin.SE3(np.eye(3), np.asarray(references.support_ankle[0]) - [0.0, 0.0, nao_h25.FOOT_HEIGHT])
+    q = body.configuration(refs.legs[0, 0], side0, sole0)
+    v = body.velocity(q, refs.legs[0, 1], side0)
+    out_q, out_v, out_a = np.empty((n, m.nq)), np.empty((n, m.nv)), np.empty((n, m.nv))
+    out_tau, out_lam = np.empty((n, 12)), np.empty(n)
+    wrench, sole, in_contact = np.zeros((n, 2, 6)), np.empty((n, 2, 4, 4)), np.zeros((n, 2), dtype=bool)
+    order = validation.SUPPORTS
+    ids = [body.sole_id[s] for s in order]
+    mismatch = 0.0
+    for k in range(n):
+        sides = (support[k], validation.other_side(support[k])) if double[k] else (support[k],)
+        body.set_contacts(q, sides)
+        sol = qp.solve(float(t[k]), q, v, body.contact_placements(), refs, k, dt)
+        a, forces, lam = body.dynamics(q, v, sol.tau, dt)
+        mismatch = max(mismatch, float(np.abs(a - sol.a).max()))
+        out_q[k], out_v[k], out_a[k], out_tau[k], out_lam[k] = q, v, a, sol.tau, lam
+        for i, s in enumerate(order):
+            sole[k, i] = (body.data.oMi[m.frames[ids[i]].parentJoint] * m.frames[ids[i]].placement).homogeneous
+            if s in sides:
+                in_contact[k, i] = True
+                wrench[k, i] = forces[sides.index(s)]
+        q, v = step.advance(q, v, a)
+        if not v.dot(v) < max_velocity**2:
+            i = int(np.argmax(np.abs(v)))
+            raise SimulationDiverged(float(t[k] + dt), i + 1, "velocity (rad/s or m/s)", float(v[i]), max_velocity)
+        if progress is not None and (k % 500 == 0 or k == n - 1):
+            progress(k + 1, n)
+    qp.stats.plant_mismatch = max(qp.stats.plant_mismatch, mismatch)
+    return _result(references, body, out_q, out_v, out_a, refs.legs[:, 0], out_tau, out_lam, in_contact, wrench, sole)
 
 
 def _result(
