@@ -2,11 +2,11 @@
 sole wrenches and the motor torques of the floating-base NAO H25 (:class:`naodyn.sim.floating_base.WholeBody`),
 solved with ProxQP (proxsuite, dense).
 
-**Variables** x = (a, f_R, f_L, τ_m, λ_c), n = 18 + 12 + 11 + 1 = 42: the accelerations a (18, Pinocchio order of
-the uncoupled ``nao-h25``: free-flyer twist rate in the torso frame, then the joints), the ground wrenches f (6 per
-sole, force then moment about the sole origin, LOCAL sole frame as :meth:`WholeBody.dynamics` reports them; right
-then left, both always present), the 11 motor torques τ_m (the leg joints of :data:`MOTORS`, NAOqi order, the hip
-yaw-pitch motor in LHipYawPitch's place) and the coupling force λ_c of the hip yaw-pitch joint constraint.
+**Unknowns** (a, f_R, f_L, τ_m, λ_c): the accelerations a (18, Pinocchio order of the uncoupled ``nao-h25``:
+free-flyer twist rate in the torso frame, then the joints), the ground wrenches f (6 per sole, force then moment
+about the sole origin, LOCAL sole frame as :meth:`WholeBody.dynamics` reports them; right then left, both always
+present), the 11 motor torques τ_m (the leg joints of :data:`MOTORS`, NAOqi order, the hip yaw-pitch motor in
+LHipYawPitch's place) and the coupling force λ_c of the hip yaw-pitch joint constraint.
 
 **One motor, two joints.** NAO drives LHipYawPitch and RHipYawPitch with one motor (docs/sources.md#S-3f); the
 plant models it as two joints with the constraint e·q = q_LHYP − q_RHYP = 0 and its force λ_c (+λ_c on LHYP, −λ_c
@@ -15,24 +15,31 @@ the other joints). The split is exact, not a modelling choice: any split τ_L + 
 motor with λ_c shifted by the difference, and only the sum τ_L + τ_R is the motor's torque
 (:func:`naodyn.studies.balance.motor_torques` sums them too).
 
-**Equalities** (18 + 12 + 1 = 31 rows):
+**Dynamics, and the QP's variables.** M(q) a + h(q, v) = Sᵀ(T τ_m + λ_c e_legs) + Σ_s J_sᵀ f_s (``pin.computeAllTerms``:
+M, h; J_s the LOCAL sole Jacobians of the soles in contact). Its 12 leg rows give the actuation exactly,
+B (τ_m, λ_c) = M_l a + h_l − J_lᵀ f with B = [T, e_legs] (12 × 12, invertible), so τ_m and λ_c are eliminated,
+(τ_m, λ_c) = B⁻¹(M_l a + h_l − J_lᵀ f), and the QP runs over x = (a, f), n = 30 — the same problem with 12
+variables and 12 equalities fewer (the free-flyer rows remain as equalities, the motor limits become rows).
 
-* floating-base dynamics, M(q) a + h(q, v) = Sᵀ T τ_m + λ_c eᵀ + Σ J_sᵀ f_s (``pin.computeAllTerms``: M, h; J_s the
-  LOCAL sole Jacobians), the rows of the sole wrenches not in contact included (their f is zero);
+**Equalities** (6 + 12 + 1 = 19 rows):
+
+* the free-flyer rows of the dynamics, M_b a + h_b = J_bᵀ f;
 * rigid contact of each sole s in contact, J_s a + J̇_s v = −K_p log₆(M_s,ref⁻¹ M_s) − K_d v_s: the Baumgarte
   target of the plant (:data:`naodyn.sim.floating_base.BAUMGARTE`), with J̇_s v the LOCAL *spatial* frame
   acceleration at a = 0 (``getFrameAcceleration``; it matches ``pin.constraintDynamics`` to 1e-11, the classical
   acceleration misses by 3e-2 m/s²); for a sole not in contact the six rows read f_s = 0;
-* the coupling, e·a = −e·v/dt − e·q/dt²: the plant's deadbeat correction, so the plant's λ_c and a are the QP's.
+* the coupling, e·a = −e·v/dt − e·q/dt²: the plant's deadbeat correction, so the plant's λ_c and a are the QP's
+  (uncoupled robot: λ_c = 0 instead).
 
-**Inequalities.** Box: |τ_m,i| ≤ the motor's effort limit (docs/sources.md#S-1), f_z ≥ 0 (unilateral). Rows, per
-sole in contact: friction pyramid |f_x|, |f_y| ≤ μ' f_z with μ' = (1 − ε) μ/√2, μ = 0.7 (S-11) — the pyramid
-*inscribed* in the friction cone ‖f_t‖ ≤ μ f_z; CoP inside the sole rectangle (x_lo, x_hi, y_lo, y_hi) of
-:func:`naodyn.sim.contact.sole_rectangle` shrunk by :data:`COP_MARGIN`, x_lo f_z ≤ −n_y ≤ x_hi f_z,
-y_lo f_z ≤ n_x ≤ y_hi f_z (the rectangle is not centred on the sole origin: 110 mm ahead, 47 mm behind). ε and the
-margin keep the solver's tolerance on the admissible side of :func:`naodyn.sim.contact.admissibility`.
+**Inequalities** (11 + 2 + 16 rows): |τ_m,i| ≤ the motor's effort limit (docs/sources.md#S-1) through the affine
+map above; per sole in contact f_z ≥ 0 (unilateral), the friction pyramid |f_x|, |f_y| ≤ μ' f_z with
+μ' = (1 − ε) μ/√2, μ = 0.7 (S-11) — the pyramid *inscribed* in the friction cone ‖f_t‖ ≤ μ f_z —, and the CoP
+inside the sole rectangle (x_lo, x_hi, y_lo, y_hi) of :func:`naodyn.sim.contact.sole_rectangle` shrunk by
+:data:`COP_MARGIN`, x_lo f_z ≤ −n_y ≤ x_hi f_z, y_lo f_z ≤ n_x ≤ y_hi f_z (the rectangle is not centred on the
+sole origin: 110 mm ahead, 47 mm behind). ε and the margin keep the solver's tolerance on the admissible side of
+:func:`naodyn.sim.contact.admissibility`.
 
-**Cost** ½ Σ_i w_i ‖J_i a + J̇_i v − a*_i‖² + ½ w_τ ‖τ_m‖² (+ double support: ½ w_f ‖W f‖²), task-space PD targets
+**Cost** ½ Σ_i w_i ‖J_i a + J̇_i v − a*_i‖² + ½ w_τ ‖τ_m‖² (+ double support: ½ w_f fᵀ Q_int f), task-space PD targets
 a* = a_ref + K_p e + K_d ė (:class:`Gains`, :class:`Weights`):
 
 * CoM, world: J_com, J̇_com v = ``data.acom`` at a = 0, e = c_ref − c;
@@ -54,7 +61,7 @@ The CoM reference is the CoM of the *reference configuration* (the joint referen
 pattern's support ankle, :func:`task_references`), not the preview plan's LIPM CoM: it uses the whole robot's
 masses and is exactly the CoM of the posture the other tasks ask for, so the tasks agree when the walk is tracked.
 
-ProxQP's dense solver (one object for the whole run, :meth:`update` every step, warm-started from the previous
+ProxQP's dense solver (one object for the whole run, ``update`` every step, warm-started from the previous
 solution) solves it; a QP that is not solved raises :class:`naodyn.errors.InfeasibleControl` naming the time and the
 constraint family whose relaxation (re-solving with it dropped) restores feasibility.
 """
@@ -96,10 +103,12 @@ WRENCH_LENGTH = 0.05
 #: Constraint families, as :class:`naodyn.errors.InfeasibleControl` names them.
 FAMILIES = ("torque-limit", "unilateral-contact", "friction", "centre-of-pressure")
 
-_NA, _NF, _NM = 18, 12, len(MOTORS)  # a, f (two soles), τ_m; λ_c last
-_N = _NA + _NF + _NM + 1
-_NEQ, _NIN = _NA + _NF + 1, 16
-_SF, _ST, _SL = slice(_NA, _NA + _NF), slice(_NA + _NF, _NA + _NF + _NM), _N - 1
+_NA, _NF = 18, 12  # x = (a, f_R, f_L)
+_N = _NA + _NF
+_NEQ = 6 + _NF + 1  # free-flyer dynamics, contacts (or f_s = 0), coupling
+_NIN = len(MOTORS) + 2 + 16  # motor limits, f_z ≥ 0 (two soles), friction and CoP (8 per sole)
+_SF = slice(_NA, _N)
+_TAU, _FZ = slice(0, len(MOTORS)), slice(len(MOTORS), len(MOTORS) + 2)
 
 
 @dataclass(frozen=True)
@@ -122,7 +131,7 @@ class Weights:
     torso: float = 10.0
     posture: float = 1.0
     torque: float = 1e-6
-    wrench: float = 1e-4
+    wrench: float = 1e-2
 
 
 @dataclass(frozen=True)
@@ -181,10 +190,11 @@ class Solution:
 
 @dataclass
 class Statistics:
-    """Per-step timings of a run (s): ``build`` (Pinocchio terms and the QP matrices) and ``solve`` (ProxQP's
-    own timing), ProxQP's ``iterations``, and ``plant_mismatch``: the largest |a_plant − a_QP| of the closed loops
-    (:func:`naodyn.sim.wholebody.simulate`)."""
+    """Per-step timings of a run (s): ``step`` (the whole :meth:`WholeBodyQP.solve`), ``build`` (Pinocchio terms and
+    the QP matrices) and ``solve`` (ProxQP's own timing), ProxQP's ``iterations``, and ``plant_mismatch``: the
+    largest |a_plant − a_QP| of the closed loops (:func:`naodyn.sim.wholebody.simulate`)."""
 
+    step: list[float] = field(default_factory=list)
     build: list[float] = field(default_factory=list)
     solve: list[float] = field(default_factory=list)
     iterations: list[int] = field(default_factory=list)
@@ -213,32 +223,28 @@ class WholeBodyQP:
         self.baumgarte = baumgarte
         self.eps = validation.real("eps", eps, low=0.0, low_open=True)
         body = self.body
-        self.leg_v, self.e = body.leg_v, body.coupling_row
+        self.leg_q, self.leg_v, self.e = body.leg_q, body.leg_v, body.coupling_row
         self._hyp_q = body._hyp_q
         self.sole_id = [body.sole_id[s] for s in validation.SUPPORTS]
-        # T: motor torques → joint torques (12 × 11), the hip yaw-pitch motor half/half
-        self.motor_map = np.zeros((12, _NM))
+        self.torso_joint = 1  # the free-flyer: the torso
+        # T: motor torques → joint torques (12 × 11), the hip yaw-pitch motor half/half; B = [T, e_legs]
+        self.motor_map = np.zeros((12, len(MOTORS)))
         for j, name in enumerate(nao_h25.LEG_JOINTS):
             motor = "LHipYawPitch" if name == "RHipYawPitch" else name
             self.motor_map[j, MOTORS.index(motor)] = 0.5 if "HipYawPitch" in name else 1.0
-        self._st = np.zeros((_NA, _NM))  # Sᵀ T
-        self._st[self.leg_v] = self.motor_map
-        self._posture = np.zeros((12, _NA))  # the leg joints' rows of a
-        self._posture[np.arange(12), self.leg_v] = 1.0
+        self._unmix = np.linalg.inv(np.c_[self.motor_map, self.e[self.leg_v]])  # B⁻¹: joint torques → (τ_m, λ_c)
         centre = [self._wrench_about_centre(s) for s in validation.SUPPORTS]
         self._wrench_metric = np.zeros((_NF, _NF))  # Q = blockdiag(W_Rᵀ W_R, W_Lᵀ W_L)
         self._wrench_metric[:6, :6], self._wrench_metric[6:, 6:] = (c.T @ c for c in centre)
         self._wrench_inverse = np.linalg.inv(self._wrench_metric)
         self._inequalities = [self._contact_rows(s) for s in validation.SUPPORTS]
-        self._l_box = np.full(_N, -np.inf)
-        self._u_box = np.full(_N, np.inf)
-        self._l_box[_ST], self._u_box[_ST] = -MOTOR_LIMITS, MOTOR_LIMITS
+        self._buffers()
         self._qp = self._new_qp()
         self._initialised = False
         self.stats = Statistics()
 
     def _new_qp(self) -> proxqp.dense.QP:
-        qp = proxqp.dense.QP(_N, _NEQ, _NIN, box_constraints=True)
+        qp = proxqp.dense.QP(_N, _NEQ, _NIN)
         qp.settings.eps_abs = self.eps
         qp.settings.eps_rel = 0.0
         qp.settings.max_iter = 1000
@@ -289,14 +295,13 @@ class WholeBodyQP:
         its contact, empty for none), tracking sample ``k`` of ``refs``. ``dt`` (s) sets the coupling's deadbeat
         target."""
         start = time.perf_counter()
-        h, g, a_eq, b_eq, c_in, u_in, l_box, u_box = self._build(q, v, placements, refs, k, dt)
+        problem, torque_map, torque_offset = self._build(q, v, placements, refs, k, dt)
         self.stats.build.append(time.perf_counter() - start)
         qp = self._qp
         if self._initialised:
-            qp.update(H=h, g=g, A=a_eq, b=b_eq, C=c_in, u=u_in, l_box=l_box, u_box=u_box)
+            qp.update(*problem)
         else:
-            l_in = np.full(_NIN, -np.inf)
-            qp.init(h, g, a_eq, b_eq, c_in, l_in, u_in, l_box, u_box)
+            qp.init(*problem)
             self._initialised = True
         qp.solve()
         info = qp.results.info
@@ -304,44 +309,31 @@ class WholeBodyQP:
         self.stats.iterations.append(int(info.iter))
         if info.status != proxqp.QPSolverOutput.PROXQP_SOLVED:
             self._initialised = False  # the next solve starts afresh
-            raise InfeasibleControl(t, str(info.status).split(".")[-1], self._culprit(h, g, a_eq, b_eq, c_in, u_in))
-        x = qp.results.x
-        motor = x[_ST].copy()
+            raise InfeasibleControl(t, str(info.status).split(".")[-1], self._culprit(problem))
+        x = qp.results.x.copy()
+        motor_lam = torque_map @ x + torque_offset
+        self.stats.step.append(time.perf_counter() - start)
         return Solution(
-            a=x[:_NA].copy(),
-            wrench=x[_SF].reshape(2, 6).copy(),
-            motor=motor,
-            tau=self.motor_map @ motor,
-            coupling=float(x[_SL]),
+            a=x[:_NA],
+            wrench=x[_SF].reshape(2, 6),
+            motor=motor_lam[:-1],
+            tau=self.motor_map @ motor_lam[:-1],
+            coupling=float(motor_lam[-1]),
             iterations=int(info.iter),
             solve_time=info.solve_time * 1e-6,
         )
 
-    def _culprit(
-        self,
-        h: NDArray[np.float64],
-        g: NDArray[np.float64],
-        a_eq: NDArray[np.float64],
-        b_eq: NDArray[np.float64],
-        c_in: NDArray[np.float64],
-        u_in: NDArray[np.float64],
-    ) -> str | None:
+    def _culprit(self, problem: tuple[NDArray[np.float64], ...]) -> str | None:
         """The first constraint family of :data:`FAMILIES` whose removal makes the QP solvable (None if none
         does alone)."""
-        rows = np.arange(_NIN) % 8
-        for family in FAMILIES:
-            l_box, u_box, u = self._l_box.copy(), self._u_box.copy(), u_in.copy()
-            if family == "torque-limit":
-                l_box[_ST], u_box[_ST] = -np.inf, np.inf
-            elif family == "unilateral-contact":
-                l_box[[_NA + 2, _NA + 8]] = -np.inf
-            elif family == "friction":
-                u[rows < 4] = np.inf
-            else:
-                u[rows >= 4] = np.inf
+        h, g, a_eq, b_eq, c_in, l_in, u_in = problem
+        kind = np.r_[np.zeros(len(MOTORS)), np.ones(2), np.tile([2, 2, 2, 2, 3, 3, 3, 3], 2)]
+        for i, family in enumerate(FAMILIES):
+            lo, hi = l_in.copy(), u_in.copy()
+            lo[kind == i], hi[kind == i] = -np.inf, np.inf
             qp = self._new_qp()
             qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
-            qp.init(h, g, a_eq, b_eq, c_in, np.full(_NIN, -np.inf), u, l_box, u_box)
+            qp.init(h, g, a_eq, b_eq, c_in, lo, hi)
             qp.solve()
             if qp.results.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED:
                 return family
@@ -355,94 +347,106 @@ class WholeBodyQP:
         refs: TaskReferences,
         k: int,
         dt: float,
-    ) -> tuple[NDArray[np.float64], ...]:
-        """H, g, A, b, C, u, l_box, u_box of the step (module docstring)."""
+    ) -> tuple[tuple[NDArray[np.float64], ...], NDArray[np.float64], NDArray[np.float64]]:
+        """The QP (H, g, A, b, C, l, u) of the step (module docstring) and the affine map x ↦ (τ_m, λ_c) (11 + 1
+        rows). The constant parts (the torso and posture Hessians, the contact rows' shape) are set once in
+        :meth:`_buffers`; only the state-dependent blocks are written here."""
         m, d, gains, w = self.model, self.data, self.gains, self.weights
         pin.computeAllTerms(m, d, q, v)  # M, h = nle, joint Jacobians, CoM and its Jacobian
-        mass_matrix, nle, jcom = d.M, d.nle, d.Jcom
-        pin.forwardKinematics(m, d, q, v, np.zeros(_NA))  # frame accelerations at a = 0: the drifts J̇v
+        mass_matrix, nle, jcom = d.M.copy(), d.nle.copy(), d.Jcom.copy()
+        pin.forwardKinematics(m, d, q, v, self._zero)  # frame accelerations at a = 0: the drifts J̇v
+        pin.centerOfMass(m, d, q, v, self._zero)
         pin.updateFramePlacements(m, d)
-        pin.centerOfMass(m, d, q, v, np.zeros(_NA))
-        acom_drift, com, vcom = d.acom[0].copy(), d.com[0].copy(), d.vcom[0].copy()
-
-        a_eq = np.zeros((_NEQ, _N))
-        b_eq = np.zeros(_NEQ)
-        a_eq[:_NA, :_NA] = mass_matrix
-        a_eq[:_NA, _ST] = -self._st
-        a_eq[:_NA, _SL] = -self.e
-        b_eq[:_NA] = -nle
-        c_in = np.zeros((_NIN, _N))
-        u_in = np.full(_NIN, np.inf)
-        l_box, u_box = self._l_box.copy(), self._u_box.copy()
+        a_eq, b_eq, c_in, l_in, u_in = self._a_eq, self._b_eq, self._c_in, self._l_in, self._u_in
+        leg_rows = self._leg_rows  # [M_l, −J_lᵀ]: the leg rows of the dynamics
+        leg_rows[:, :_NA] = mass_matrix[self.leg_v]
         kp_c, kd_c = self.baumgarte
-        task_rows: list[NDArray[np.float64]] = []
-        task_targets: list[NDArray[np.float64]] = []
-        task_weights: list[float] = []
+        h = self._hessian.copy()
+        g = np.zeros(_N)
         for i, side in enumerate(validation.SUPPORTS):
-            fid = self.sole_id[i]
-            cols = slice(_NA + 6 * i, _NA + 6 * i + 6)
-            rows = slice(_NA + 6 * i, _NA + 6 * i + 6)
+            fid, cols, eq = self.sole_id[i], slice(_NA + 6 * i, _NA + 6 * i + 6), slice(6 + 6 * i, 12 + 6 * i)
+            ineq = slice(13 + 8 * i, 21 + 8 * i)
             if side in placements:
                 jac = pin.getFrameJacobian(m, d, fid, pin.LOCAL)
-                a_eq[:_NA, cols] = -jac.T
-                a_eq[rows, :_NA] = jac
+                a_eq[eq, :_NA], a_eq[eq, cols] = jac, 0.0
+                a_eq[:6, cols] = -jac[:, :6].T
+                leg_rows[:, cols] = -jac[:, self.leg_v].T
                 drift = pin.getFrameAcceleration(m, d, fid, pin.LOCAL).vector
                 vel = pin.getFrameVelocity(m, d, fid, pin.LOCAL).vector
                 err = pin.log6(placements[side].actInv(d.oMf[fid])).vector
-                b_eq[rows] = -kp_c * err - kd_c * vel - drift
-                c_in[8 * i : 8 * i + 8, cols] = self._inequalities[i]
-                u_in[8 * i : 8 * i + 8] = 0.0
-                l_box[_NA + 6 * i + 2] = 0.0
+                b_eq[eq] = -kp_c * err - kd_c * vel - drift
+                l_in[_FZ.start + i] = 0.0
+                u_in[ineq] = 0.0
             else:
-                a_eq[rows, cols] = np.eye(6)  # f_s = 0
+                a_eq[eq, :_NA], a_eq[eq, cols] = 0.0, self._eye6  # f_s = 0
+                a_eq[:6, cols] = 0.0
+                leg_rows[:, cols] = 0.0
+                b_eq[eq] = 0.0
+                l_in[_FZ.start + i] = -np.inf
+                u_in[ineq] = np.inf
                 if refs.free[k] == side:
-                    task_rows.append(pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED))
                     kp, kd = gains.foot
                     p_ref, dp_ref, ddp_ref = refs.foot[k]
                     placement = d.oMf[fid]
                     vel = pin.getFrameVelocity(m, d, fid, pin.LOCAL_WORLD_ALIGNED).vector
                     drift = pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED).vector
-                    lin = ddp_ref + kp * (p_ref - placement.translation) + kd * (dp_ref - vel[:3])
-                    ang = kp * pin.log3(placement.rotation.T).reshape(3) - kd * vel[3:]
-                    task_targets.append(np.r_[lin, ang] - drift)
-                    task_weights.append(w.foot)
-        row = _NA + _NF
+                    jac = pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED)
+                    target = np.empty(6)
+                    target[:3] = ddp_ref + kp * (p_ref - placement.translation) + kd * (dp_ref - vel[:3])
+                    target[3:] = kp * pin.log3(placement.rotation.T) - kd * vel[3:]
+                    target -= drift
+                    h[:_NA, :_NA] += w.foot * (jac.T @ jac)
+                    g[:_NA] -= w.foot * (jac.T @ target)
+        # free-flyer rows of the dynamics: M_b a + h_b = J_bᵀ f
+        a_eq[:6, :_NA], b_eq[:6] = mass_matrix[:6], -nle[:6]
+        # (τ_m, λ_c) = B⁻¹ (M_l a + h_l − J_lᵀ f): the leg rows of the dynamics
+        torque_map = self._unmix @ leg_rows
+        torque_offset = self._unmix @ nle[self.leg_v]
         if self.coupled:
-            a_eq[row, :_NA] = self.e
-            b_eq[row] = -(self.e @ v) / dt - (q[self._hyp_q[0]] - q[self._hyp_q[1]]) / dt**2
-        else:
-            a_eq[row, _SL] = 1.0  # λ_c = 0
+            b_eq[_NEQ - 1] = -(self.e @ v) / dt - (q[self._hyp_q[0]] - q[self._hyp_q[1]]) / dt**2
+        else:  # λ_c = 0: its row of B⁻¹ is one more equality
+            a_eq[_NEQ - 1], b_eq[_NEQ - 1] = torque_map[-1], -torque_offset[-1]
+        motor_rows = torque_map[:-1]
+        c_in[_TAU] = motor_rows
+        l_in[_TAU], u_in[_TAU] = -MOTOR_LIMITS - torque_offset[:-1], MOTOR_LIMITS - torque_offset[:-1]
 
-        # torso orientation: the free-flyer's angular rows, R_ref = I, ω_ref = 0
-        kp, kd = gains.torso
-        rot = pin.Quaternion(q[3:7]).normalized().matrix()
-        basis = np.zeros((3, _NA))
-        basis[:, 3:6] = np.eye(3)
-        task_rows.append(basis)
-        task_targets.append(kp * pin.log3(rot.T).reshape(3) - kd * v[3:6])
-        task_weights.append(w.torso)
+        h += w.torque * (motor_rows.T @ motor_rows)
+        g += w.torque * (motor_rows.T @ torque_offset[:-1])
+        kp, kd = gains.torso  # R_ref = I, ω_ref = 0; the torso is the free-flyer: its angular rows of a
+        g[3:6] -= w.torso * (kp * pin.log3(d.oMi[self.torso_joint].rotation.T) - kd * v[3:6])
         kp, kd = gains.com
         c_ref, dc_ref, ddc_ref = refs.com[k]
-        task_rows.append(jcom)
-        task_targets.append(ddc_ref + kp * (c_ref - com) + kd * (dc_ref - vcom) - acom_drift)
-        task_weights.append(w.com)
+        target = ddc_ref + kp * (c_ref - d.com[0]) + kd * (dc_ref - d.vcom[0]) - d.acom[0]
+        h[:_NA, :_NA] += w.com * (jcom.T @ jcom)
+        g[:_NA] -= w.com * (jcom.T @ target)
         kp, kd = gains.posture
         q_ref, v_ref, a_ref = refs.legs[k]
-        task_rows.append(self._posture)
-        task_targets.append(a_ref + kp * (q_ref - q[self.body.leg_q]) + kd * (v_ref - v[self.leg_v]))
-        task_weights.append(w.posture)
-
-        scale = np.concatenate([np.full(len(r), np.sqrt(wt)) for r, wt in zip(task_rows, task_weights)])
-        jac_all = np.vstack(task_rows) * scale[:, None]
-        target = np.concatenate(task_targets) * scale
-        h = np.zeros((_N, _N))
-        g = np.zeros(_N)
-        h[:_NA, :_NA] = jac_all.T @ jac_all
-        g[:_NA] = -jac_all.T @ target
-        h[_ST, _ST] = w.torque * np.eye(_NM)
+        g[self.leg_v] -= w.posture * (a_ref + kp * (q_ref - q[self.leg_q]) + kd * (v_ref - v[self.leg_v]))
         if len(placements) == 2:
             # G: (f_R, f_L) → total wrench (world, about the origin); Q_int = Q − Gᵀ(G Q⁻¹ Gᵀ)⁻¹G
-            total = np.hstack([d.oMf[fid].toDualActionMatrix() for fid in self.sole_id])
+            total = self._total
+            total[:, :6] = d.oMf[self.sole_id[0]].toDualActionMatrix()
+            total[:, 6:] = d.oMf[self.sole_id[1]].toDualActionMatrix()
             schur = total @ self._wrench_inverse @ total.T
-            h[_SF, _SF] = w.wrench * (self._wrench_metric - total.T @ np.linalg.solve(schur, total))
-        return h, g, a_eq, b_eq, c_in, u_in, l_box, u_box
+            h[_SF, _SF] += w.wrench * (self._wrench_metric - total.T @ np.linalg.solve(schur, total))
+        return (h, g, a_eq, b_eq, c_in, l_in, u_in), torque_map, torque_offset
+
+    def _buffers(self) -> None:
+        """The QP's arrays, with their constant entries: the torso and posture Hessians (the identity rows of a),
+        the coupling row, the f_z ≥ 0 rows and the friction and CoP rows of each sole (bounds set per step)."""
+        w = self.weights
+        self._zero = np.zeros(_NA)
+        self._eye6 = np.eye(6)
+        self._hessian = np.zeros((_N, _N))
+        self._hessian[3:6, 3:6] = w.torso * np.eye(3)
+        self._hessian[self.leg_v, self.leg_v] = w.posture
+        self._a_eq, self._b_eq = np.zeros((_NEQ, _N)), np.zeros(_NEQ)
+        if self.coupled:
+            self._a_eq[_NEQ - 1, :_NA] = self.e
+        self._c_in = np.zeros((_NIN, _N))
+        self._l_in, self._u_in = np.full(_NIN, -np.inf), np.full(_NIN, np.inf)
+        for i in range(2):
+            self._c_in[_FZ.start + i, _NA + 6 * i + 2] = 1.0
+            self._c_in[13 + 8 * i : 21 + 8 * i, _NA + 6 * i : _NA + 6 * i + 6] = self._inequalities[i]
+        self._leg_rows = np.zeros((12, _N))
+        self._total = np.zeros((6, _NF))
