@@ -1,0 +1,186 @@
+"""The torque-limited whole-body QP controller (issue 14 §1): inverse dynamics with no contact, gravity compensation
+with the least-norm split in double support, the preview walks within NAO's motor limits, the plant agreeing with
+the QP, the infeasible cycloidal walk, and motor saturation of the joint-space whole-body runs."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from naodyn import gait
+from naodyn.control import whole_body
+from naodyn.errors import InfeasibleControl, InvalidChoice, OutOfRange
+from naodyn.models import nao_h25, params
+from naodyn.sim import contact, wholebody
+from naodyn.sim.floating_base import WholeBody
+from naodyn.studies import balance
+
+SOLE_BELOW_ANKLE = np.array([0.0, 0.0, nao_h25.FOOT_HEIGHT])
+
+
+def _walk(name: str, pattern: str, dt: float, steps: int | None = None) -> gait.References:
+    p = gait.parameters(name)
+    return balance.pattern_references(p if steps is None else replace(p, steps=steps), pattern, "nao-h25", dt)
+
+
+def _one_sample(com: np.ndarray, legs: np.ndarray, free: str = "left") -> whole_body.TaskReferences:
+    """Task references of one sample: the CoM at rest at ``com``, the legs at (q, v, a) = ``legs`` (3, 12)."""
+    z = np.zeros(3)
+    return whole_body.TaskReferences(
+        com=np.array([[com, z, z]]), foot=np.zeros((1, 3, 3)), free=np.array([free]), legs=np.array([legs])
+    )
+
+
+def _initial_configuration(refs: gait.References, body: WholeBody) -> np.ndarray:
+    legs = wholebody.naoqi_references(refs)[0][0]
+    sole = pin.SE3(np.eye(3), np.asarray(refs.support_ankle[0]) - SOLE_BELOW_ANKLE)
+    return body.configuration(legs, str(refs.support[0]), sole)
+
+
+def test_free_floating_torques_are_rnea_of_the_posture_acceleration():
+    """No contact, only the posture task: the QP reaches a_legs = a_des exactly (the free-flyer rows then fix the
+    base acceleration, the free fall) and its joint torques T τ_m + λ_c e are RNEA's, to 1e-8 N·m."""
+    weights = whole_body.Weights(com=0.0, foot=0.0, torso=0.0, torque=0.0)
+    qp = whole_body.WholeBodyQP(weights=weights)
+    body = WholeBody()
+    m, d = body.model, body.data
+    rng = np.random.default_rng(3)
+    legs = np.array([-0.2, 0.1, -0.4, 0.9, -0.5, -0.1, -0.2, -0.1, -0.4, 0.9, -0.5, 0.1])
+    q = body.configuration(legs, "right", pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.3])))
+    v = 0.3 * rng.standard_normal(m.nv)
+    v[body.leg_v[6]] = v[body.leg_v[0]]  # RHipYawPitch = LHipYawPitch: e·v = 0
+    a_des = rng.standard_normal(12)
+    a_des[6] = a_des[0]
+    refs = _one_sample(np.zeros(3), np.array([q[body.leg_q], v[body.leg_v], a_des]))
+    sol = qp.solve(0.0, q, v, {}, refs, 0, 1e-3)
+    # independent: the base acceleration from the free-flyer rows of M a + h = 0, then RNEA
+    mass, nle = pin.crba(m, d, q), pin.nonLinearEffects(m, d, q, v)
+    a = np.zeros(m.nv)
+    a[body.leg_v] = a_des
+    a[:6] = np.linalg.solve(mass[:6, :6], -(mass[:6, 6:] @ a[6:] + nle[:6]))
+    tau = pin.rnea(m, d, q, v, a)
+    assert np.abs(sol.a - a).max() <= 1e-8
+    assert np.abs(tau[:6]).max() <= 1e-9
+    applied = sol.tau + sol.coupling * body.coupling_row[body.leg_v]
+    assert np.abs(applied - tau[body.leg_v]).max() <= 1e-8
+    assert np.abs(sol.wrench).max() == 0.0  # no contact: both wrenches fixed at zero
+
+
+def test_standing_double_support_is_gravity_compensation_with_the_least_norm_split():
+    """At the initial posture of the Table 6.1 preview walk, on both soles, at rest: a = 0, the soles carry m·g, each
+    a share of it, with no tangential (internal) force, and the split is the Q-least-norm one computed here from the
+    free-flyer rows g_base = J_baseᵀ f (module docstring of naodyn.control.whole_body)."""
+    refs = _walk("table6.1", "preview", 1e-3, steps=1)
+    body = WholeBody()
+    q = _initial_configuration(refs, body)
+    v = np.zeros(body.model.nv)
+    body.set_contacts(q, ("right", "left"))
+    com = pin.centerOfMass(body.model, body.data, q)
+    qp = whole_body.WholeBodyQP()
+    rest = _one_sample(com, np.array([q[body.leg_q], v[6:], v[6:]]))
+    sol = qp.solve(0.0, q, v, body.contact_placements(), rest, 0, 1e-3)
+    weight = body.mass * params.GRAVITY
+    assert np.abs(sol.a).max() <= 1e-6  # the τ regularisation (1e-6) and ProxQP's accuracy (1e-9): measured 2e-8
+    assert abs(sol.wrench[:, 2].sum() - weight) <= 1e-6 * weight
+    assert np.abs(sol.wrench[:, :2].sum(axis=0)).max() <= 1e-6 * weight
+    assert np.all((sol.wrench[:, 2] > 0.3 * weight) & (sol.wrench[:, 2] < 0.7 * weight))
+    assert np.abs(sol.wrench[:, :2]).max() <= 1e-5  # no internal tangential force between the feet
+    # the least-norm split, independently: minimise ‖W f‖ subject to J_baseᵀ f = g_base
+    m, d = body.model, body.data
+    g = pin.computeGeneralizedGravity(m, d, q)
+    jac = np.vstack([pin.computeFrameJacobian(m, d, q, body.sole_id[s], pin.LOCAL) for s in ("right", "left")])
+    blocks = []
+    for side in ("right", "left"):
+        x_lo, x_hi, y_lo, y_hi = contact.sole_rectangle(side)
+        c = np.array([(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, 0.0])
+        w = np.eye(6)
+        w[3:, :3] = -np.cross(np.eye(3), c)
+        w[3:] /= whole_body.WRENCH_LENGTH
+        blocks.append(w)
+    w_all = np.zeros((12, 12))
+    w_all[:6, :6], w_all[6:, 6:] = blocks
+    w_inv = np.linalg.inv(w_all)
+    best = w_inv @ np.linalg.lstsq(jac[:, :6].T @ w_inv, g[:6], rcond=None)[0]
+    assert np.abs(sol.wrench.reshape(-1) - best).max() <= 1e-5
+    # the motors hold the posture: τ_m = the motor sums of g_legs − J_legsᵀ f
+    hold = g[body.leg_v] - jac[:, body.leg_v].T @ best
+    i, j = nao_h25.LEG_JOINTS.index("LHipYawPitch"), nao_h25.LEG_JOINTS.index("RHipYawPitch")
+    hold[i] += hold[j]
+    assert np.abs(sol.motor - np.delete(hold, j)).max() <= 1e-5  # measured 1.2e-6 N·m
+
+
+@pytest.fixture(scope="module")
+def preview_walks() -> dict[str, tuple[gait.References, whole_body.WholeBodyQP, wholebody.WholeBodyResult]]:
+    """Table 6.1 preview (the whole walk, 9 s at 1 kHz) and Table 7.1 preview (one step of 20 s, at 4 ms: the slow
+    walk is quasi-static; the whole 104 s walk at 1 kHz gives the same peaks, see the benchmark)."""
+    out = {}
+    for name, dt, steps in (("table6.1", 1e-3, None), ("table7.1", 4e-3, 1)):
+        refs = _walk(name, "preview", dt, steps)
+        qp = whole_body.WholeBodyQP()
+        out[name] = refs, qp, wholebody.simulate(refs, qp)
+    return out
+
+
+@pytest.mark.parametrize("name", ["table6.1", "table7.1"])
+def test_preview_walk_within_motor_limits_admissible_and_tracked(preview_walks, name):
+    """Every motor ≤ its limit at every sample, every contact admissible; CoM within 0.2 mm of the reference
+    configuration's CoM, the swing sole within 0.2 mm and the legs within 3 mrad of their references (measured:
+    0.04 mm, 0.03 mm, 0.6 mrad on Table 6.1)."""
+    refs, _, result = preview_walks[name]
+    tau, limit = balance.motor_torques(result)
+    assert (np.abs(tau) / limit).max() <= 1.0
+    assert result.admissible.all(), result.failure
+    body = WholeBody()
+    com = np.array([pin.centerOfMass(body.model, body.data, q) for q in result.q])
+    com_ref = whole_body.task_references(refs).com[:, 0]
+    assert np.abs(com - com_ref).max() <= 2e-4
+    rows = np.arange(len(result.t))
+    free = np.array([1 if s == "right" else 0 for s in result.support])  # soles order right, left
+    swing = ~result.contact[rows, free]
+    foot = result.sole[rows, free, :3, 3]
+    assert swing.sum() > 0.3 * len(rows)
+    assert np.abs(foot - (np.asarray(refs.foot) - SOLE_BELOW_ANKLE))[swing].max() <= 2e-4
+    assert np.abs(result.error).max() <= 3e-3
+    assert np.abs(result.hip_yaw_pitch_defect).max() <= 1e-9
+
+
+@pytest.mark.parametrize("name", ["table6.1", "table7.1"])
+def test_plant_acceleration_equals_the_qp_acceleration(preview_walks, name):
+    """The plant (WholeBody.dynamics under the QP's torques) and the QP agree on a at every step to 1e-6 (ProxQP's
+    accuracy 1e-9 on the KKT residuals; measured 3e-8), and the QP's wrenches are the plant's."""
+    _, qp, result = preview_walks[name]
+    assert 0.0 < qp.stats.plant_mismatch <= 1e-6
+    assert len(qp.stats.solve) == len(result.t)
+
+
+def test_cycloidal_walk_is_infeasible_within_the_torque_limits():
+    """The cycloidal Table 6.1 walk needs more than NAO's motors give during its first step: the QP stops there,
+    naming the time and the torque limits (it solves without them)."""
+    with pytest.raises(InfeasibleControl) as info:
+        wholebody.simulate(_walk("table6.1", "cycloidal", 1e-3), "qp")
+    assert 0.7 < info.value.time < 0.85
+    assert info.value.constraint == "torque-limit"
+    assert "torque-limit" in str(info.value) and "t = 0.7" in str(info.value)
+
+
+def test_saturated_pid_whole_body_run_keeps_every_motor_within_its_limit():
+    """The thesis PID on the whole robot asks for up to 2.4× the limits on the Table 6.1 preview walk; saturate=True
+    clips every motor (the hip yaw-pitch sum included) at its limit."""
+    refs = _walk("table6.1", "preview", 1e-3, steps=1)
+    free = balance.motor_torques(wholebody.simulate(refs, "pid"))
+    clipped = balance.motor_torques(wholebody.simulate(refs, "pid", saturate=True))
+    assert (np.abs(free[0]) / free[1]).max() > 1.5
+    assert (np.abs(clipped[0]) / clipped[1]).max() <= 1.0 + 1e-12
+
+
+def test_bad_controller_choices_raise_naodyn_errors():
+    refs = _walk("table6.1", "cycloidal", 0.01, steps=1)
+    with pytest.raises(InvalidChoice, match="qp"):
+        wholebody.simulate(refs, "mpc")
+    with pytest.raises(OutOfRange, match="saturate"):
+        wholebody.simulate(refs, "qp", saturate=True)
+    with pytest.raises(InvalidChoice):
+        wholebody.simulate(refs, "pid", saturate="yes")  # type: ignore[arg-type]
