@@ -157,8 +157,10 @@ def test_plant_acceleration_equals_the_qp_acceleration(preview_walks, name):
 
 
 def test_cycloidal_walk_is_infeasible_within_the_torque_limits():
-    """The cycloidal Table 6.1 walk needs more than NAO's motors give during its first step: the QP stops there,
-    naming the time and the torque limits (it solves without them)."""
+    """The cycloidal Table 6.1 walk is not balanced: from the first single-support sample the QP holds the CoP on
+    the sole's edge (its margin at COP_MARGIN), the CoM falls behind its reference (3 mm at 0.1 s, 0.2 m at 0.7 s)
+    and the torso tilts (27° at 0.72 s) until no torque within NAO's limits keeps the contacts: the QP stops at
+    t = 0.717 s naming the torque limits (it solves without them)."""
     with pytest.raises(InfeasibleControl) as info:
         wholebody.simulate(_walk("table6.1", "cycloidal", 1e-3), "qp")
     assert 0.7 < info.value.time < 0.85
@@ -182,5 +184,7 @@ def test_bad_controller_choices_raise_naodyn_errors():
         wholebody.simulate(refs, "mpc")
     with pytest.raises(OutOfRange, match="saturate"):
         wholebody.simulate(refs, "qp", saturate=True)
+    with pytest.raises(OutOfRange, match="coupled"):
+        wholebody.simulate(refs, "qp", coupled=False)
     with pytest.raises(InvalidChoice):
         wholebody.simulate(refs, "pid", saturate="yes")  # type: ignore[arg-type]

@@ -28,8 +28,8 @@ variables and 12 equalities fewer (the free-flyer rows remain as equalities, the
   target of the plant (:data:`naodyn.sim.floating_base.BAUMGARTE`), with J̇_s v the LOCAL *spatial* frame
   acceleration at a = 0 (``getFrameAcceleration``; it matches ``pin.constraintDynamics`` to 1e-11, the classical
   acceleration misses by 3e-2 m/s²); for a sole not in contact the six rows read f_s = 0;
-* the coupling, e·a = −e·v/dt − e·q/dt²: the plant's deadbeat correction, so the plant's λ_c and a are the QP's
-  (uncoupled robot: λ_c = 0 instead).
+* the coupling, e·a = −e·v/dt − e·q/dt²: the plant's deadbeat correction, so the plant's λ_c and a are the QP's.
+  (The QP is for the real, coupled robot: its 11 motors; ``WholeBody(coupled=False)`` has 12.)
 
 **Inequalities** (11 + 2 + 16 rows): |τ_m,i| ≤ the motor's effort limit (docs/sources.md#S-1) through the affine
 map above; per sole in contact f_z ≥ 0 (unilateral), the friction pyramid |f_x|, |f_y| ≤ μ' f_z with
@@ -85,6 +85,10 @@ from naodyn.sim.floating_base import BAUMGARTE, WholeBody
 
 #: The whole-body controller names (:func:`naodyn.sim.wholebody.simulate`).
 CONTROLLERS = ("qp",)
+
+#: Memory the QP adds to a whole-body run per sample (bytes, by arithmetic: the task references, 452, and the
+#: per-step statistics, four Python lists, about 130; rounded up), for :func:`naodyn.validation.sample_budget`.
+BYTES_PER_SAMPLE = 700
 
 #: The 11 motors, NAOqi order: the leg joints with the two hip yaw-pitch joints as one motor (LHipYawPitch's name).
 MOTORS = tuple(name for name in nao_h25.LEG_JOINTS if name != "RHipYawPitch")
@@ -212,13 +216,16 @@ class WholeBodyQP:
         self,
         gains: Gains = Gains(),
         weights: Weights = Weights(),
-        coupled: bool = True,
         eps: float = 1e-9,
         baumgarte: tuple[float, float] = BAUMGARTE,
     ):
+        for name, value in vars(weights).items():
+            validation.real(f"weight {name}", value, low=0.0)
+        for name, pair in vars(gains).items():
+            for which, value in zip(("K_p", "K_d"), pair):
+                validation.real(f"{name} gain {which}", value, low=0.0)
         self.gains, self.weights = gains, weights
-        self.body = WholeBody(coupled)
-        self.coupled = coupled
+        self.body = WholeBody()
         self.model, self.data = self.body.model, self.body.data
         self.baumgarte = baumgarte
         self.eps = validation.real("eps", eps, low=0.0, low_open=True)
@@ -402,10 +409,7 @@ class WholeBodyQP:
         # (τ_m, λ_c) = B⁻¹ (M_l a + h_l − J_lᵀ f): the leg rows of the dynamics
         torque_map = self._unmix @ leg_rows
         torque_offset = self._unmix @ nle[self.leg_v]
-        if self.coupled:
-            b_eq[_NEQ - 1] = -(self.e @ v) / dt - (q[self._hyp_q[0]] - q[self._hyp_q[1]]) / dt**2
-        else:  # λ_c = 0: its row of B⁻¹ is one more equality
-            a_eq[_NEQ - 1], b_eq[_NEQ - 1] = torque_map[-1], -torque_offset[-1]
+        b_eq[_NEQ - 1] = -(self.e @ v) / dt - (q[self._hyp_q[0]] - q[self._hyp_q[1]]) / dt**2
         motor_rows = torque_map[:-1]
         c_in[_TAU] = motor_rows
         l_in[_TAU], u_in[_TAU] = -MOTOR_LIMITS - torque_offset[:-1], MOTOR_LIMITS - torque_offset[:-1]
@@ -441,8 +445,7 @@ class WholeBodyQP:
         self._hessian[3:6, 3:6] = w.torso * np.eye(3)
         self._hessian[self.leg_v, self.leg_v] = w.posture
         self._a_eq, self._b_eq = np.zeros((_NEQ, _N)), np.zeros(_NEQ)
-        if self.coupled:
-            self._a_eq[_NEQ - 1, :_NA] = self.e
+        self._a_eq[_NEQ - 1, :_NA] = self.e
         self._c_in = np.zeros((_NIN, _N))
         self._l_in, self._u_in = np.full(_NIN, -np.inf), np.full(_NIN, np.inf)
         for i in range(2):

@@ -23,7 +23,12 @@ exactly as on the chain: each sample's state is mapped to the thesis vector θ o
 that side gives τ_θ, mapped back, τ_NAOqi = sign·τ_θ. The integrator is the chain's ``implicit-pd`` step
 (:class:`naodyn.sim.integrators.ImplicitPD`: semi-implicit Euler with the controller's D = ∂τ/∂a as joint armature,
 which ``constraintDynamics`` honours), so the thesis' stiff gains are stable at 1 ms. The controller's error
-integral restarts at every support switch.
+integral restarts at every support switch. ``saturate=True`` clips each motor at its effort limit, the hip yaw-pitch
+motor's two joints together (:func:`_saturate`, the analogue of the chain's :meth:`ImplicitPD.clip`).
+
+**Whole-body QP** (``controller="qp"``, :mod:`naodyn.control.whole_body`): instead of the joint-space controllers,
+one torque-limited inverse-dynamics QP per step on the whole robot, its joint torques applied to the same plant
+(armature zero, semi-implicit Euler): :func:`_simulate_qp`.
 """
 
 from __future__ import annotations
@@ -130,18 +135,22 @@ def simulate(
     ``progress(done, total)`` is called every 500 steps. References of more samples than the cap of
     :func:`naodyn.validation.sample_budget` are refused (:class:`~naodyn.errors.TooLarge`) before anything is
     allocated."""
+    if isinstance(controller, str):
+        validation.choice("controller", controller, CONTROLLERS)
+    use_qp = isinstance(controller, whole_body.WholeBodyQP) or controller == "qp"
     t = np.asarray(references.t, dtype=float)
     n = validation.integer("number of reference samples", t.shape[0], low=2)
-    validation.sample_budget("the whole-body simulation", n, BYTES_PER_SAMPLE)
+    extra = whole_body.BYTES_PER_SAMPLE if use_qp else 0
+    validation.sample_budget("the whole-body simulation", n, BYTES_PER_SAMPLE + extra)
     dt = float(t[1] - t[0])
     validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
     validation.choice("saturate", saturate, (True, False))
-    if isinstance(controller, str):
-        validation.choice("controller", controller, CONTROLLERS)
-    if controller == "qp" or isinstance(controller, whole_body.WholeBodyQP):
+    if isinstance(controller, whole_body.WholeBodyQP) or controller == "qp":
         if saturate:
             raise OutOfRange("saturate", saturate, "False with the QP controller (it keeps the torque limits itself)")
-        qp = whole_body.WholeBodyQP(coupled=coupled) if isinstance(controller, str) else controller
+        if not coupled:
+            raise OutOfRange("coupled", coupled, "True with the QP controller (it drives NAO's 11 leg motors)")
+        qp = whole_body.WholeBodyQP() if isinstance(controller, str) else controller
         return _simulate_qp(references, qp, max_velocity, progress)
     factory = control.controller_factory(controller) if isinstance(controller, str) else controller
     ctrls = {side: factory(models.load("nao-h25-legs", side).model) for side in validation.SUPPORTS}
@@ -183,11 +192,11 @@ def simulate(
         tau = np.empty(12)
         tau[cols] = tau_theta * signs
         if saturate:
-            tau = _saturate(tau, implicit)
+            tau = _saturate(tau, implicit, coupled)
         a, forces, lam = body.dynamics(q, v, tau, dt)
         tau = implicit.torque(tau, a[body.leg_v])
         if saturate:
-            tau = _motor_clip(tau)[0]
+            tau = _motor_clip(tau, coupled)[0]
         out_q[k], out_v[k], out_a[k], out_tau[k], out_lam[k] = q, v, a, tau, lam
         for i, s in enumerate(order):
             sole[k, i] = (body.data.oMi[m.frames[ids[i]].parentJoint] * m.frames[ids[i]].placement).homogeneous
@@ -209,12 +218,14 @@ _HYP = (nao_h25.LEG_JOINTS.index("LHipYawPitch"), nao_h25.LEG_JOINTS.index("RHip
 _LEG_LIMITS = np.array([nao_h25.JOINT_BY_NAME[name].effort for name in nao_h25.LEG_JOINTS])
 
 
-def _motor_clip(tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+def _motor_clip(tau: NDArray[np.float64], coupled: bool) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """Leg torques (NAOqi order) with each motor at most its effort limit (docs/sources.md#S-1): a joint clipped
-    at ±limit, the hip yaw-pitch motor's sum τ_L + τ_R scaled (both joints by the same factor) to ±limit; and which
-    joints were clipped."""
+    at ±limit, and on the coupled robot the hip yaw-pitch motor's sum τ_L + τ_R scaled (both joints by the same
+    factor) to ±limit (uncoupled: two joints, two motors); and which joints were clipped."""
     clipped = np.abs(tau) > _LEG_LIMITS
     out = np.clip(tau, -_LEG_LIMITS, _LEG_LIMITS)
+    if not coupled:
+        return out, clipped
     i, j = _HYP
     total, limit = tau[i] + tau[j], _LEG_LIMITS[i]
     clipped[i] = clipped[j] = abs(total) > limit
@@ -225,12 +236,12 @@ def _motor_clip(tau: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[
     return out, clipped
 
 
-def _saturate(tau: NDArray[np.float64], implicit: ImplicitPD) -> NDArray[np.float64]:
+def _saturate(tau: NDArray[np.float64], implicit: ImplicitPD, coupled: bool) -> NDArray[np.float64]:
     """The motor saturation of a joint-space run, the analogue of the chain's (:meth:`ImplicitPD.clip`): the torques
     clipped per motor (:func:`_motor_clip`), and a clipped joint's implicit damping dropped (its torque no longer
     depends on its acceleration). The applied torque τ − D·a of an unclipped joint is clipped once more after the
     dynamics, as the chain records it."""
-    out, clipped = _motor_clip(tau)
+    out, clipped = _motor_clip(tau, coupled)
     implicit.drop(clipped)
     return out
 
@@ -247,7 +258,7 @@ def _simulate_qp(
     ``qp.stats.plant_mismatch`` (rad/s² or m/s²)."""
     t = np.asarray(references.t, dtype=float)
     n, dt = len(t), float(t[1] - t[0])
-    body = WholeBody(qp.coupled)
+    body = WholeBody()
     m = body.model
     step = ImplicitPD(m, dt, body.leg_v)  # armature zero: the plain semi-implicit Euler step
     refs = whole_body.task_references(references)
