@@ -23,8 +23,8 @@ exactly as on the chain: each sample's state is mapped to the thesis vector θ o
 that side gives τ_θ, mapped back, τ_NAOqi = sign·τ_θ. The integrator is the chain's ``implicit-pd`` step
 (:class:`naodyn.sim.integrators.ImplicitPD`: semi-implicit Euler with the controller's D = ∂τ/∂a as joint armature,
 which ``constraintDynamics`` honours), so the thesis' stiff gains are stable at 1 ms. The controller's error
-integral restarts at every support switch. ``saturate=True`` clips each motor at its effort limit, the hip yaw-pitch
-motor's two joints together (:func:`_saturate`, the analogue of the chain's :meth:`ImplicitPD.clip`).
+integral restarts at every support switch. ``saturate=True`` keeps each motor's applied torque within its effort
+limit, the hip yaw-pitch motor's two joints together (:func:`_saturated_dynamics`).
 
 **Whole-body QP** (``controller="qp"``, :mod:`naodyn.control.whole_body`): instead of the joint-space controllers,
 one torque-limited inverse-dynamics QP per step on the whole robot, its joint torques applied to the same plant
@@ -131,7 +131,7 @@ def simulate(
     the whole NAO on its soles, ``controller`` a name of :data:`CONTROLLERS`, a factory chain model →
     :class:`naodyn.control.base.Controller` (module docstring) or a :class:`naodyn.control.whole_body.WholeBodyQP`
     (``"qp"``: one with the default gains and weights; :func:`_simulate_qp`). ``saturate`` (joint-space controllers
-    only: the QP keeps the limits itself) clips each motor at its effort limit (:func:`_saturate`).
+    only: the QP keeps the limits itself) clips each motor at its effort limit (:func:`_saturated_dynamics`).
     ``progress(done, total)`` is called every 500 steps. References of more samples than the cap of
     :func:`naodyn.validation.sample_budget` are refused (:class:`~naodyn.errors.TooLarge`) before anything is
     allocated."""
@@ -192,11 +192,10 @@ def simulate(
         tau = np.empty(12)
         tau[cols] = tau_theta * signs
         if saturate:
-            tau = _saturate(tau, implicit, coupled)
-        a, forces, lam = body.dynamics(q, v, tau, dt)
-        tau = implicit.torque(tau, a[body.leg_v])
-        if saturate:
-            tau = _motor_clip(tau, coupled)[0]
+            a, forces, lam, tau = _saturated_dynamics(body, implicit, q, v, tau, dt)
+        else:
+            a, forces, lam = body.dynamics(q, v, tau, dt)
+            tau = implicit.torque(tau, a[body.leg_v])
         out_q[k], out_v[k], out_a[k], out_tau[k], out_lam[k] = q, v, a, tau, lam
         for i, s in enumerate(order):
             sole[k, i] = (body.data.oMi[m.frames[ids[i]].parentJoint] * m.frames[ids[i]].placement).homogeneous
@@ -236,14 +235,33 @@ def _motor_clip(tau: NDArray[np.float64], coupled: bool) -> tuple[NDArray[np.flo
     return out, clipped
 
 
-def _saturate(tau: NDArray[np.float64], implicit: ImplicitPD, coupled: bool) -> NDArray[np.float64]:
-    """The motor saturation of a joint-space run, the analogue of the chain's (:meth:`ImplicitPD.clip`): the torques
-    clipped per motor (:func:`_motor_clip`), and a clipped joint's implicit damping dropped (its torque no longer
-    depends on its acceleration). The applied torque τ − D·a of an unclipped joint is clipped once more after the
-    dynamics, as the chain records it."""
-    out, clipped = _motor_clip(tau, coupled)
-    implicit.drop(clipped)
-    return out
+def _saturated_dynamics(
+    body: WholeBody,
+    implicit: ImplicitPD,
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    dt: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float, NDArray[np.float64]]:
+    """One ``implicit-pd`` step with every motor within its limit: (a, wrenches, λ_c, applied torques).
+
+    The analogue of the chain's saturation (:meth:`ImplicitPD.clip`: a clipped joint's torque is a constant, so its
+    implicit damping D is dropped), applied to the torque the joints receive, τ − D·a, rather than to the predicted
+    τ (with the thesis' D ≈ 3 N·m·s²/rad the two differ by far more than the limits): solve with D on every joint;
+    the motors whose applied torque exceeds the limit (:func:`_motor_clip`) get their clipped torque as a constant
+    and no D; solve again, until no further motor exceeds (at most one pass per motor, mostly none or one)."""
+    fixed = np.zeros(len(tau), dtype=bool)
+    implicit.drop(fixed)  # the engaged D on every joint
+    while True:
+        a, forces, lam = body.dynamics(q, v, tau, dt)
+        applied = implicit.torque(tau, a[body.leg_v])
+        clipped_tau, clipped = _motor_clip(applied, body.coupled)
+        new = clipped & ~fixed
+        if not new.any():
+            return a, forces, lam, applied
+        fixed |= new
+        tau = np.where(new, clipped_tau, tau)
+        implicit.drop(fixed)
 
 
 def _simulate_qp(
