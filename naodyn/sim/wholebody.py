@@ -23,7 +23,12 @@ exactly as on the chain: each sample's state is mapped to the thesis vector θ o
 that side gives τ_θ, mapped back, τ_NAOqi = sign·τ_θ. The integrator is the chain's ``implicit-pd`` step
 (:class:`naodyn.sim.integrators.ImplicitPD`: semi-implicit Euler with the controller's D = ∂τ/∂a as joint armature,
 which ``constraintDynamics`` honours), so the thesis' stiff gains are stable at 1 ms. The controller's error
-integral restarts at every support switch.
+integral restarts at every support switch. ``saturate=True`` keeps each motor's applied torque within its effort
+limit, the hip yaw-pitch motor's two joints together (:func:`_saturated_dynamics`).
+
+**Whole-body QP** (``controller="qp"``, :mod:`naodyn.control.whole_body`): instead of the joint-space controllers,
+one torque-limited inverse-dynamics QP per step on the whole robot, its joint torques applied to the same plant
+(armature zero, semi-implicit Euler): :func:`_simulate_qp`.
 """
 
 from __future__ import annotations
@@ -37,8 +42,9 @@ from numpy.typing import NDArray
 
 from naodyn import models, validation
 from naodyn.control import joint_space as control
+from naodyn.control import whole_body
 from naodyn.control.base import Controller, ControllerFactory
-from naodyn.errors import SimulationDiverged
+from naodyn.errors import OutOfRange, SimulationDiverged
 from naodyn.gait import References
 from naodyn.models import nao_h25
 from naodyn.sim import contact
@@ -109,23 +115,43 @@ def naoqi_references(refs: References) -> tuple[np.ndarray, np.ndarray, np.ndarr
 BYTES_PER_SAMPLE = 2_800
 
 
+#: The controllers :func:`simulate` takes by name: the joint-space ones and the whole-body QP.
+CONTROLLERS = control.CONTROLLERS + whole_body.CONTROLLERS
+
+
 def simulate(
     references: References,
-    controller: str | ControllerFactory = "pid",
+    controller: str | ControllerFactory | whole_body.WholeBodyQP = "pid",
     coupled: bool = True,
     max_velocity: float = 1000.0,
     progress: Callable[[int, int], None] | None = None,
+    saturate: bool = False,
 ) -> WholeBodyResult:
     """Track ``references`` (:func:`naodyn.gait.references` or :func:`naodyn.gait.preview.references`) with
-    the whole NAO on its soles, ``controller`` a name of :data:`naodyn.control.joint_space.CONTROLLERS` or a factory
-    chain model → :class:`naodyn.control.base.Controller` (module docstring). ``progress(done, total)`` is called
-    every 500 steps. References of more samples than the cap of :func:`naodyn.validation.sample_budget` are
-    refused (:class:`~naodyn.errors.TooLarge`) before anything is allocated."""
+    the whole NAO on its soles, ``controller`` a name of :data:`CONTROLLERS`, a factory chain model →
+    :class:`naodyn.control.base.Controller` (module docstring) or a :class:`naodyn.control.whole_body.WholeBodyQP`
+    (``"qp"``: one with the default gains and weights; :func:`_simulate_qp`). ``saturate`` (joint-space controllers
+    only: the QP keeps the limits itself) clips each motor at its effort limit (:func:`_saturated_dynamics`).
+    ``progress(done, total)`` is called every 500 steps. References of more samples than the cap of
+    :func:`naodyn.validation.sample_budget` are refused (:class:`~naodyn.errors.TooLarge`) before anything is
+    allocated."""
+    if isinstance(controller, str):
+        validation.choice("controller", controller, CONTROLLERS)
+    use_qp = isinstance(controller, whole_body.WholeBodyQP) or controller == "qp"
     t = np.asarray(references.t, dtype=float)
     n = validation.integer("number of reference samples", t.shape[0], low=2)
-    validation.sample_budget("the whole-body simulation", n, BYTES_PER_SAMPLE)
+    extra = whole_body.BYTES_PER_SAMPLE if use_qp else 0
+    validation.sample_budget("the whole-body simulation", n, BYTES_PER_SAMPLE + extra)
     dt = float(t[1] - t[0])
     validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
+    validation.choice("saturate", saturate, (True, False))
+    if isinstance(controller, whole_body.WholeBodyQP) or controller == "qp":
+        if saturate:
+            raise OutOfRange("saturate", saturate, "False with the QP controller (it keeps the torque limits itself)")
+        if not coupled:
+            raise OutOfRange("coupled", coupled, "True with the QP controller (it drives NAO's 11 leg motors)")
+        qp = whole_body.WholeBodyQP() if isinstance(controller, str) else controller
+        return _simulate_qp(references, qp, max_velocity, progress)
     factory = control.controller_factory(controller) if isinstance(controller, str) else controller
     ctrls = {side: factory(models.load("nao-h25-legs", side).model) for side in validation.SUPPORTS}
     maps = {side: models.naoqi_columns(side) for side in validation.SUPPORTS}
@@ -165,8 +191,11 @@ def simulate(
         tau_theta = ctrl.torque(t[k] + dt, implicit.predict(legs_q, legs_v)[cols] * signs, legs_v[cols] * signs, nxt)
         tau = np.empty(12)
         tau[cols] = tau_theta * signs
-        a, forces, lam = body.dynamics(q, v, tau, dt)
-        tau = implicit.torque(tau, a[body.leg_v])
+        if saturate:
+            a, forces, lam, tau = _saturated_dynamics(body, implicit, q, v, tau, dt)
+        else:
+            a, forces, lam = body.dynamics(q, v, tau, dt)
+            tau = implicit.torque(tau, a[body.leg_v])
         out_q[k], out_v[k], out_a[k], out_tau[k], out_lam[k] = q, v, a, tau, lam
         for i, s in enumerate(order):
             sole[k, i] = (body.data.oMi[m.frames[ids[i]].parentJoint] * m.frames[ids[i]].placement).homogeneous
@@ -182,6 +211,107 @@ def simulate(
             progress(k + 1, n)
     implicit.release()
     return _result(references, body, out_q, out_v, out_a, qr, out_tau, out_lam, in_contact, wrench, sole)
+
+
+_HYP = (nao_h25.LEG_JOINTS.index("LHipYawPitch"), nao_h25.LEG_JOINTS.index("RHipYawPitch"))
+_LEG_LIMITS = np.array([nao_h25.JOINT_BY_NAME[name].effort for name in nao_h25.LEG_JOINTS])
+
+
+def _motor_clip(tau: NDArray[np.float64], coupled: bool) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Leg torques (NAOqi order) with each motor at most its effort limit (docs/sources.md#S-1): a joint clipped
+    at ±limit, and on the coupled robot the hip yaw-pitch motor's sum τ_L + τ_R scaled (both joints by the same
+    factor) to ±limit (uncoupled: two joints, two motors); and which joints were clipped."""
+    clipped = np.abs(tau) > _LEG_LIMITS
+    out = np.clip(tau, -_LEG_LIMITS, _LEG_LIMITS)
+    if not coupled:
+        return out, clipped
+    i, j = _HYP
+    total, limit = tau[i] + tau[j], _LEG_LIMITS[i]
+    clipped[i] = clipped[j] = abs(total) > limit
+    if clipped[i]:
+        out[i], out[j] = tau[i] * limit / abs(total), tau[j] * limit / abs(total)
+    else:
+        out[i], out[j] = tau[i], tau[j]
+    return out, clipped
+
+
+def _saturated_dynamics(
+    body: WholeBody,
+    implicit: ImplicitPD,
+    q: NDArray[np.float64],
+    v: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    dt: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float, NDArray[np.float64]]:
+    """One ``implicit-pd`` step with every motor within its limit: (a, wrenches, λ_c, applied torques).
+
+    The analogue of the chain's saturation (:meth:`ImplicitPD.clip`: a clipped joint's torque is a constant, so its
+    implicit damping D is dropped), applied to the torque the joints receive, τ − D·a, rather than to the predicted
+    τ (with the thesis' D ≈ 3 N·m·s²/rad the two differ by far more than the limits): solve with D on every joint;
+    the motors whose applied torque exceeds the limit (:func:`_motor_clip`) get their clipped torque as a constant
+    and no D; solve again, until no further motor exceeds (at most one pass per motor, mostly none or one)."""
+    fixed = np.zeros(len(tau), dtype=bool)
+    implicit.drop(fixed)  # the engaged D on every joint
+    while True:
+        a, forces, lam = body.dynamics(q, v, tau, dt)
+        applied = implicit.torque(tau, a[body.leg_v])
+        clipped_tau, clipped = _motor_clip(applied, body.coupled)
+        new = clipped & ~fixed
+        if not new.any():
+            return a, forces, lam, applied
+        fixed |= new
+        tau = np.where(new, clipped_tau, tau)
+        implicit.drop(fixed)
+
+
+def _simulate_qp(
+    references: References,
+    qp: whole_body.WholeBodyQP,
+    max_velocity: float,
+    progress: Callable[[int, int], None] | None,
+) -> WholeBodyResult:
+    """The whole-body QP in closed loop on the same plant: each step the QP (:mod:`naodyn.control.whole_body`) at the
+    state, its joint torques T τ_m into :meth:`WholeBody.dynamics` (armature zero), semi-implicit Euler. The plant's
+    a equals the QP's to the solver's accuracy; the largest difference of the run is kept in
+    ``qp.stats.plant_mismatch`` (rad/s² or m/s²)."""
+    t = np.asarray(references.t, dtype=float)
+    n, dt = len(t), float(t[1] - t[0])
+    body = WholeBody()
+    m = body.model
+    step = ImplicitPD(m, dt, body.leg_v)  # armature zero: the plain semi-implicit Euler step
+    refs = whole_body.task_references(references)
+    support = np.asarray(references.support).astype(str)
+    double = contact.double_support(references)
+    side0 = support[0]
+    sole0 = pin.SE3(np.eye(3), np.asarray(references.support_ankle[0]) - [0.0, 0.0, nao_h25.FOOT_HEIGHT])
+    q = body.configuration(refs.legs[0, 0], side0, sole0)
+    v = body.velocity(q, refs.legs[0, 1], side0)
+    out_q, out_v, out_a = np.empty((n, m.nq)), np.empty((n, m.nv)), np.empty((n, m.nv))
+    out_tau, out_lam = np.empty((n, 12)), np.empty(n)
+    wrench, sole, in_contact = np.zeros((n, 2, 6)), np.empty((n, 2, 4, 4)), np.zeros((n, 2), dtype=bool)
+    order = validation.SUPPORTS
+    ids = [body.sole_id[s] for s in order]
+    mismatch = 0.0
+    for k in range(n):
+        sides = (support[k], validation.other_side(support[k])) if double[k] else (support[k],)
+        body.set_contacts(q, sides)
+        sol = qp.solve(float(t[k]), q, v, body.contact_placements(), refs, k, dt)
+        a, forces, lam = body.dynamics(q, v, sol.tau, dt)
+        mismatch = max(mismatch, float(np.abs(a - sol.a).max()))
+        out_q[k], out_v[k], out_a[k], out_tau[k], out_lam[k] = q, v, a, sol.tau, lam
+        for i, s in enumerate(order):
+            sole[k, i] = (body.data.oMi[m.frames[ids[i]].parentJoint] * m.frames[ids[i]].placement).homogeneous
+            if s in sides:
+                in_contact[k, i] = True
+                wrench[k, i] = forces[sides.index(s)]
+        q, v = step.advance(q, v, a)
+        if not v.dot(v) < max_velocity**2:
+            i = int(np.argmax(np.abs(v)))
+            raise SimulationDiverged(float(t[k] + dt), i + 1, "velocity (rad/s or m/s)", float(v[i]), max_velocity)
+        if progress is not None and (k % 500 == 0 or k == n - 1):
+            progress(k + 1, n)
+    qp.stats.plant_mismatch = max(qp.stats.plant_mismatch, mismatch)
+    return _result(references, body, out_q, out_v, out_a, refs.legs[:, 0], out_tau, out_lam, in_contact, wrench, sole)
 
 
 def _result(
