@@ -188,3 +188,25 @@ def test_bad_controller_choices_raise_naodyn_errors():
         wholebody.simulate(refs, "qp", coupled=False)
     with pytest.raises(InvalidChoice):
         wholebody.simulate(refs, "pid", saturate="yes")  # type: ignore[arg-type]
+
+
+def test_naodyn_walk_runs_the_qp_on_the_whole_robot_only(tmp_path, capsys):
+    """``naodyn walk --model nao-h25 --controller qp`` writes a whole-body result that stays within the motor
+    limits; the QP on a chain model, or with --saturate, is refused on one line (exit 2)."""
+    from naodyn import cli
+    from naodyn.io.result import Result
+
+    out = tmp_path / "qp"
+    argv = ["walk", "--model", "nao-h25", "--pattern", "preview", "--controller", "qp", "--steps", "1"]
+    assert cli.main([*argv, "--no-html", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "contacts admissible throughout" in printed and "CoM" in printed
+    result = Result.load(out / "result.npz")
+    assert result.model == "nao-h25" and result.controller.startswith("qp (proxsuite QP")
+    for bad, says in (
+        (["walk", "--controller", "qp"], "with model nao-h25, not thesis-legs"),
+        ([*argv, "--saturate"], "off with the qp controller"),
+    ):
+        assert cli.main([*bad, "--no-html", "--out", str(tmp_path / "x")]) == 2
+        err = capsys.readouterr().err
+        assert says in err and err.count("\n") == 1, err

@@ -30,7 +30,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         default="cycloidal",
         help="cycloidal (default, thesis ch. 4) or preview (Kajita ZMP preview control)",
     )
-    p.add_argument("--controller", default="pid", help="pid (default, thesis gains), pd-gravity or computed-torque")
+    p.add_argument(
+        "--controller",
+        default="pid",
+        help="pid (default, thesis gains), pd-gravity, computed-torque, or qp (with --model nao-h25: whole-body "
+        "inverse dynamics within NAO's motor limits, one proxsuite QP per step)",
+    )
     p.add_argument(
         "--integrator", default="auto", help="auto (default), implicit-pd, semi-implicit, explicit-euler or rk4"
     )
@@ -38,7 +43,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument(
         "--steps", help="number of steps, an integer >= 1 (default: the gait's); the samples are capped (--max-samples)"
     )
-    p.add_argument("--saturate", action="store_true", help="clip torques at the NAO effort limits")
+    p.add_argument(
+        "--saturate",
+        action="store_true",
+        help="clip torques at the NAO motor limits (joint-space controllers; with nao-h25 the torque each motor applies)",
+    )
     p.add_argument("--perturb", help="random initial-posture offset, rad, in [0, 0.1] (default 0)")
     p.add_argument("--seed", help=f"seed of --perturb, an integer in [0, {options.MAX_SEED}] (default 0)")
     p.add_argument("--out", type=Path, default=Path("naodyn-walk"), help="output folder (default ./naodyn-walk/)")
@@ -68,7 +77,9 @@ def run(args: argparse.Namespace) -> int:
     from naodyn.studies import walk
 
     validation.choice("model", args.model, model.MODELS)
-    validation.choice("controller", args.controller, sim.control.CONTROLLERS)
+    from naodyn.sim import wholebody
+
+    validation.choice("controller", args.controller, wholebody.CONTROLLERS)
     validation.choice("integrator", args.integrator, ("auto",) + sim.INTEGRATORS)
     validation.choice("pattern", args.pattern, PATTERNS)
     low, high = walk.DT_RANGE
@@ -143,8 +154,11 @@ def _wholebody_report(report: dict, written: dict) -> int:
         print(f"{m['motor']:>14s} {m['peak_abs_tau_Nm']:15.3f} {m['peak_tau_to_limit']:8.2f}")
     worst = max(j["max_abs_error_rad"] for j in report["joints"])
     z, first = report["zmp"], report["first_inadmissible"]
+    tasks = report["tasks"]
+    foot = tasks["swing_foot_max_error_mm"]
     print(
-        f"max |tracking error| {1e3 * worst:.2f} mrad; "
+        f"max |tracking error| {1e3 * worst:.2f} mrad, CoM {tasks['com_max_error_mm']:.2f} mm, swing foot "
+        f"{'-' if foot is None else f'{foot:.2f}'} mm; "
         f"hip yaw-pitch defect {report['hip_yaw_pitch_max_defect_rad']:.1e} rad"
     )
     print(f"ZMP margin to the support polygon: min {z['min_margin_mm']:.1f} mm, mean {z['mean_margin_mm']:.1f} mm")

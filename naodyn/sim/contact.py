@@ -219,7 +219,8 @@ class Failure:
     def __str__(self) -> str:
         unit = {"normal force": "N", "centre of pressure": "m", "friction": "N"}[self.condition]
         return (
-            f"t = {self.time:.3f} s (step {self.step}), {self.foot} foot: {self.condition} inadmissible "
+            f"t = {self.time:.3f} s (step {self.step}), {'both feet' if self.foot == 'both' else self.foot + ' foot'}: "
+            f"{self.condition} inadmissible "
             f"by {self.excess:.4g} {unit} (value {self.value:.4g})"
         )
 

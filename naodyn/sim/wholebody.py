@@ -368,3 +368,21 @@ def _result(
         failure=failure,
         mass=body.mass,
     )
+
+
+def task_errors(result: WholeBodyResult, references: References) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The task-space tracking errors of a whole-body run of ``references``, one per sample (m): the distance of the
+    CoM (``pin.centerOfMass``) from the CoM of the reference configuration
+    (:func:`naodyn.control.whole_body.task_references`, the CoM task of the QP), and the distance of the free sole
+    from the pattern's free foot (FootHeight below the reference free ankle) while that sole is off the ground
+    (NaN where it is in contact)."""
+    body = WholeBody()
+    m, d = body.model, body.data
+    com = np.array([pin.centerOfMass(m, d, q) for q in result.q])
+    com_error = np.linalg.norm(com - whole_body.task_references(references).com[:, 0], axis=1)
+    rows = np.arange(len(result.t))
+    free = np.where(np.asarray(result.support) == "right", 1, 0)  # soles order right, left
+    foot = result.sole[rows, free, :3, 3]
+    planned = np.asarray(references.foot, dtype=float) - [0.0, 0.0, nao_h25.FOOT_HEIGHT]
+    foot_error = np.where(result.contact[rows, free], np.nan, np.linalg.norm(foot - planned, axis=1))
+    return com_error, foot_error

@@ -71,12 +71,14 @@ def references(settings: WalkSettings) -> gait.References:
     number of samples is estimated first and refused beyond the cap (:func:`naodyn.studies.balance.reference_budget`).
     """
     validation.real("dt", settings.dt, low=DT_RANGE[0], high=DT_RANGE[1], unit="s")
-    if settings.model == "nao-h25" and (settings.integrator not in ("auto", "implicit-pd") or settings.saturate):
-        raise OutOfRange(
-            "integrator / saturate",
-            f"{settings.integrator} / {settings.saturate}",
-            "auto or implicit-pd, without --saturate, for the whole-body model nao-h25",
-        )
+    if settings.model == "nao-h25":
+        validation.choice("whole-body controller", settings.controller, wholebody.CONTROLLERS)
+        if settings.integrator not in ("auto", "implicit-pd"):
+            raise OutOfRange("integrator", settings.integrator, "auto or implicit-pd for the whole-body model nao-h25")
+        if settings.controller == "qp" and settings.saturate:
+            raise OutOfRange("saturate", True, "off with the qp controller (its torques are within the limits)")
+    elif settings.controller == "qp":
+        raise OutOfRange("controller", "qp", f"a whole-body controller: with model nao-h25, not {settings.model}")
     params = gait.parameters(settings.gait)
     balance.reference_budget(params, settings.pattern, settings.dt, settings.steps)  # the sample cap, by arithmetic
     if settings.steps is not None:
@@ -236,14 +238,19 @@ def _write_summary(
 
 def _wholebody_controller(settings: WalkSettings) -> str:
     """How a whole-body run was controlled, as its result and summary say it."""
-    return f"{settings.controller} (implicit-pd, whole body)"
+    how = "proxsuite QP" if settings.controller == "qp" else "implicit-pd"
+    return f"{settings.controller} ({how}, whole body{', saturated' if settings.saturate else ''})"
 
 
-def wholebody_summary(result: wholebody.WholeBodyResult, settings: WalkSettings, wall_seconds: float) -> dict:
+def wholebody_summary(
+    result: wholebody.WholeBodyResult, settings: WalkSettings, wall_seconds: float, refs: gait.References
+) -> dict:
     """The numbers of ``summary.json`` for the whole robot (``--model nao-h25``): per leg joint (NAOqi names) the
-    tracking error and peak |τ| against the motor (the two hip yaw-pitch joints as their one motor), the hip
-    yaw-pitch defect, the ZMP margin to the support polygon, the contact admissibility and its first failure."""
+    tracking error and peak |τ| against the motor (the two hip yaw-pitch joints as their one motor), the CoM and
+    swing-foot tracking errors (:func:`naodyn.sim.wholebody.task_errors`), the hip yaw-pitch defect, the ZMP margin
+    to the support polygon, the contact admissibility and its first failure."""
     tau, limit = balance.motor_torques(result)
+    com_error, foot_error = wholebody.task_errors(result, refs)
     motors = [n for n in result.joint_names if n != "RHipYawPitch"]
     err = result.error
     duration = float(result.t[-1] - result.t[0])
@@ -268,6 +275,11 @@ def wholebody_summary(result: wholebody.WholeBodyResult, settings: WalkSettings,
             }
             for j, n in enumerate(motors)
         ],
+        "tasks": {
+            "com_max_error_mm": float(com_error.max() * 1e3),
+            "com_rms_error_mm": float(np.sqrt(np.mean(com_error**2)) * 1e3),
+            "swing_foot_max_error_mm": float(np.nanmax(foot_error) * 1e3) if np.isfinite(foot_error).any() else None,
+        },
         "hip_yaw_pitch_max_defect_rad": float(np.abs(result.hip_yaw_pitch_defect).max()),
         "zmp": {
             "min_margin_mm": float(np.nanmin(result.zmp_margin) * 1e3),
@@ -295,7 +307,7 @@ def _run_wholebody(
 ) -> tuple[dict, list[str]]:
     """``run`` for ``nao-h25``: the whole-body contact simulation, written as the same files as a chain run
     (:func:`write_result_files`; the result's ``body`` holds the floating-base state and both soles)."""
-    run = wholebody.simulate(refs, settings.controller, progress=progress)
+    run = wholebody.simulate(refs, settings.controller, progress=progress, saturate=settings.saturate)
     result = Result.from_wholebody(run, refs, _wholebody_controller(settings))
     names = write_result_files(result, folder, html, recorder)
-    return wholebody_summary(run, settings, time.perf_counter() - start), names
+    return wholebody_summary(run, settings, time.perf_counter() - start, refs), names

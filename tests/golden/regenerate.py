@@ -15,7 +15,16 @@ from naodyn import cli
 #: Reference name -> the ``naodyn`` arguments that produce it (``{out}`` is a scratch folder).
 CASES = {
     "walk_table6.1_thesis-legs_pid": ["walk", "--no-html", "--out", "{out}"],
-    "walk_table6.1_nao-h25_preview": ["walk", "--model", "nao-h25", "--pattern", "preview", "--out", "{out}"],
+    "walk_table6.1_nao-h25_preview": [
+        "walk",
+        "--model",
+        "nao-h25",
+        "--pattern",
+        "preview",
+        "--no-html",
+        "--out",
+        "{out}",
+    ],
     "check_thesis-legs": ["check", "--json", "{out}/check.json"],
 }
 
