@@ -46,7 +46,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument(
         "--saturate",
         action="store_true",
-        help="clip torques at the NAO motor limits (joint-space controllers; with nao-h25 the torque each motor applies)",
+        help="clip torques at the NAO motor limits (joint-space controllers; with nao-h25: the torque each motor "
+        "applies)",
     )
     p.add_argument("--perturb", help="random initial-posture offset, rad, in [0, 0.1] (default 0)")
     p.add_argument("--seed", help=f"seed of --perturb, an integer in [0, {options.MAX_SEED}] (default 0)")
