@@ -53,12 +53,13 @@ def proof_cell(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
     return proof
 
 
-def test_there_are_the_four_notebooks():
+def test_there_are_the_five_notebooks():
     assert IDS == [
         "01_kinematics_and_gait.ipynb",
         "02_dynamics_crosscheck.ipynb",
         "03_walk_tracking.ipynb",
         "04_balance.ipynb",
+        "05_two_engines.ipynb",
     ]
 
 
