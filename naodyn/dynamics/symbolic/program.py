@@ -66,6 +66,7 @@ class Program:
         self.defs: dict[sp.Symbol, Expr] = {}
         self._bound: dict[Expr, sp.Symbol] = {}
         self._trig: dict[Expr, sp.Symbol] = {}
+        self._partials: dict[sp.Symbol, dict[sp.Symbol, Expr]] = {}
 
     def __len__(self) -> int:
         return len(self.defs)
@@ -102,6 +103,15 @@ class Program:
             stack.extend(self.defs[s].free_symbols)
         return needed
 
+    def partials(self, s: sp.Symbol) -> dict[sp.Symbol, Expr]:
+        """The local partial derivatives ∂x_s/∂a of the definition of ``s`` in each symbol a it reads — computed
+        once and shared by every forward and reverse sweep (the mass matrix alone takes one sweep per column)."""
+        known = self._partials.get(s)
+        if known is None:
+            e = self.defs[s]
+            known = self._partials[s] = {a: e.diff(a) for a in e.free_symbols}
+        return known
+
     def forward(self, seeds: dict[sp.Symbol, Expr], only: Iterable[Expr] | None = None) -> dict[sp.Symbol, Expr]:
         """Forward-mode derivative along the direction given by ``seeds`` (input → its derivative).
 
@@ -113,7 +123,9 @@ class Program:
         for s, e in list(self.defs.items()):
             if wanted is not None and s not in wanted:
                 continue
-            terms = [e.diff(a) * deriv[a] for a in e.free_symbols if a in deriv]
+            if not e.free_symbols & deriv.keys():
+                continue
+            terms = [d * deriv[a] for a, d in self.partials(s).items() if a in deriv]
             if terms:
                 d = self.let(sp.Add(*terms))
                 if d != 0:
@@ -153,7 +165,8 @@ class Program:
                 continue
             bar = self.let(sp.Add(*parts))
             if bar != 0:
-                seed(self.defs[s], bar)
+                for a, d in self.partials(s).items():
+                    adjoint.setdefault(a, []).append(d * bar)
         return [self.let(sp.Add(*adjoint.get(w, []))) for w in wrt]
 
     def substitute(self, values: dict[sp.Symbol, Expr]) -> dict[sp.Symbol, Expr]:
