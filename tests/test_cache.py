@@ -13,6 +13,7 @@ import signal
 import stat
 import warnings
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -527,3 +528,68 @@ def test_cache_key_covers_the_model_data(folder):
     lagrange_cache.load(chain)
     with no_warnings():
         assert not lagrange_cache.load(heavier).loaded_from_cache  # a changed mass is a new model: a plain miss
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# One derivation per family, the families in parallel
+# ----------------------------------------------------------------------------------------------------------------
+
+FREE = (("placement", 1, 0), ("com", 1, 1), ("height", 0, 0), ("height", 0, 2))
+
+
+def moved(chain: lagrange.SerialChain, name: str, length: float, com_y: float) -> lagrange.SerialChain:
+    """``chain`` with another second-link length and CoM, and a tilted height axis: only FREE numbers change."""
+    placements = (chain.placements[0], chain.placements[1].copy())
+    placements[1][0, 3] = length
+    body = lagrange.Body(2, 0.5, np.array([0.1, com_y, 0]), np.eye(3) * 0.005)
+    return replace(
+        chain, name=name, placements=placements, bodies=(chain.bodies[0], body), height_axis=np.array([0.6, 0, 0.8])
+    )
+
+
+@pytest.fixture
+def derivations(monkeypatch) -> list[str]:
+    """The chains derived in this process from now on (the families derived before are forgotten)."""
+    names: list[str] = []
+
+    def counted(chain: lagrange.SerialChain) -> lagrange.Derivation:
+        names.append(chain.name)
+        return lagrange.derive(chain)
+
+    monkeypatch.setattr(lagrange_cache, "_families", {})
+    monkeypatch.setattr(lagrange_cache, "derive", counted)
+    return names
+
+
+def test_chains_of_one_family_share_one_derivation_and_keep_their_numbers(folder, derivations):
+    first = replace(two_link("family-a"), free=FREE)
+    second = moved(first, "family-b", 0.45, -0.03)
+    assert first.family() == second.family() and lagrange_cache.cache_key(first) != lagrange_cache.cache_key(second)
+    models = lagrange_cache.load_all([first, second], workers=1)
+    assert derivations == ["family-a"]
+    for chain, model in zip((first, second), models):
+        alone = lagrange_cache.load(replace(chain, free=()), cache=False)  # its numbers folded in, no parameters
+        assert derivations[-1] == chain.name
+        np.testing.assert_allclose(model.tau(*STATE), alone.tau(*STATE), rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(model.mass_matrix(STATE[0]), alone.mass_matrix(STATE[0]), rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(model.energy(*STATE[:2]), alone.energy(*STATE[:2]), rtol=1e-13, atol=1e-15)
+    assert np.abs(models[0].tau(*STATE) - models[1].tau(*STATE)).max() > 1e-3
+
+
+def test_the_thesis_variants_are_two_families_per_side():
+    """E-2, E-3, E-6, E-7 change numbers only: one derivation with the corrected model; E-5 changes K: a second."""
+    for side in ("right", "left"):
+        variants = [lagrange.AS_CORRECTED, lagrange.AS_PRINTED] + [v for _, v in lagrange.ERRATA.values()]
+        families = {lagrange.thesis_chain(side, v).family(): v.omega5_for_m4 for v in variants}
+        assert sorted(families.values()) == [False, True]
+
+
+def test_independent_families_are_derived_in_worker_processes(folder, derivations, reference):
+    other = replace(two_link("family-c"), free=FREE)
+    models = lagrange_cache.load_all([two_link(), other], workers=2)
+    assert derivations == []  # derived in the workers, not here
+    assert all(m.path is not None and m.path.is_file() and not m.loaded_from_cache for m in models)
+    same_model(models[0], reference)
+    with no_warnings():
+        assert all(m.loaded_from_cache for m in lagrange_cache.load_all([two_link(), other], workers=2))
+    assert derivations == []

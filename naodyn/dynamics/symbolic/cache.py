@@ -2,8 +2,10 @@
 
 :func:`load` returns a :class:`LagrangianModel` for a :class:`~naodyn.dynamics.symbolic.lagrange.SerialChain`: it
 looks for the generated functions in the cache, keyed by a SHA-256 of every number of the chain, the naodyn version
-and :data:`ENGINE_VERSION` and source; on a miss it derives (about 10 s for the 12-joint thesis chain) and writes the
-entry.
+and :data:`ENGINE_VERSION` and source; on a miss it derives (about 6 s for the 12-joint thesis chain) and writes the
+entry. Chains of one :meth:`~naodyn.dynamics.symbolic.lagrange.SerialChain.family` (the erratum variants of the
+thesis chain) share one derivation per process, and :func:`load_all` derives independent families in parallel
+processes.
 
 **What is trusted, and why.** A cache entry is *data*, never code. It holds each function as a
 :class:`~naodyn.dynamics.symbolic.program.StraightLine` — numbered registers, float constants and the closed set of
@@ -51,6 +53,8 @@ import tempfile
 import time
 import types
 import warnings
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -116,8 +120,9 @@ class LagrangianModel:
     """τ = M(θ)θ̈ + C(θ, θ̇) + G(θ) (eq. 3.54) of one chain, as generated Python functions.
 
     ``source`` is the generated code (printed by naodyn from the straight-line data); ``build_seconds`` the time the
-    derivation and code generation took (0 when loaded); ``loaded_from_cache`` tells which; ``operations`` counts
-    the arithmetic of each function.
+    derivation and code generation took (0 when loaded) — its family's derivation, shared by every chain of the
+    family (:func:`family`), plus its own binding and compilation; ``loaded_from_cache`` tells which;
+    ``operations`` counts the arithmetic of each function.
     """
 
     name: str
@@ -187,8 +192,36 @@ def _compile(functions: dict[str, StraightLine], label: str) -> tuple[str, dict]
     return source, ns
 
 
-def generate(chain: SerialChain) -> tuple[dict[str, StraightLine], dict[str, int]]:
-    """Derive the chain and generate every function as straight-line data; return (functions, operation counts)."""
+@dataclass(frozen=True)
+class Family:
+    """The generated functions of one :meth:`SerialChain.family`, their parameters not yet bound: straight-line data,
+    operation counts, and the seconds the derivation and code generation took."""
+
+    functions: dict[str, StraightLine]
+    operations: dict[str, int]
+    seconds: float
+
+    def bind(self, chain: SerialChain) -> dict[str, StraightLine]:
+        """The functions of ``chain``, a member of the family: its ``free`` numbers bound."""
+        values = [chain.value(slot) for slot in chain.free]
+        return {name: fn.bind(values) for name, fn in self.functions.items()}
+
+
+#: The families derived in this process by :meth:`SerialChain.family`, at most :data:`FAMILIES_KEPT`, the oldest
+#: dropped first.
+_families: dict[str, Family] = {}
+FAMILIES_KEPT = 8
+
+
+def _remember(key: str, family: Family) -> None:
+    while len(_families) >= FAMILIES_KEPT:
+        del _families[next(iter(_families))]
+    _families[key] = family
+
+
+def derive_family(chain: SerialChain) -> Family:
+    """Derive ``chain`` (its ``free`` numbers as parameters) and generate every function as straight-line data."""
+    start = time.perf_counter()
     d = derive(chain)
     prog = d.program
     specs = {
@@ -200,17 +233,28 @@ def generate(chain: SerialChain) -> tuple[dict[str, StraightLine], dict[str, int
     }
     functions, ops = {}, {}
     for name, (args, outputs) in specs.items():
-        fn = prog.compile(name, args, outputs)
-        ops[name] = fn.operations
-        functions[name] = fn.straight_line()
-    return functions, ops
+        functions[name] = prog.compile(name, args, outputs, d.parameters).straight_line()
+        ops[name] = functions[name].operations
+    return Family(functions, ops, time.perf_counter() - start)
+
+
+def family(chain: SerialChain) -> Family:
+    """The :class:`Family` of ``chain``, derived once per :meth:`SerialChain.family` and process: a chain whose
+    family was derived before (e.g. an erratum variant after the corrected model) only needs its own ``free``
+    numbers bound (:meth:`Family.bind`)."""
+    key = chain.family()
+    if key not in _families:
+        _remember(key, derive_family(chain))
+    return _families[key]
 
 
 def _build(chain: SerialChain) -> tuple[LagrangianModel, dict[str, StraightLine]]:
+    found = family(chain)
     start = time.perf_counter()
-    functions, ops = generate(chain)
+    functions = found.bind(chain)
     source, ns = _compile(functions, chain.name)
-    model = LagrangianModel(chain.name, chain.dof, source, ops, time.perf_counter() - start, False, None, ns)
+    seconds = found.seconds + time.perf_counter() - start
+    model = LagrangianModel(chain.name, chain.dof, source, dict(found.operations), seconds, False, None, ns)
     return model, functions
 
 
@@ -540,3 +584,22 @@ def load(chain: SerialChain, cache: bool = True) -> LagrangianModel:
             stacklevel=2,
         )
     return model
+
+
+def load_all(chains: Sequence[SerialChain], workers: int | None = None) -> list[LagrangianModel]:
+    """:func:`load` of each chain, after deriving the families that are missing — those of chains without an entry
+    file, not yet derived in this process — in up to ``workers`` processes (default: one per CPU), one family per
+    process: the families are independent derivations, and only another process runs SymPy on another core. The
+    workers derive and return straight-line data, nothing else; reading, checking and (atomically) writing the
+    entries stays in this process, in :func:`load`."""
+    missing: dict[str, SerialChain] = {}
+    for chain in chains:
+        key = chain.family()
+        if key not in _families and key not in missing and not _path(chain).exists():
+            missing[key] = chain
+    count = min(len(missing), workers or os.cpu_count() or 1)
+    if count > 1:
+        with ProcessPoolExecutor(count) as pool:
+            for key, found in zip(missing, pool.map(derive_family, missing.values())):
+                _remember(key, found)
+    return [load(chain) for chain in chains]

@@ -172,12 +172,11 @@ def check(
     if states is None:
         state_budget(count)  # before the symbolic model is loaded (or derived)
     robot = model_mod.load(name, support)
-    model = lagrange_cache.load(symbolic_chain(name, support, robot))
+    variants = lagrange.ERRATA if errata and name == "thesis-legs" else {}
+    chains = [symbolic_chain(name, support, robot)] + [lagrange.thesis_chain(support, v) for _, v in variants.values()]
+    model, *printed = lagrange_cache.load_all(chains)  # one derivation per family, the families in parallel
     batch = states if states is not None else random_states(count, model.dof, seed)
-    effects = {}
-    if errata and name == "thesis-legs":
-        for switch, (_, variant) in lagrange.ERRATA.items():
-            effects[switch] = compare(lagrange_cache.load(lagrange.thesis_chain(support, variant)), robot, batch)
+    effects = {switch: compare(m, robot, batch) for switch, m in zip(variants, printed)}
     along = walk_states(support) if walk else None
     return CheckReport(
         name,

@@ -42,7 +42,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields, replace
+from functools import cache
 from math import isclose
+from typing import TypeAlias
 
 import numpy as np
 import pinocchio as pin
@@ -56,6 +58,10 @@ from naodyn.models import dh, params
 # ----------------------------------------------------------------------------------------------------------------
 # The chain description the derivation takes
 # ----------------------------------------------------------------------------------------------------------------
+
+
+#: A number of a chain that :func:`derive` can keep as a symbol: ("placement" | "com" | "height", index, row).
+Slot: TypeAlias = tuple[str, int, int]
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,6 +84,9 @@ class SerialChain:
     ``kinds[j]`` is "revolute" or "prismatic"; ``base`` is the pose of frame 0 in the world; gravity (m/s²) is a
     world vector. ``height_axis`` (world vector or None) replaces the height h_c = −gᵀp/|g| by p·height_axis —
     only for erratum E-7.
+
+    ``free`` lists numbers (:data:`Slot`) that :func:`derive` keeps as symbols, to be given their values only in the
+    generated code: chains that differ in nothing else (the :meth:`family`) share one derivation.
     """
 
     name: str
@@ -88,21 +97,71 @@ class SerialChain:
     bodies: tuple[Body, ...]
     gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -params.GRAVITY]))
     height_axis: np.ndarray | None = None
+    free: tuple[Slot, ...] = ()
 
     @property
     def dof(self) -> int:
         return len(self.placements)
 
+    def up(self) -> np.ndarray:
+        """The unit vector along which eq. 3.51 measures heights: −g/|g|, or ``height_axis`` (E-7)."""
+        if self.height_axis is None:
+            return -self.gravity / float(np.linalg.norm(self.gravity))
+        return np.asarray(self.height_axis, dtype=float)
+
+    def value(self, slot: Slot) -> float:
+        """The number at ``slot``: ("placement", j, r) is entry r of the translation of ``placements[j]``,
+        ("com", i, r) entry r of ``bodies[i].com``, ("height", 0, r) entry r of :meth:`up`."""
+        kind, i, r = slot
+        if kind == "placement":
+            return float(self.placements[i][r, 3])
+        if kind == "com":
+            return float(self.bodies[i].com[r])
+        if kind == "height" and i == 0:
+            return float(self.up()[r])
+        raise NaodynError(f"{slot!r} is not a number of a chain that can be left free")
+
+    def slots(self) -> tuple[Slot, ...]:
+        """Every number that can be left free (see :meth:`value`)."""
+        rows = range(3)
+        return (
+            tuple(("placement", j, r) for j in range(self.dof) for r in rows)
+            + tuple(("com", i, r) for i in range(len(self.bodies)) for r in rows)
+            + tuple(("height", 0, r) for r in rows)
+        )
+
     def fingerprint(self) -> str:
         """Every number of the chain, printed exactly: the key of its derivation (with the engine version)."""
-        parts = [self.name, _exact(self.base)] + [_exact(p) for p in self.placements] + [_exact(a) for a in self.axes]
-        parts += list(self.kinds) + [
-            _exact(self.gravity),
-            "none" if self.height_axis is None else _exact(self.height_axis),
-        ]
-        for b in self.bodies:
-            parts += [str(b.joint), str(b.omega_joint), repr(float(b.mass)), _exact(b.com), _exact(b.inertia)]
+        return "|".join([self.name, self.family(), _exact(np.array([self.value(s) for s in self.free]))])
+
+    def family(self) -> str:
+        """The fingerprint without the name and the values of the ``free`` numbers: chains of one family have one
+        derivation (:func:`derive`), and differ only in the constants their generated code starts with."""
+        free = set(self.free)
+        placements = []
+        for j, p in enumerate(self.placements):
+            entries = [repr(float(x)) for x in np.ravel(p)]
+            for r in range(3):
+                if ("placement", j, r) in free:
+                    entries[4 * r + 3] = "*"
+            placements.append(",".join(entries))
+        parts = [_exact(self.base), *placements, *(_exact(a) for a in self.axes), *self.kinds, _exact(self.gravity)]
+        if any(s[0] == "height" for s in self.free):
+            up = ("*" if ("height", 0, r) in free else repr(self.value(("height", 0, r)) + 0.0) for r in range(3))
+            parts.append("up:" + ",".join(up))  # + 0.0: −0.0 and 0.0 derive alike (both are folded to 0)
+        else:
+            parts.append("none" if self.height_axis is None else _exact(self.height_axis))
+        for i, b in enumerate(self.bodies):
+            com = ",".join("*" if ("com", i, r) in free else repr(float(b.com[r])) for r in range(3))
+            parts += [str(b.joint), str(b.omega_joint), repr(float(b.mass)), com, _exact(b.inertia)]
+        parts.append("free:" + ";".join(f"{k}{i}.{r}" for k, i, r in self.free))
         return "|".join(parts)
+
+
+def varying(chains: Sequence[SerialChain]) -> tuple[Slot, ...]:
+    """The slots (:meth:`SerialChain.slots`) whose numbers are not the same in all ``chains``."""
+    first, *others = chains
+    return tuple(s for s in first.slots() if any(c.value(s) != first.value(s) for c in others))
 
 
 def _exact(a: np.ndarray) -> str:
@@ -141,8 +200,22 @@ ERRATA: dict[str, tuple[str, Errata]] = {
 def thesis_chain(support: str = "right", variant: Errata = AS_CORRECTED) -> SerialChain:
     """The thesis model of docs/thesis.md#dynamics as a :class:`SerialChain`: the chain of docs/conventions.md#dh-chain,
     the six masses on frames 2, 3, 6, 9, 10, 12 with eqs. 3.15 and 3.43–3.44 applied, gravity along −z of the world — or
-    a printed variant."""
+    a printed variant.
+
+    The numbers that some erratum changes (the translations of T_7, T_10, T_11, the torso CoM, the height axis) are
+    left ``free``, in every variant: the corrected model and E-2, E-3, E-6, E-7 are one :meth:`SerialChain.family`
+    and one derivation; E-5 pairs m4 with another ω, a different K, so its chains are a second family."""
     validation.support(support)
+    return replace(_thesis_chain(support, variant), free=_errata_slots(support))
+
+
+@cache
+def _errata_slots(support: str) -> tuple[Slot, ...]:
+    """The numbers that differ between the corrected chain and any printed variant."""
+    return varying([_thesis_chain(support, v) for v in (AS_CORRECTED, *(e for _, e in ERRATA.values()))])
+
+
+def _thesis_chain(support: str, variant: Errata) -> SerialChain:
     geometry = params.GEOMETRY
     if variant.table_3_5_d10_d11:  # E-3: free thigh and tibia lengths as Table 3.5 prints them
         geometry = replace(
@@ -277,9 +350,11 @@ def _rotation(axis: np.ndarray, c: sp.Expr, s: sp.Expr) -> sp.Matrix:
 
 @dataclass(frozen=True)
 class Derivation:
-    """The symbolic result: the program and the symbols of θ, θ̇, θ̈ and of K, V, M, C, G, τ in it."""
+    """The symbolic result: the program, its parameters (the chain's ``free`` numbers: symbol → this chain's value),
+    and the symbols of θ, θ̇, θ̈ and of K, V, M, C, G, τ in it."""
 
     program: Program
+    parameters: dict[sp.Symbol, float]
     q: tuple[sp.Symbol, ...]
     dq: tuple[sp.Symbol, ...]
     ddq: tuple[sp.Symbol, ...]
@@ -298,12 +373,17 @@ def derive(chain: SerialChain) -> Derivation:
     dq = tuple(sp.Symbol(f"dq{i}", real=True) for i in range(n))
     ddq = tuple(sp.Symbol(f"ddq{i}", real=True) for i in range(n))
     prog = Program(q + dq + ddq)
+    symbols = {slot: sp.Symbol(f"p{k}", real=True) for k, slot in enumerate(chain.free)}
+
+    def numbers(kind: str, index: int, values: np.ndarray) -> sp.Matrix:
+        """A 3-vector of the chain: its free entries as parameter symbols, the others as numbers."""
+        return sp.Matrix([symbols.get((kind, index, r), _exact_number(values[r])) for r in range(3)])
 
     # 1. frames (eqs. 3.1, 3.4): R_j, o_j in the world, each entry an intermediate
     rot, pos = _matrix(chain.base[:3, :3]), _matrix(chain.base[:3, 3])
     frames_r, frames_o, axes_w = [rot], [pos], []
     for j in range(n):
-        p_rot, p_pos = _matrix(chain.placements[j][:3, :3]), _matrix(chain.placements[j][:3, 3])
+        p_rot, p_pos = _matrix(chain.placements[j][:3, :3]), numbers("placement", j, chain.placements[j][:3, 3])
         axis = _matrix(np.asarray(chain.axes[j], dtype=float) / np.linalg.norm(chain.axes[j]))
         pos = sp.Matrix(prog.vector(pos + rot * p_pos))
         rot = rot * p_rot
@@ -318,7 +398,10 @@ def derive(chain: SerialChain) -> Derivation:
         frames_o.append(pos)
 
     # 2.–3. CoM positions (eq. 3.16), their velocities (3.23–3.28), angular velocities (3.29)
-    coms = [sp.Matrix(prog.vector(frames_o[b.joint] + frames_r[b.joint] * _matrix(b.com))) for b in chain.bodies]
+    coms = [
+        sp.Matrix(prog.vector(frames_o[b.joint] + frames_r[b.joint] * numbers("com", i, b.com)))
+        for i, b in enumerate(chain.bodies)
+    ]
     velocity = prog.forward({q[k]: dq[k] for k in range(n)}, only=[x for p in coms for x in p])
     omegas = [sp.zeros(3, 1)]
     for j in range(n):
@@ -327,7 +410,7 @@ def derive(chain: SerialChain) -> Derivation:
 
     # 4. energies (eqs. 3.42, 3.51) and the Lagrangian terms
     g_norm = float(np.linalg.norm(chain.gravity))
-    height_axis = -chain.gravity / g_norm if chain.height_axis is None else np.asarray(chain.height_axis, dtype=float)
+    up = numbers("height", 0, chain.up())
     kinetic, potential = [], []
     for b, p in zip(chain.bodies, coms):
         v = sp.Matrix([prog.tangent(x, velocity) for x in p])
@@ -337,7 +420,7 @@ def derive(chain: SerialChain) -> Derivation:
         inertia = _matrix(b.inertia)
         kinetic.append(prog.let(sp.Rational(1, 2) * _exact_number(b.mass) * (v.T * v)[0]))
         kinetic.append(prog.let(sp.Rational(1, 2) * (w_local.T * inertia * w_local)[0]))
-        potential.append(prog.let(_exact_number(b.mass * g_norm) * (_matrix(height_axis).T * p)[0]))
+        potential.append(prog.let(_exact_number(b.mass * g_norm) * (up.T * p)[0]))
     k_total, v_total = prog.let(sp.Add(*kinetic)), prog.let(sp.Add(*potential))
 
     # 5. eq. 3.53: reverse sweeps for ∂K/∂θ̇, ∂K/∂θ, ∂V/∂θ; forward sweeps for d/dt and ∂/∂θ̇_j
@@ -353,4 +436,5 @@ def derive(chain: SerialChain) -> Derivation:
         column = prog.forward({dq[j]: sp.Integer(1)}, only=dk_ddq)
         mass.append(tuple(prog.tangent(g, column) for g in dk_ddq))
     mass_rows = tuple(tuple(mass[j][i] for j in range(n)) for i in range(n))
-    return Derivation(prog, q, dq, ddq, k_total, v_total, mass_rows, coriolis, gravity, tau)
+    parameters = {symbols[slot]: chain.value(slot) for slot in chain.free}
+    return Derivation(prog, parameters, q, dq, ddq, k_total, v_total, mass_rows, coriolis, gravity, tau)

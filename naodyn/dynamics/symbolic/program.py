@@ -177,15 +177,25 @@ class Program:
                 folded[s] = self.let(e.xreplace(folded))
         return folded
 
-    def compile(self, name: str, args: Sequence[Sequence[sp.Symbol]], outputs: Sequence[Expr]) -> GeneratedFunction:
+    def compile(
+        self,
+        name: str,
+        args: Sequence[Sequence[sp.Symbol]],
+        outputs: Sequence[Expr],
+        parameters: dict[sp.Symbol, float] | None = None,
+    ) -> GeneratedFunction:
         """``name(*args) -> outputs`` as a :class:`GeneratedFunction`: dead code removed, irrational constants as
-        floats, then common subexpressions across all its statements shared (``sympy.cse``)."""
+        floats, then common subexpressions across all its statements shared (``sympy.cse``). ``parameters`` are
+        symbols that are neither inputs nor intermediates (numbers left free): each is bound to its value by one
+        of the first statements, in the order given, whether the outputs need it or not — so that
+        :meth:`StraightLine.bind` can give them other values."""
+        parameters = parameters or {}
         needed = self.dependencies(outputs)
         body = [(s, _float_constants(e)) for s, e in self.defs.items() if s in needed]
         outs = [_float_constants(sp.sympify(o)) for o in outputs]
         shared, reduced = sp.cse([e for _, e in body] + outs, symbols=sp.numbered_symbols("c"), optimizations=None)
         pending = dict(shared)
-        program: list[tuple[sp.Symbol, Expr]] = []
+        program: list[tuple[sp.Symbol, Expr]] = [(p, sp.Float(v, 17)) for p, v in parameters.items()]
 
         def emit_needed(e: Expr) -> None:
             for a in sorted(e.free_symbols & pending.keys(), key=str):
@@ -200,7 +210,7 @@ class Program:
         outs = reduced[len(body) :]
         for o in outs:
             emit_needed(o)
-        return GeneratedFunction(name, tuple(tuple(a) for a in args), tuple(program), tuple(outs))
+        return GeneratedFunction(name, tuple(tuple(a) for a in args), tuple(program), tuple(outs), len(parameters))
 
 
 class _Printer(PythonCodePrinter):
@@ -238,17 +248,14 @@ def _float_constants(e: Expr) -> Expr:
 
 @dataclass(frozen=True)
 class GeneratedFunction:
-    """A compiled straight-line program: ``body`` definitions, then ``outputs``, over the argument vectors ``args``."""
+    """A compiled straight-line program: ``body`` definitions, then ``outputs``, over the argument vectors ``args``;
+    the first ``parameters`` definitions bind parameters to numbers."""
 
     name: str
     args: tuple[tuple[sp.Symbol, ...], ...]
     body: tuple[tuple[sp.Symbol, Expr], ...]
     outputs: tuple[Expr, ...]
-
-    @property
-    def operations(self) -> int:
-        """Arithmetic operations and function calls in the body and outputs (``sympy.count_ops``)."""
-        return int(sum(sp.count_ops(e) for _, e in self.body) + sum(sp.count_ops(e) for e in self.outputs))
+    parameters: int = 0
 
     def straight_line(self) -> StraightLine:
         """The function as data (:class:`StraightLine`): each expression printed as Python, parsed back with
@@ -264,7 +271,7 @@ class GeneratedFunction:
             body.append(_from_ast(stmt, registers))
             registers[str(s)] = len(registers)
         outputs = [_from_ast(stmt, registers) for stmt in tree.body[len(self.body) :]]
-        return StraightLine(tuple(len(group) for group in self.args), tuple(body), tuple(outputs))
+        return StraightLine(tuple(len(group) for group in self.args), tuple(body), tuple(outputs), self.parameters)
 
 
 _CALLS = ("sin", "cos", "sqrt")
@@ -334,6 +341,28 @@ class StraightLine:
     inputs: tuple[int, ...]
     body: tuple[object, ...]
     outputs: tuple[object, ...]
+    parameters: int = 0
+
+    def bind(self, values: Sequence[float]) -> StraightLine:
+        """The same function with other parameter values: statement k (k < ``parameters``) becomes
+        ``["k", values[k]]``, the rest is unchanged. The result has no parameters left to bind."""
+        if len(values) != self.parameters:
+            raise InvalidStraightLine(f"{len(values)} parameter values for {self.parameters} parameters")
+        constants = tuple(["k", float(v)] for v in values)
+        return StraightLine(self.inputs, constants + self.body[self.parameters :], self.outputs)
+
+    @property
+    def operations(self) -> int:
+        """Arithmetic operations and function calls the function executes: n − 1 per chain of n operands, one per
+        ``neg``, ``pow``, ``sin``, ``cos``, ``sqrt``."""
+        count, stack = 0, [*self.body, *self.outputs]
+        while stack:
+            node = stack.pop()
+            if type(node) is list and node and node[0] != "k":
+                operands = node[1::2] if node[0] in _CHAINS else node[1:2]
+                count += len(operands) - 1 if node[0] in _CHAINS else 1
+                stack.extend(operands)
+        return count
 
     def to_json(self) -> dict[str, object]:
         return {"inputs": list(self.inputs), "body": list(self.body), "outputs": list(self.outputs)}
