@@ -3,9 +3,10 @@
     python benchmarks/bench_check.py
 
 Measures, in a fresh cache folder and a fresh process, the cold derivation of all twelve chains as
-``naodyn check`` loads them (:func:`naodyn.dynamics.symbolic.crosscheck.check`: one ``load_all`` per support side),
-then the cached load of the same twelve; writes benchmarks/results.json (section "check"). Budgets (issue 13 §5):
-cold <= 30 s on 2 cores, cached load <= 1 s per chain.
+``naodyn check`` loads them (``crosscheck.prepare`` of both sides, then ``load_all`` per side, as in
+:mod:`naodyn.cli.check` and :func:`naodyn.dynamics.symbolic.crosscheck.check`), then the cached load of the same;
+writes benchmarks/results.json (section "check"). Budgets (issue 13 §5): cold <= 30 s on 2 cores, cached load
+<= 1 s per chain.
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ import time
 
 from _timing import save
 
+import naodyn
 from naodyn.dynamics.symbolic import cache as lagrange_cache
-from naodyn.dynamics.symbolic import lagrange
+from naodyn.dynamics.symbolic import crosscheck, lagrange
 
 #: Issue 13 §5: every chain of a cold ``naodyn check``, derived in at most this many seconds.
 GOAL_SECONDS = 30.0
@@ -26,7 +28,7 @@ GOAL_SECONDS = 30.0
 
 def chains(side: str) -> list[lagrange.SerialChain]:
     """The chains ``naodyn check`` loads for one support side, in its order."""
-    return [lagrange.thesis_chain(side)] + [lagrange.thesis_chain(side, v) for _, v in lagrange.ERRATA.values()]
+    return crosscheck.chains("thesis-legs", side, naodyn.load("thesis-legs", side))
 
 
 def main() -> None:
@@ -34,6 +36,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["NAODYN_CACHE_DIR"] = tmp
         start = time.perf_counter()
+        crosscheck.prepare("thesis-legs", list(sides))
         models = [m for side in sides for m in lagrange_cache.load_all(chains(side))]
         cold = time.perf_counter() - start
         assert not any(m.loaded_from_cache for m in models)

@@ -576,12 +576,15 @@ def test_chains_of_one_family_share_one_derivation_and_keep_their_numbers(folder
     assert np.abs(models[0].tau(*STATE) - models[1].tau(*STATE)).max() > 1e-3
 
 
-def test_the_thesis_variants_are_two_families_per_side():
-    """E-2, E-3, E-6, E-7 change numbers only: one derivation with the corrected model; E-5 changes K: a second."""
-    for side in ("right", "left"):
-        variants = [lagrange.AS_CORRECTED, lagrange.AS_PRINTED] + [v for _, v in lagrange.ERRATA.values()]
-        families = {lagrange.thesis_chain(side, v).family(): v.omega5_for_m4 for v in variants}
-        assert sorted(families.values()) == [False, True]
+def test_the_thesis_variants_are_one_family_per_side():
+    """Every erratum changes numbers only (E-5: the weights of joints 6-9 in the omega paired with m4): one
+    derivation per side, and the two sides are two."""
+    variants = [lagrange.AS_CORRECTED, lagrange.AS_PRINTED] + [v for _, v in lagrange.ERRATA.values()]
+    families = {side: {lagrange.thesis_chain(side, v).family() for v in variants} for side in ("right", "left")}
+    assert len(families["right"]) == len(families["left"]) == 1 and families["right"] != families["left"]
+    assert [s for s in lagrange.thesis_chain("right").free if s[0] == "omega"] == [
+        ("omega", 3, j) for j in (6, 7, 8, 9)
+    ]
 
 
 def test_independent_families_are_derived_in_worker_processes(folder, derivations, reference):

@@ -50,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
     crosscheck.state_budget(states)  # the sample cap, before any model is loaded
 
     sides = [args.support] if args.support else list(validation.SUPPORTS)
+    crosscheck.prepare(args.model, sides, errata=not args.no_errata)  # the sides' derivations in parallel
     reports = []
     for side in sides:
         print(

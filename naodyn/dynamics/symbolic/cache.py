@@ -3,9 +3,9 @@
 :func:`load` returns a :class:`LagrangianModel` for a :class:`~naodyn.dynamics.symbolic.lagrange.SerialChain`: it
 looks for the generated functions in the cache, keyed by a SHA-256 of every number of the chain, the naodyn version
 and :data:`ENGINE_VERSION` and source; on a miss it derives (about 6 s for the 12-joint thesis chain) and writes the
-entry. Chains of one :meth:`~naodyn.dynamics.symbolic.lagrange.SerialChain.family` (the erratum variants of the
-thesis chain) share one derivation per process, and :func:`load_all` derives independent families in parallel
-processes.
+entry. Chains of one :meth:`~naodyn.dynamics.symbolic.lagrange.SerialChain.family` (the thesis chain and its
+erratum variants, one support side) share one derivation per process, and :func:`prepare` derives independent
+families (the two sides) in parallel processes.
 
 **What is trusted, and why.** A cache entry is *data*, never code. It holds each function as a
 :class:`~naodyn.dynamics.symbolic.program.StraightLine` — numbered registers, float constants and the closed set of
@@ -586,12 +586,12 @@ def load(chain: SerialChain, cache: bool = True) -> LagrangianModel:
     return model
 
 
-def load_all(chains: Sequence[SerialChain], workers: int | None = None) -> list[LagrangianModel]:
-    """:func:`load` of each chain, after deriving the families that are missing — those of chains without an entry
-    file, not yet derived in this process — in up to ``workers`` processes (default: one per CPU), one family per
-    process: the families are independent derivations, and only another process runs SymPy on another core. The
-    workers derive and return straight-line data, nothing else; reading, checking and (atomically) writing the
-    entries stays in this process, in :func:`load`."""
+def prepare(chains: Sequence[SerialChain], workers: int | None = None) -> None:
+    """Derive the families :func:`load` of ``chains`` would derive — those of chains without an entry file, not yet
+    derived in this process — in up to ``workers`` processes (default: one per CPU), one family per process: the
+    families are independent derivations, and only another process runs SymPy on another core. The workers derive
+    and return straight-line data, nothing else; reading, checking and (atomically) writing the entries stays in
+    this process, in :func:`load`. With one family or one worker, nothing is done here (:func:`load` derives)."""
     missing: dict[str, SerialChain] = {}
     for chain in chains:
         key = chain.family()
@@ -602,4 +602,9 @@ def load_all(chains: Sequence[SerialChain], workers: int | None = None) -> list[
         with ProcessPoolExecutor(count) as pool:
             for key, found in zip(missing, pool.map(derive_family, missing.values())):
                 _remember(key, found)
+
+
+def load_all(chains: Sequence[SerialChain], workers: int | None = None) -> list[LagrangianModel]:
+    """:func:`load` of each chain, after :func:`prepare`."""
+    prepare(chains, workers)
     return [load(chain) for chain in chains]

@@ -155,6 +155,19 @@ def symbolic_chain(name: str, support: str, robot: RobotWrapper):
     return lagrange.pinocchio_chain(robot.model, name=f"nao-h25-legs/{support}")
 
 
+def chains(name: str, support: str, robot: RobotWrapper, errata: bool = True) -> list[lagrange.SerialChain]:
+    """The chains :func:`check` loads: the model's (:func:`symbolic_chain`), then, with ``errata`` and for
+    ``thesis-legs``, each erratum variant of :data:`naodyn.dynamics.symbolic.lagrange.ERRATA` in its order."""
+    variants = lagrange.ERRATA if errata and name == "thesis-legs" else {}
+    return [symbolic_chain(name, support, robot)] + [lagrange.thesis_chain(support, v) for _, v in variants.values()]
+
+
+def prepare(name: str, supports: list[str], errata: bool = True) -> None:
+    """Derive, in parallel processes, what :func:`check` of each support side will load and is not cached
+    (:func:`naodyn.dynamics.symbolic.cache.prepare`): one family per side."""
+    lagrange_cache.prepare([c for s in supports for c in chains(name, s, model_mod.load(name, s), errata)])
+
+
 def check(
     name: str = "thesis-legs",
     support: str = "right",
@@ -172,11 +185,9 @@ def check(
     if states is None:
         state_budget(count)  # before the symbolic model is loaded (or derived)
     robot = model_mod.load(name, support)
-    variants = lagrange.ERRATA if errata and name == "thesis-legs" else {}
-    chains = [symbolic_chain(name, support, robot)] + [lagrange.thesis_chain(support, v) for _, v in variants.values()]
-    model, *printed = lagrange_cache.load_all(chains)  # one derivation per family, the families in parallel
+    model, *printed = lagrange_cache.load_all(chains(name, support, robot, errata))  # one derivation per family
     batch = states if states is not None else random_states(count, model.dof, seed)
-    effects = {switch: compare(m, robot, batch) for switch, m in zip(variants, printed)}
+    effects = {switch: compare(m, robot, batch) for switch, m in zip(lagrange.ERRATA, printed)}
     along = walk_states(support) if walk else None
     return CheckReport(
         name,

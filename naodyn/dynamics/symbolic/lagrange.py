@@ -111,12 +111,17 @@ class SerialChain:
 
     def value(self, slot: Slot) -> float:
         """The number at ``slot``: ("placement", j, r) is entry r of the translation of ``placements[j]``,
-        ("com", i, r) entry r of ``bodies[i].com``, ("height", 0, r) entry r of :meth:`up`."""
+        ("com", i, r) entry r of ``bodies[i].com``, ("height", 0, r) entry r of :meth:`up`, ("omega", i, j) the weight
+        w_j of θ̇_j z_j in the angular velocity eq. 3.42 pairs with ``bodies[i]``, ω = Σ_j w_j θ̇_j z_j (eq. 3.29):
+        1 for the joints up to its ``omega_joint`` (or ``joint``), else 0."""
         kind, i, r = slot
         if kind == "placement":
             return float(self.placements[i][r, 3])
         if kind == "com":
             return float(self.bodies[i].com[r])
+        if kind == "omega":
+            body = self.bodies[i]
+            return 1.0 if 1 <= r <= (body.omega_joint or body.joint) else 0.0
         if kind == "height" and i == 0:
             return float(self.up()[r])
         raise NaodynError(f"{slot!r} is not a number of a chain that can be left free")
@@ -128,6 +133,7 @@ class SerialChain:
             tuple(("placement", j, r) for j in range(self.dof) for r in rows)
             + tuple(("com", i, r) for i in range(len(self.bodies)) for r in rows)
             + tuple(("height", 0, r) for r in rows)
+            + tuple(("omega", i, j) for i in range(len(self.bodies)) for j in range(1, self.dof + 1))
         )
 
     def fingerprint(self) -> str:
@@ -153,7 +159,10 @@ class SerialChain:
             parts.append("none" if self.height_axis is None else _exact(self.height_axis))
         for i, b in enumerate(self.bodies):
             com = ",".join("*" if ("com", i, r) in free else repr(float(b.com[r])) for r in range(3))
-            parts += [str(b.joint), str(b.omega_joint), repr(float(b.mass)), com, _exact(b.inertia)]
+            omega = ",".join(
+                "*" if ("omega", i, j) in free else repr(self.value(("omega", i, j))) for j in range(1, self.dof + 1)
+            )
+            parts += [str(b.joint), omega, repr(float(b.mass)), com, _exact(b.inertia)]
         parts.append("free:" + ";".join(f"{k}{i}.{r}" for k, i, r in self.free))
         return "|".join(parts)
 
@@ -202,9 +211,9 @@ def thesis_chain(support: str = "right", variant: Errata = AS_CORRECTED) -> Seri
     the six masses on frames 2, 3, 6, 9, 10, 12 with eqs. 3.15 and 3.43–3.44 applied, gravity along −z of the world — or
     a printed variant.
 
-    The numbers that some erratum changes (the translations of T_7, T_10, T_11, the torso CoM, the height axis) are
-    left ``free``, in every variant: the corrected model and E-2, E-3, E-6, E-7 are one :meth:`SerialChain.family`
-    and one derivation; E-5 pairs m4 with another ω, a different K, so its chains are a second family."""
+    The numbers that some erratum changes (the translations of T_7, T_10, T_11, the torso CoM, the height axis, the
+    weights of θ̇_6 … θ̇_9 in the ω that eq. 3.42 pairs with m4) are left ``free``, in every variant: the corrected
+    model and every variant of one support side are one :meth:`SerialChain.family`, one derivation."""
     validation.support(support)
     return replace(_thesis_chain(support, variant), free=_errata_slots(support))
 
@@ -412,9 +421,23 @@ def derive(chain: SerialChain) -> Derivation:
     g_norm = float(np.linalg.norm(chain.gravity))
     up = numbers("height", 0, chain.up())
     kinetic, potential = [], []
-    for b, p in zip(chain.bodies, coms):
+
+    def angular(i: int) -> sp.Matrix:
+        """ω paired with body i: ω_{omega_joint}, or with free weights ω_k + Σ_{j>k} w_j θ̇_j z_j (k below the first
+        free weight), which is ω_{omega_joint} at the chain's own weights."""
+        free = sorted(j for kind, body, j in chain.free if kind == "omega" and body == i)
+        if not free:
+            return omegas[chain.bodies[i].omega_joint or chain.bodies[i].joint]
+        spins = [
+            symbols.get(("omega", i, j), _exact_number(chain.value(("omega", i, j)))) * dq[j - 1] * axes_w[j - 1]
+            for j in range(free[0], n + 1)
+            if chain.kinds[j - 1] == "revolute"
+        ]
+        return sp.Matrix(prog.vector(omegas[free[0] - 1] + sum(spins, sp.zeros(3, 1))))
+
+    for i, (b, p) in enumerate(zip(chain.bodies, coms)):
         v = sp.Matrix([prog.tangent(x, velocity) for x in p])
-        w = omegas[b.omega_joint or b.joint]
+        w = angular(i)
         r = frames_r[b.joint]
         w_local = sp.Matrix(prog.vector(r.T * w))  # ωᵀ(R I Rᵀ)ω = (Rᵀω)ᵀ I (Rᵀω): eq. 3.43 without forming R I Rᵀ
         inertia = _matrix(b.inertia)
