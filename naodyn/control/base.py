@@ -11,15 +11,16 @@ A loop uses a controller in this order, once per support phase and per step:
    :meth:`Controller.advance` with the new positions.
 
 States and torques are those of one support chain in thesis order θ1 … θ12 (the whole-body loop maps NAOqi angles
-to the chain's θ and the torques back). Two attributes are optional: ``name`` (the controller's name in a result;
-default: its class name) and ``model`` (a ``pinocchio.Model`` the controller evaluates; the loops set its gravity to
-the current support world's).
+to the chain's θ and the torques back). Three attributes are optional: ``name`` (the controller's name in a result;
+default: its class name), ``model`` (a ``pinocchio.Model`` the controller evaluates; the loops set its gravity to
+the current support world's) and ``torque_into(out, t, q, v, reference)`` (:meth:`Controller.torque` written into
+the array ``out``, the allocation-free form the chain loop calls when a controller has it; :func:`torque_writer`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol, runtime_checkable
+from typing import Protocol, cast, runtime_checkable
 
 import numpy as np
 import pinocchio as pin
@@ -56,3 +57,21 @@ class Controller(Protocol):
 
 #: Builds a controller for a chain model (``nao-h25-legs`` or ``thesis-legs``, one support side).
 ControllerFactory = Callable[[pin.Model], Controller]
+
+
+#: ``torque_into(out, t, q, v, reference)``: a controller's τ written into ``out`` (module docstring).
+TorqueWriter = Callable[[NDArray[np.float64], float, NDArray[np.float64], NDArray[np.float64], Reference], None]
+
+
+def torque_writer(controller: Controller) -> TorqueWriter:
+    """The controller's ``torque_into`` if it has one, else :meth:`Controller.torque` copied into ``out``."""
+    method = getattr(controller, "torque_into", None)
+    if method is not None:
+        return cast(TorqueWriter, method)
+
+    def write(
+        out: NDArray[np.float64], t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference
+    ) -> None:
+        out[:] = controller.torque(t, q, v, ref)
+
+    return write

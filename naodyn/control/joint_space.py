@@ -24,6 +24,9 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn import validation
 from naodyn.control.base import ControllerFactory, Reference
 
+_gravity = pin.computeGeneralizedGravity
+_rnea = pin.rnea
+
 #: The thesis' PID gains (chapter 5, eq. 5.1; docs/thesis.md#eq-51), θ1 … θ12; units N·m/rad, N·m·s/rad, N·m/(rad·s)
 #: (reading R-6, docs/errata.md#R-6).
 THESIS_KP = (3000, 1700, 750, 300, 600, 500, 200, 40, 200, 30, 100, 50)
@@ -60,20 +63,37 @@ class PID:
         validation.choice("integral sign", self.integral_sign, (1.0, -1.0))
         self._ki_signed = self.integral_sign * self.ki
         self.integral = np.zeros(n)
+        self._work = np.empty(n)
 
     def torque(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference) -> NDArray[np.float64]:
         """τ of eq. 5.1 at state (q, v), with the error integral accumulated so far (see :meth:`advance`)."""
-        tau = self.kp * (ref[0] - q)
-        tau += self.kv * (ref[1] - v)
-        tau += self._ki_signed * self.integral
+        tau = np.empty(len(self.kp))
+        self.torque_into(tau, t, q, v, ref)
         return tau
+
+    def torque_into(
+        self, out: NDArray[np.float64], t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference
+    ) -> None:
+        """:meth:`torque` written into ``out`` (no allocation: the loops' hot path), in the order
+        τ = K_p θ̃, τ += K_v θ̃̇, τ += K_i ∫θ̃."""
+        work = self._work
+        np.subtract(ref[0], q, out)
+        out *= self.kp
+        np.subtract(ref[1], v, work)
+        work *= self.kv
+        out += work
+        np.multiply(self._ki_signed, self.integral, work)
+        out += work
 
     def implicit_gain(self, dt: float) -> NDArray[np.float64]:
         return dt * self.kv + dt**2 * self.kp
 
     def advance(self, dt: float, q: NDArray[np.float64], ref: Reference) -> None:
         """∫θ̃ ← ∫θ̃ + dt·θ̃(t⁺) (backward-Euler quadrature of the error integral)."""
-        self.integral += dt * (ref[0] - q)
+        work = self._work
+        np.subtract(ref[0], q, work)
+        work *= dt
+        self.integral += work
 
     def reset(self) -> None:
         self.integral[:] = 0.0
@@ -92,9 +112,24 @@ class PDGravity:
         n = self.model.nv
         self.kp, self.kv = _gains("Kp", self.kp, n), _gains("Kv", self.kv, n)
         self.data = self.model.createData()
+        self._work = np.empty(n)
 
     def torque(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference) -> NDArray[np.float64]:
-        return pin.computeGeneralizedGravity(self.model, self.data, q) + self.kp * (ref[0] - q) + self.kv * (ref[1] - v)
+        tau = np.empty(self.model.nv)
+        self.torque_into(tau, t, q, v, ref)
+        return tau
+
+    def torque_into(
+        self, out: NDArray[np.float64], t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference
+    ) -> None:
+        """:meth:`torque` written into ``out``, in the order (G + K_p θ̃) + K_v θ̃̇."""
+        work = self._work
+        np.subtract(ref[0], q, out)
+        out *= self.kp
+        out += _gravity(self.model, self.data, q)
+        np.subtract(ref[1], v, work)
+        work *= self.kv
+        out += work
 
     def implicit_gain(self, dt: float) -> NDArray[np.float64]:
         return dt * self.kv + dt**2 * self.kp
@@ -135,7 +170,13 @@ class ComputedTorque:
         a = kv * (ref[1] - v)
         a += ref[2]
         a += kp * (ref[0] - q)
-        return pin.rnea(self.model, self.data, q, v, a)
+        return _rnea(self.model, self.data, q, v, a)
+
+    def torque_into(
+        self, out: NDArray[np.float64], t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference
+    ) -> None:
+        """:meth:`torque` written into ``out``."""
+        out[:] = self.torque(t, q, v, ref)
 
     def implicit_gain(self, dt: float) -> NDArray[np.float64]:
         return np.zeros(self.model.nv)

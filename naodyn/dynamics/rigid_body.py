@@ -3,7 +3,9 @@
 Every function takes ``(model, data, ...)`` like Pinocchio, returns a fresh array (never a view into ``data``),
 and raises a :mod:`naodyn.errors` type naming the bad argument for a wrong length, a non-array, or a NaN/inf entry.
 The checks stay off the hot path: the Pinocchio call runs first, and the arguments are examined only when it fails
-or when its result is not finite.
+or when its result is not finite (for M and C, whose entries do not all depend on every joint angle, one dot product
+q·q (+ v·v) tests the input instead). Whether a model is coupled is looked up once: the last uncoupled model passed
+is remembered, so repeated calls on it cost an identity test.
 
 Coupled models (mimic joints, see :mod:`naodyn.models.coupling`) are handled where Pinocchio 4.1 does not:
 
@@ -19,7 +21,6 @@ Coupled models (mimic joints, see :mod:`naodyn.models.coupling`) are handled whe
 from __future__ import annotations
 
 from math import isfinite
-from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -35,6 +36,19 @@ _aba = pin.aba
 _gravity = pin.computeGeneralizedGravity
 _coriolis = pin.computeCoriolisMatrix
 _nle = pin.nonLinearEffects
+
+
+#: The last model seen without mimic joints (nv == nvExtended): the fast path's identity test.
+_uncoupled: pin.Model | None = None
+
+
+def _is_coupled(model: pin.Model) -> bool:
+    """Whether ``model`` has mimic joints (nv < nvExtended); remembers an uncoupled one for the identity test."""
+    global _uncoupled
+    if model.nv != model.nvExtended:
+        return True
+    _uncoupled = model
+    return False
 
 
 def _checked(model: pin.Model, **arrays: ArrayLike) -> list[NDArray[np.float64]]:
@@ -53,10 +67,10 @@ def mass_matrix(model: pin.Model, data: pin.Data, q: ArrayLike) -> NDArray[np.fl
 
     K = ½·θ̇ᵀ·M(θ)·θ̇ is the kinetic energy of eq. 3.42 (inertias rotated by eq. 3.43); M includes the armature.
     """
-    if model.nv != model.nvExtended:
+    if model is not _uncoupled and _is_coupled(model):
         return _coupled_mass_matrix(model, q)
     try:  # an array has .dot; anything else (a list, a scalar) raises AttributeError and is validated below
-        if isfinite(cast("NDArray[np.float64]", q).dot(q)):
+        if isfinite(q.dot(q)):  # type: ignore[union-attr]
             return _crba(model, data, q)
     except (AttributeError, TypeError, ValueError):
         pass
@@ -120,7 +134,7 @@ def forward_dynamics(
     For a coupled (mimic) model, which ABA does not support, a = solve(M(q), τ − n(q, v)) with n from
     ``pin.nonLinearEffects`` (external forces are not supported there).
     """
-    if model.nv != model.nvExtended:
+    if model is not _uncoupled and _is_coupled(model):
         return _coupled_forward_dynamics(model, data, q, v, tau, fext)
     try:
         a = _aba(model, data, q, v, tau) if fext is None else _aba(model, data, q, v, tau, fext)
@@ -152,10 +166,10 @@ def coriolis_matrix(model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike
 
     By ``pin.computeCoriolisMatrix`` (Christoffel-consistent factorisation); for coupled models Gᵀ·C_full·G.
     """
-    if model.nv != model.nvExtended:
+    if model is not _uncoupled and _is_coupled(model):
         return _coupled_coriolis_matrix(model, q, v)
     try:  # as in mass_matrix: .dot on a non-array raises AttributeError
-        if isfinite(cast("NDArray[np.float64]", q).dot(q) + cast("NDArray[np.float64]", v).dot(v)):
+        if isfinite(q.dot(q) + v.dot(v)):  # type: ignore[union-attr]
             return _coriolis(model, data, q, v)
     except (AttributeError, TypeError, ValueError):
         pass

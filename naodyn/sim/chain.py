@@ -37,6 +37,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -44,7 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from naodyn import kinematics, validation
 from naodyn.control import joint_space as control
-from naodyn.control.base import Controller, ControllerFactory, Reference
+from naodyn.control.base import Controller, ControllerFactory, Reference, torque_writer
 from naodyn.errors import OutOfRange, SimulationDiverged
 from naodyn.gait import References
 from naodyn.io.result import Result
@@ -182,6 +183,12 @@ def _reference_after(references: References, k: int, k1: int, end: Reference) ->
     return end
 
 
+def _references_after(references: References, k0: int, k1: int, end: Reference) -> Reference:
+    """:func:`_reference_after` for k = k0 … k1−1 at once: rows k0+1 … k1−1 of the references, then ``end``."""
+    rows = (references.q_ref, references.v_ref, references.a_ref)
+    return cast(Reference, tuple(np.concatenate([x[k0 + 1 : k1], np.asarray(e)[None]]) for x, e in zip(rows, end)))
+
+
 def _diverged(t: float, v: NDArray[np.float64], limit: float) -> None:
     j = int(np.argmax(~np.isfinite(v) | (np.abs(v) > limit)))
     raise SimulationDiverged(t, j + 1, "velocity (rad/s)", float(v[j]), limit)
@@ -201,40 +208,66 @@ def _euler_steps(
     max_velocity: float,
     mode: str,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Steps k0 … k1−1 of one support phase with an Euler-type integrator; fills ``out`` rows k0 … k1−1.
+    """Steps k0 … k1−1 of one support phase with an Euler-type integrator; fills ``out`` rows k0 … k1 (row k1 with
+    the state reached, which the caller maps to the next chain) and returns that state (views of row k1).
 
-    ``implicit-pd`` and ``semi-implicit`` advance with :meth:`ImplicitPD.advance` (the armature engaged or zero);
-    ``implicit-pd`` evaluates the controller at :meth:`ImplicitPD.predict` and applies :meth:`ImplicitPD.torque`."""
+    Per step, with θ_d(t_{k+1}) from :func:`_references_after` and D the engaged armature:
+
+    * ``implicit-pd``: τ = τ_ctrl(q + dt·v, v; θ_d(t_{k+1})), a = ABA(q, v, τ) on M + D, applied τ − D·a, then
+      v⁺ = v + dt·a, q⁺ = q + dt·v⁺ (:class:`ImplicitPD`'s predict, torque and advance, inlined);
+    * ``semi-implicit``: τ = τ_ctrl(q, v; θ_d(t_k)), D = 0, the same v⁺, q⁺;
+    * ``explicit-euler``: τ = τ_ctrl(q, v; θ_d(t_k)), q⁺ = q + dt·v, v⁺ = v + dt·a;
+
+    then the controller's ``advance(dt, q⁺, θ_d(t_{k+1}))`` and the divergence check |v⁺|² < ``max_velocity``².
+    The arithmetic is element-wise in the order written, into preallocated rows of ``out`` (no allocation per step
+    but ABA's result)."""
     m, d, ctrl, step = chain.sim, chain.sim_data, chain.controller, chain.step
-    t, qr, vr, ar = refs.t, refs.q_ref, refs.v_ref, refs.a_ref
-    implicit = mode == "implicit-pd"
-    limit = m.upperEffortLimit
-    aba, limit2 = pin.aba, max_velocity**2
-    torque, predict, applied, clip, advance = ctrl.torque, step.predict, step.torque, step.clip, step.advance
+    implicit, explicit = mode == "implicit-pd", mode == "explicit-euler"
+    limit, limit2 = m.upperEffortLimit, max_velocity**2
+    aba, clip, advance_ctrl = pin.aba, step.clip, ctrl.advance
+    torque_into = torque_writer(ctrl)
     oq, ov, oa, otau = out["q"], out["v"], out["a"], out["tau"]
-    for k in range(k0, k1):
-        oq[k], ov[k] = q, v
-        nxt = _reference_after(refs, k, k1, end)
+    oq[k0], ov[k0] = q, v
+    after = _references_after(refs, k0, k1, end)
+    if implicit:
+        times, targets = refs.t[k0:k1] + dt, after
+    else:
+        times, targets = refs.t[k0:k1], (refs.q_ref[k0:k1], refs.v_ref[k0:k1], refs.a_ref[k0:k1])
+    damping = step.damping
+    work, predicted = np.empty(m.nv), np.empty(m.nq)
+    rows = zip(range(k0, k1), times, zip(*targets), zip(*after), oq[k0 + 1 : k1 + 1], ov[k0 + 1 : k1 + 1])
+    for k, tk, ref, nxt, q_new, v_new in rows:
+        tau = otau[k]
         if implicit:
-            tau = torque(t[k] + dt, predict(q, v), v, nxt)
+            np.multiply(v, dt, predicted)
+            predicted += q
+            torque_into(tau, tk, predicted, v, ref)
         else:
-            tau = torque(t[k], q, v, (qr[k], vr[k], ar[k]))
+            torque_into(tau, tk, q, v, ref)
         if saturate:
-            tau = clip(tau, limit)
+            tau[:] = clip(tau, limit)
+            damping = step.damping
         a = aba(m, d, q, v, tau)
+        oa[k] = a
         if implicit:
-            tau = applied(tau, a)
+            np.multiply(damping, a, work)
+            tau -= work
             if saturate:
-                tau = np.clip(tau, -limit, limit)
-        if mode == "explicit-euler":
-            q = q + dt * v
-            v = v + dt * a
+                np.clip(tau, -limit, limit, tau)
+        if explicit:
+            np.multiply(v, dt, work)
+            np.add(q, work, q_new)
+            np.multiply(a, dt, work)
+            np.add(v, work, v_new)
         else:
-            q, v = advance(q, v, a)
-        ctrl.advance(dt, q, nxt)
+            np.multiply(a, dt, work)
+            np.add(v, work, v_new)
+            np.multiply(v_new, dt, work)
+            np.add(q, work, q_new)
+        q, v = q_new, v_new
+        advance_ctrl(dt, q, nxt)
         if not v.dot(v) < limit2:
-            _diverged(float(t[k] + dt), v, max_velocity)
-        oa[k], otau[k] = a, tau
+            _diverged(float(refs.t[k] + dt), v, max_velocity)
     return q, v
 
 
