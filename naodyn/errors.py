@@ -309,3 +309,14 @@ class MissingParameter(NaodynError, ValueError):
 
 class UsageError(NaodynError, ValueError):
     """A command line the ``naodyn`` parser cannot read (an unknown option or command, a missing value)."""
+
+
+class NotBatched(NaodynError, ValueError):
+    """An option the batched simulation (:func:`naodyn.sim.batch.simulate_batch`) does not run, with the reason and
+    the way to run it (one walk at a time)."""
+
+    def __init__(self, what: str, value: object, reason: str):
+        self.what, self.value, self.reason = what, value, reason
+        super().__init__(
+            f"{what} {value!r} is not batched: {reason}; run it walk by walk with naodyn.sim.chain.simulate"
+        )

@@ -14,6 +14,7 @@ Gains are diagonal, one entry per joint of the chain (thesis order θ1 … θ12)
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import cast
 
@@ -22,7 +23,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
-from naodyn.control.base import ControllerFactory, Reference
+from naodyn.control.base import Controller, ControllerFactory, Reference
+from naodyn.errors import OutOfRange
 
 _gravity = pin.computeGeneralizedGravity
 _rnea = pin.rnea
@@ -200,3 +202,22 @@ def controller_factory(name: str) -> ControllerFactory:
     if name == "pd-gravity":
         return PDGravity
     return ComputedTorque
+
+
+#: The gain fields a factor of :func:`scale_gains` applies to, in the order of the factors.
+GAIN_FIELDS = ("kp", "kv", "ki")
+
+
+def scale_gains(controller: Controller, factors: tuple[float, float, float]) -> Controller:
+    """``controller`` with K_p, K_v, K_i multiplied by ``factors`` (a new controller, built again by
+    ``dataclasses.replace`` so its derived terms follow; the same one for factors (1, 1, 1)). A factor ≠ 1 on a gain
+    the controller does not have (K_i of PD + gravity) or on a controller that is not a dataclass is refused."""
+    changes: dict[str, NDArray[np.float64]] = {}
+    for name, factor in zip(GAIN_FIELDS, factors):
+        if factor == 1.0:
+            continue
+        if not (dataclasses.is_dataclass(controller) and hasattr(controller, name)):
+            kind = getattr(controller, "name", type(controller).__name__)
+            raise OutOfRange(f"gain factor on {name}", factor, f"1 (the controller {kind} has no gain {name})")
+        changes[name] = np.asarray(getattr(controller, name), dtype=float) * factor
+    return cast(Controller, dataclasses.replace(controller, **changes)) if changes else controller  # type: ignore[type-var]

@@ -77,9 +77,62 @@ class _Chain:
                 m.gravity = pin.Motion(g, np.zeros(3))
 
 
-def _chain(model: str, side: str, factory: ControllerFactory, dt: float) -> _Chain:
+#: Valid ranges of the perturbations of :func:`simulate` (and of :class:`naodyn.sim.batch.Walk`).
+GAIN_FACTOR_RANGE = (0.0, 100.0)  # (0, 100]
+MASS_FACTOR_RANGE = (0.0, 10.0)  # (0, 10]
+MAX_COM_OFFSET = 0.1  # m, per component
+
+
+def perturbation(
+    gains: object, mass_factor: object, com_offset: object
+) -> tuple[tuple[float, float, float], float, tuple[float, float, float]]:
+    """The perturbations of one walk as floats, checked: gain factors on (K_p, K_v, K_i) each in (0, 100], a mass
+    factor in (0, 10], a CoM offset (m, link frame) with every component in [−0.1, 0.1]."""
+    g = validation.vector("gains (factors on K_p, K_v, K_i)", gains, 3)
+    factors = tuple(
+        validation.real(
+            f"gain factor on {name}", float(x), low=GAIN_FACTOR_RANGE[0], high=GAIN_FACTOR_RANGE[1], low_open=True
+        )
+        for name, x in zip(("K_p", "K_v", "K_i"), g)
+    )
+    mass = validation.real(
+        "mass_factor", mass_factor, low=MASS_FACTOR_RANGE[0], high=MASS_FACTOR_RANGE[1], low_open=True
+    )
+    c = validation.vector("com_offset (m)", com_offset, 3)
+    offset = tuple(
+        validation.real(f"com_offset[{i}]", float(x), low=-MAX_COM_OFFSET, high=MAX_COM_OFFSET, unit="m")
+        for i, x in enumerate(c)
+    )
+    return cast("tuple[float, float, float]", factors), mass, cast("tuple[float, float, float]", offset)
+
+
+def perturb(model: pin.Model, mass_factor: float, com_offset: tuple[float, float, float]) -> pin.Model:
+    """``model`` with every body's mass and rotational inertia (about its CoM) times ``mass_factor`` (the same
+    density) and ``com_offset`` added to its CoM (link frame): I_c → (f·m, c + δ, f·I_c). Unchanged (the same
+    object) for factor 1 and zero offset; otherwise a copy, the input untouched."""
+    if mass_factor == 1.0 and not any(com_offset):
+        return model
+    out = model.copy()
+    offset = np.asarray(com_offset, dtype=float)
+    for i, inertia in enumerate(model.inertias):
+        out.inertias[i] = pin.Inertia(mass_factor * inertia.mass, inertia.lever + offset, mass_factor * inertia.inertia)
+    return out
+
+
+def _chain(
+    model: str,
+    side: str,
+    factory: ControllerFactory,
+    dt: float,
+    gains: tuple[float, float, float] = (1.0, 1.0, 1.0),
+    mass_factor: float = 1.0,
+    com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> _Chain:
+    """The chain of one side: the plant (``sim``, ``analysis``) with the walk's mass and CoM perturbation, the
+    controller (gains times ``gains``) on the nominal model — a model error is the plant's, not the controller's."""
     sim, analysis, ctrl_model = (load(model, side).model for _ in range(3))
-    controller = factory(ctrl_model)
+    sim, analysis = perturb(sim, mass_factor, com_offset), perturb(analysis, mass_factor, com_offset)
+    controller = control.scale_gains(factory(ctrl_model), gains)
     data = analysis.createData()
     pin.framesForwardKinematics(analysis, data, np.zeros(analysis.nq))
     ankle = data.oMf[analysis.getFrameId("support_ankle")].translation.copy()
@@ -105,6 +158,9 @@ def simulate(
     saturate: bool = False,
     max_velocity: float = 1000.0,
     progress: Callable[[int, int], None] | None = None,
+    gains: tuple[float, float, float] = (1.0, 1.0, 1.0),
+    mass_factor: float = 1.0,
+    com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> Result:
     """Track ``references`` (sampled every ``dt``, from :func:`naodyn.gait.references`) on ``model``
     ("thesis-legs" or "nao-h25-legs") with ``controller`` (a name of :data:`naodyn.control.joint_space.CONTROLLERS`
@@ -112,7 +168,12 @@ def simulate(
     the NAO effort limits (off, as in the thesis). ``progress(done, total)`` is called every 200 steps. Returns a
     :class:`naodyn.io.result.Result`. References of more samples than the cap of
     :func:`naodyn.validation.sample_budget` are refused (:class:`~naodyn.errors.TooLarge`) before anything is
-    allocated."""
+    allocated.
+
+    Perturbations (:func:`perturbation` for the ranges; the defaults change nothing): ``gains`` multiply the
+    controller's (K_p, K_v, K_i) — a factor ≠ 1 on a gain the controller does not have is refused —, ``mass_factor``
+    every link's mass and rotational inertia, and ``com_offset`` (m) is added to every link's CoM (:func:`perturb`).
+    They act on the simulated plant only: the controller's model (PD + gravity, computed torque) stays nominal."""
     validation.choice("model", model, CHAIN_MODELS)
     t = np.asarray(references.t)
     n = validation.integer("number of reference samples", t.shape[0], low=2)
@@ -121,8 +182,9 @@ def simulate(
     if dt is not None and abs(validation.real("dt", dt, unit="s") - step_dt) > 1e-12:
         raise OutOfRange("dt", dt, f"the references' sampling step, {step_dt:g} s")
     validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
+    factors, mass, offset = perturbation(gains, mass_factor, com_offset)
     factory = control.controller_factory(controller) if isinstance(controller, str) else controller
-    chains = {side: _chain(model, side, factory, step_dt) for side in validation.SUPPORTS}
+    chains = {side: _chain(model, side, factory, step_dt, factors, mass, offset) for side in validation.SUPPORTS}
     first = chains[str(references.support[0])]
     if integrator == "auto":
         integrator = _default_integrator(first.controller)
