@@ -9,7 +9,7 @@ factors (uniform in [0.8, 1.2], seeded) so every walk has its own models. Prints
   per-walk wrench/ZMP post-processing excluded) at K = 1, 16, 64, 128 on 2 threads (and 1 thread), next to the
   single-walk loop (naodyn.sim.chain's stepper) and the bare Pinocchio loop of bench_sim.py;
 * the wall time of whole batches (results included) per walk, and from it the 1000-walk sweep time — extrapolated
-  from the measured K = 128 batch (1000/128 of its wall time; printed as such);
+  from the measured K = 128 batch (1000/128 of its wall time; printed as such), on the faster of 1 and 2 threads;
 * 64 batched walks against 64 single runs (the single run's wall time measured on 4 walks, times 16).
 
 Goals (issue 13 §2): <= 3 µs per walk-step at K >= 64 on 2 cores; the 1000-walk sweep <= 60 s on 2 cores; 64
@@ -92,20 +92,24 @@ def main() -> None:
             rows[f"K={k},threads={threads}"] = {"us_per_walk_step": us, "wall_per_walk_s": wall / k}
             print(f"  {k:4d} {threads:7d} {us:13.2f} {wall / k:12.3f}  ({single / us:.1f}x, {bare_step / us:.1f}x)")
     k_big = sizes[-1]
-    wall_big = rows[f"K={k_big},threads=2"]["wall_per_walk_s"] * k_big
+    # the derived figures take the faster thread count of each batch (2 on idle cores; 1 when other processes
+    # hold the cores and the OpenMP threads wait for each other)
+    best = {k: min((1, 2), key=lambda th: rows[f"K={k},threads={th}"]["wall_per_walk_s"]) for k in sizes}
+    wall_big = rows[f"K={k_big},threads={best[k_big]}"]["wall_per_walk_s"] * k_big
     sweep_1000 = wall_big * 1000 / k_big * (1.0 if not quick else 5000 / steps)
     t0 = time.perf_counter()
     for w in walks(refs, 4):
         sim.simulate("thesis-legs", w.references, "pid", gains=w.gains)
     single_wall = (time.perf_counter() - t0) / 4
-    batch64 = rows["K=64,threads=2"]["wall_per_walk_s"] * 64
+    batch64 = rows[f"K=64,threads={best[64]}"]["wall_per_walk_s"] * 64
     speedup = single_wall * 64 / batch64
     print(
         f"  1000-walk sweep of the 5 s walk: {sweep_1000:.1f} s (extrapolated: 1000/{k_big} of the measured K = "
-        f"{k_big} batch{', scaled to 5000 steps' if quick else ''}; goal <= 60 s)"
+        f"{k_big} batch on {best[k_big]} thread(s){', scaled to 5000 steps' if quick else ''}; goal <= 60 s)"
     )
     print(
-        f"  64 walks: batched {batch64:.1f} s, single runs {single_wall * 64:.1f} s (4 measured x 16): "
+        f"  64 walks: batched {batch64:.1f} s on {best[64]} thread(s), "
+        f"single runs {single_wall * 64:.1f} s (4 measured x 16): "
         f"{speedup:.1f}x (goal >= 4x)"
     )
     save(
@@ -120,6 +124,7 @@ def main() -> None:
             "batched_64_s": batch64,
             "single_64_s_extrapolated": single_wall * 64,
             "speedup_64": speedup,
+            "threads_used_for_derived": {str(k): th for k, th in best.items()},
         },
     )
 

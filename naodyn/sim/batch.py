@@ -21,6 +21,8 @@ gains, and the gravity direction of their current support world —, so the batc
 ``abaInParallel(T, pool, …)`` call per group gives every walk its own model. :func:`_thread_map_ok` checks that the
 OpenMP runtime maps columns to entries so (once per process); where it does not, the groups have one column.
 A support switch replaces the walk's pool entry by its chain of the other side (a copy into the pool, a few µs).
+The threads of one call wait for each other, so on cores that other processes also use ``threads=1`` can be the
+faster choice (benchmarks/bench_sweep.py measures both).
 
 **Events.** A walk's switch (:func:`naodyn.kinematics.change_support`, world and gravity, the PID integral reset, as
 in the single loop) and its end are handled at that walk only. A walk that diverges (|θ̇|² ≥ ``max_velocity``²,
