@@ -325,3 +325,14 @@ class InfeasibleControl(NaodynError, RuntimeError):
             else "no single constraint family explains it (it stays unsolved with each one dropped)"
         )
         super().__init__(f"whole-body QP not solved at t = {time:.4f} s ({status}): {cause}")
+
+
+class NotBatched(NaodynError, ValueError):
+    """An option the batched simulation (:func:`naodyn.sim.batch.simulate_batch`) does not run, with the reason and
+    the way to run it (one walk at a time)."""
+
+    def __init__(self, what: str, value: object, reason: str):
+        self.what, self.value, self.reason = what, value, reason
+        super().__init__(
+            f"{what} {value!r} is not batched: {reason}; run it walk by walk with naodyn.sim.chain.simulate"
+        )

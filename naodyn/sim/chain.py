@@ -37,6 +37,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
+from typing import cast
 
 import numpy as np
 import pinocchio as pin
@@ -44,7 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from naodyn import kinematics, validation
 from naodyn.control import joint_space as control
-from naodyn.control.base import Controller, ControllerFactory, Reference
+from naodyn.control.base import Controller, ControllerFactory, Reference, torque_writer
 from naodyn.errors import OutOfRange, SimulationDiverged
 from naodyn.gait import References
 from naodyn.io.result import Result
@@ -76,9 +77,62 @@ class _Chain:
                 m.gravity = pin.Motion(g, np.zeros(3))
 
 
-def _chain(model: str, side: str, factory: ControllerFactory, dt: float) -> _Chain:
+#: Valid ranges of the perturbations of :func:`simulate` (and of :class:`naodyn.sim.batch.Walk`).
+GAIN_FACTOR_RANGE = (0.0, 100.0)  # (0, 100]
+MASS_FACTOR_RANGE = (0.0, 10.0)  # (0, 10]
+MAX_COM_OFFSET = 0.1  # m, per component
+
+
+def perturbation(
+    gains: object, mass_factor: object, com_offset: object
+) -> tuple[tuple[float, float, float], float, tuple[float, float, float]]:
+    """The perturbations of one walk as floats, checked: gain factors on (K_p, K_v, K_i) each in (0, 100], a mass
+    factor in (0, 10], a CoM offset (m, link frame) with every component in [−0.1, 0.1]."""
+    g = validation.vector("gains (factors on K_p, K_v, K_i)", gains, 3)
+    factors = tuple(
+        validation.real(
+            f"gain factor on {name}", float(x), low=GAIN_FACTOR_RANGE[0], high=GAIN_FACTOR_RANGE[1], low_open=True
+        )
+        for name, x in zip(("K_p", "K_v", "K_i"), g)
+    )
+    mass = validation.real(
+        "mass_factor", mass_factor, low=MASS_FACTOR_RANGE[0], high=MASS_FACTOR_RANGE[1], low_open=True
+    )
+    c = validation.vector("com_offset (m)", com_offset, 3)
+    offset = tuple(
+        validation.real(f"com_offset[{i}]", float(x), low=-MAX_COM_OFFSET, high=MAX_COM_OFFSET, unit="m")
+        for i, x in enumerate(c)
+    )
+    return cast("tuple[float, float, float]", factors), mass, cast("tuple[float, float, float]", offset)
+
+
+def perturb(model: pin.Model, mass_factor: float, com_offset: tuple[float, float, float]) -> pin.Model:
+    """``model`` with every body's mass and rotational inertia (about its CoM) times ``mass_factor`` (the same
+    density) and ``com_offset`` added to its CoM (link frame): I_c → (f·m, c + δ, f·I_c). Unchanged (the same
+    object) for factor 1 and zero offset; otherwise a copy, the input untouched."""
+    if mass_factor == 1.0 and not any(com_offset):
+        return model
+    out = model.copy()
+    offset = np.asarray(com_offset, dtype=float)
+    for i, inertia in enumerate(model.inertias):
+        out.inertias[i] = pin.Inertia(mass_factor * inertia.mass, inertia.lever + offset, mass_factor * inertia.inertia)
+    return out
+
+
+def _chain(
+    model: str,
+    side: str,
+    factory: ControllerFactory,
+    dt: float,
+    gains: tuple[float, float, float] = (1.0, 1.0, 1.0),
+    mass_factor: float = 1.0,
+    com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> _Chain:
+    """The chain of one side: the plant (``sim``, ``analysis``) with the walk's mass and CoM perturbation, the
+    controller (gains times ``gains``) on the nominal model — a model error is the plant's, not the controller's."""
     sim, analysis, ctrl_model = (load(model, side).model for _ in range(3))
-    controller = factory(ctrl_model)
+    sim, analysis = perturb(sim, mass_factor, com_offset), perturb(analysis, mass_factor, com_offset)
+    controller = control.scale_gains(factory(ctrl_model), gains)
     data = analysis.createData()
     pin.framesForwardKinematics(analysis, data, np.zeros(analysis.nq))
     ankle = data.oMf[analysis.getFrameId("support_ankle")].translation.copy()
@@ -104,6 +158,9 @@ def simulate(
     saturate: bool = False,
     max_velocity: float = 1000.0,
     progress: Callable[[int, int], None] | None = None,
+    gains: tuple[float, float, float] = (1.0, 1.0, 1.0),
+    mass_factor: float = 1.0,
+    com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> Result:
     """Track ``references`` (sampled every ``dt``, from :func:`naodyn.gait.references`) on ``model``
     ("thesis-legs" or "nao-h25-legs") with ``controller`` (a name of :data:`naodyn.control.joint_space.CONTROLLERS`
@@ -111,7 +168,12 @@ def simulate(
     the NAO effort limits (off, as in the thesis). ``progress(done, total)`` is called every 200 steps. Returns a
     :class:`naodyn.io.result.Result`. References of more samples than the cap of
     :func:`naodyn.validation.sample_budget` are refused (:class:`~naodyn.errors.TooLarge`) before anything is
-    allocated."""
+    allocated.
+
+    Perturbations (:func:`perturbation` for the ranges; the defaults change nothing): ``gains`` multiply the
+    controller's (K_p, K_v, K_i) — a factor ≠ 1 on a gain the controller does not have is refused —, ``mass_factor``
+    every link's mass and rotational inertia, and ``com_offset`` (m) is added to every link's CoM (:func:`perturb`).
+    They act on the simulated plant only: the controller's model (PD + gravity, computed torque) stays nominal."""
     validation.choice("model", model, CHAIN_MODELS)
     t = np.asarray(references.t)
     n = validation.integer("number of reference samples", t.shape[0], low=2)
@@ -120,8 +182,9 @@ def simulate(
     if dt is not None and abs(validation.real("dt", dt, unit="s") - step_dt) > 1e-12:
         raise OutOfRange("dt", dt, f"the references' sampling step, {step_dt:g} s")
     validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
+    factors, mass, offset = perturbation(gains, mass_factor, com_offset)
     factory = control.controller_factory(controller) if isinstance(controller, str) else controller
-    chains = {side: _chain(model, side, factory, step_dt) for side in validation.SUPPORTS}
+    chains = {side: _chain(model, side, factory, step_dt, factors, mass, offset) for side in validation.SUPPORTS}
     first = chains[str(references.support[0])]
     if integrator == "auto":
         integrator = _default_integrator(first.controller)
@@ -182,6 +245,12 @@ def _reference_after(references: References, k: int, k1: int, end: Reference) ->
     return end
 
 
+def _references_after(references: References, k0: int, k1: int, end: Reference) -> Reference:
+    """:func:`_reference_after` for k = k0 … k1−1 at once: rows k0+1 … k1−1 of the references, then ``end``."""
+    rows = (references.q_ref, references.v_ref, references.a_ref)
+    return cast(Reference, tuple(np.concatenate([x[k0 + 1 : k1], np.asarray(e)[None]]) for x, e in zip(rows, end)))
+
+
 def _diverged(t: float, v: NDArray[np.float64], limit: float) -> None:
     j = int(np.argmax(~np.isfinite(v) | (np.abs(v) > limit)))
     raise SimulationDiverged(t, j + 1, "velocity (rad/s)", float(v[j]), limit)
@@ -201,40 +270,66 @@ def _euler_steps(
     max_velocity: float,
     mode: str,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Steps k0 … k1−1 of one support phase with an Euler-type integrator; fills ``out`` rows k0 … k1−1.
+    """Steps k0 … k1−1 of one support phase with an Euler-type integrator; fills ``out`` rows k0 … k1 (row k1 with
+    the state reached, which the caller maps to the next chain) and returns that state (views of row k1).
 
-    ``implicit-pd`` and ``semi-implicit`` advance with :meth:`ImplicitPD.advance` (the armature engaged or zero);
-    ``implicit-pd`` evaluates the controller at :meth:`ImplicitPD.predict` and applies :meth:`ImplicitPD.torque`."""
+    Per step, with θ_d(t_{k+1}) from :func:`_references_after` and D the engaged armature:
+
+    * ``implicit-pd``: τ = τ_ctrl(q + dt·v, v; θ_d(t_{k+1})), a = ABA(q, v, τ) on M + D, applied τ − D·a, then
+      v⁺ = v + dt·a, q⁺ = q + dt·v⁺ (:class:`ImplicitPD`'s predict, torque and advance, inlined);
+    * ``semi-implicit``: τ = τ_ctrl(q, v; θ_d(t_k)), D = 0, the same v⁺, q⁺;
+    * ``explicit-euler``: τ = τ_ctrl(q, v; θ_d(t_k)), q⁺ = q + dt·v, v⁺ = v + dt·a;
+
+    then the controller's ``advance(dt, q⁺, θ_d(t_{k+1}))`` and the divergence check |v⁺|² < ``max_velocity``².
+    The arithmetic is element-wise in the order written, into preallocated rows of ``out`` (no allocation per step
+    but ABA's result)."""
     m, d, ctrl, step = chain.sim, chain.sim_data, chain.controller, chain.step
-    t, qr, vr, ar = refs.t, refs.q_ref, refs.v_ref, refs.a_ref
-    implicit = mode == "implicit-pd"
-    limit = m.upperEffortLimit
-    aba, limit2 = pin.aba, max_velocity**2
-    torque, predict, applied, clip, advance = ctrl.torque, step.predict, step.torque, step.clip, step.advance
+    implicit, explicit = mode == "implicit-pd", mode == "explicit-euler"
+    limit, limit2 = m.upperEffortLimit, max_velocity**2
+    aba, clip, advance_ctrl = pin.aba, step.clip, ctrl.advance
+    torque_into = torque_writer(ctrl)
     oq, ov, oa, otau = out["q"], out["v"], out["a"], out["tau"]
-    for k in range(k0, k1):
-        oq[k], ov[k] = q, v
-        nxt = _reference_after(refs, k, k1, end)
+    oq[k0], ov[k0] = q, v
+    after = _references_after(refs, k0, k1, end)
+    if implicit:
+        times, targets = refs.t[k0:k1] + dt, after
+    else:
+        times, targets = refs.t[k0:k1], (refs.q_ref[k0:k1], refs.v_ref[k0:k1], refs.a_ref[k0:k1])
+    damping = step.damping
+    work, predicted = np.empty(m.nv), np.empty(m.nq)
+    rows = zip(range(k0, k1), times, zip(*targets), zip(*after), oq[k0 + 1 : k1 + 1], ov[k0 + 1 : k1 + 1])
+    for k, tk, ref, nxt, q_new, v_new in rows:
+        tau = otau[k]
         if implicit:
-            tau = torque(t[k] + dt, predict(q, v), v, nxt)
+            np.multiply(v, dt, predicted)
+            predicted += q
+            torque_into(tau, tk, predicted, v, ref)
         else:
-            tau = torque(t[k], q, v, (qr[k], vr[k], ar[k]))
+            torque_into(tau, tk, q, v, ref)
         if saturate:
-            tau = clip(tau, limit)
+            tau[:] = clip(tau, limit)
+            damping = step.damping
         a = aba(m, d, q, v, tau)
+        oa[k] = a
         if implicit:
-            tau = applied(tau, a)
+            np.multiply(damping, a, work)
+            tau -= work
             if saturate:
-                tau = np.clip(tau, -limit, limit)
-        if mode == "explicit-euler":
-            q = q + dt * v
-            v = v + dt * a
+                np.clip(tau, -limit, limit, tau)
+        if explicit:
+            np.multiply(v, dt, work)
+            np.add(q, work, q_new)
+            np.multiply(a, dt, work)
+            np.add(v, work, v_new)
         else:
-            q, v = advance(q, v, a)
-        ctrl.advance(dt, q, nxt)
+            np.multiply(a, dt, work)
+            np.add(v, work, v_new)
+            np.multiply(v_new, dt, work)
+            np.add(q, work, q_new)
+        q, v = q_new, v_new
+        advance_ctrl(dt, q, nxt)
         if not v.dot(v) < limit2:
-            _diverged(float(t[k] + dt), v, max_velocity)
-        oa[k], otau[k] = a, tau
+            _diverged(float(refs.t[k] + dt), v, max_velocity)
     return q, v
 
 
