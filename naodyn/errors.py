@@ -309,3 +309,17 @@ class MissingParameter(NaodynError, ValueError):
 
 class UsageError(NaodynError, ValueError):
     """A command line the ``naodyn`` parser cannot read (an unknown option or command, a missing value)."""
+
+
+class InvalidSweepSpec(NaodynError, ValueError):
+    """A sweep specification (``naodyn sweep SPEC.toml``) that cannot be read, is not valid TOML, or has a table
+    or value of the wrong kind; the message names the file and the key."""
+
+
+class SweepMismatch(NaodynError, ValueError):
+    """A sweep output folder that holds the chunks of another specification: resuming into it would mix two
+    sweeps."""
+
+
+class SchedulerUnreachable(NaodynError, OSError):
+    """A Dask scheduler address (``naodyn sweep --scheduler``) that does not answer in time."""

@@ -27,6 +27,7 @@ import numpy as np
 from naodyn import gait, validation
 from naodyn.errors import TooLarge
 from naodyn.gait import preview, walking_pattern
+from naodyn.gait.gait_parameters import RawParameters
 from naodyn.io.result import Result
 from naodyn.models import MODELS, load, nao_h25
 from naodyn.models.params import GRAVITY
@@ -74,8 +75,9 @@ def references(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps
     return pattern_references(params, pattern, model, dt)
 
 
-def reference_budget(params: gait.GaitParameters, pattern: str, dt: float, steps: int | None = None) -> int:
-    """The samples of the references of ``params`` (with ``steps`` steps when given) under ``pattern`` every ``dt``,
+def reference_budget(params: RawParameters, pattern: str, dt: float, steps: int | None = None) -> int:
+    """The samples of the references of ``params`` (a GaitParameters, or an unvalidated RawParameters such as a
+    sweep's varied values) (with ``steps`` steps when given) under ``pattern`` every ``dt``,
     estimated by arithmetic — before the parameters are validated for another step count, whose reach check
     allocates per step — and checked by :func:`naodyn.validation.sample_budget` (:class:`~naodyn.errors.TooLarge`
     beyond the cap)."""

@@ -66,9 +66,10 @@ DT_RANGE = (1e-5, 1e-2)
 MAX_PERTURB = 0.1
 
 
-def references(settings: WalkSettings) -> gait.References:
-    """The joint references of the settings' gait (with ``steps`` overridden when given), sampled every dt; their
-    number of samples is estimated first and refused beyond the cap (:func:`naodyn.studies.balance.reference_budget`).
+def references(settings: WalkSettings, params: gait.GaitParameters | None = None) -> gait.References:
+    """The joint references of the settings' gait — or of ``params`` when given (a sweep's varied parameters) — with
+    ``steps`` overridden when given, sampled every dt; their number of samples is estimated first and refused beyond
+    the cap (:func:`naodyn.studies.balance.reference_budget`).
     """
     validation.real("dt", settings.dt, low=DT_RANGE[0], high=DT_RANGE[1], unit="s")
     if settings.model == "nao-h25" and (settings.integrator not in ("auto", "implicit-pd") or settings.saturate):
@@ -77,14 +78,14 @@ def references(settings: WalkSettings) -> gait.References:
             f"{settings.integrator} / {settings.saturate}",
             "auto or implicit-pd, without --saturate, for the whole-body model nao-h25",
         )
-    params = gait.parameters(settings.gait)
+    params = gait.parameters(settings.gait) if params is None else params
     balance.reference_budget(params, settings.pattern, settings.dt, settings.steps)  # the sample cap, by arithmetic
     if settings.steps is not None:
         params = replace(params, steps=validation.integer("steps", settings.steps, low=1))
     return balance.pattern_references(params, settings.pattern, settings.model, settings.dt)
 
 
-def _perturbed(refs: gait.References, settings: WalkSettings) -> gait.References:
+def perturbed(refs: gait.References, settings: WalkSettings) -> gait.References:
     """The references with a seeded random offset (uniform in ±perturb rad) on the first sample, where the
     simulation starts: the loop then has to recover from an initial error."""
     if settings.perturb == 0.0:
@@ -134,6 +135,34 @@ def summary(result: Result, settings: WalkSettings, wall_seconds: float) -> dict
     }
 
 
+def chain_report(result: Result, settings: WalkSettings, refs: gait.References, wall_seconds: float) -> dict:
+    """The ``summary.json`` numbers of a chain run (:func:`summary`) with its ``balance`` row
+    (:func:`naodyn.studies.balance.chain_row`) — what ``naodyn walk`` reports and ``naodyn sweep`` reduces
+    (:func:`metrics`)."""
+    report = summary(result, settings, wall_seconds)
+    report["balance"] = balance.chain_row(settings.gait, settings.pattern, refs, result).as_dict()
+    return report
+
+
+#: The headline numbers of a chain walk (:func:`metrics`): the columns of ``naodyn sweep``.
+METRICS = ("max_abs_error_rad", "rms_error_rad", "peak_tau_to_limit", "zmp_min_margin_mm", "admissible")
+
+
+def metrics(report: dict) -> dict[str, float | bool]:
+    """The headline numbers of a chain walk's report (:func:`chain_report`), :data:`METRICS`: the largest
+    |tracking error| of any joint (rad), the largest per-joint RMS error (rad), the peak |τ|/motor limit of any
+    joint, the minimum ZMP margin to the support polygon (mm) and whether the contact stayed admissible throughout
+    (the ``balance`` row)."""
+    joints, row = report["joints"], report["balance"]
+    return {
+        "max_abs_error_rad": max(j["max_abs_error_rad"] for j in joints),
+        "rms_error_rad": max(j["rms_error_rad"] for j in joints),
+        "peak_tau_to_limit": max(j["peak_tau_to_limit"] for j in joints),
+        "zmp_min_margin_mm": row["zmp_min_margin_mm"],
+        "admissible": row["admissible"],
+    }
+
+
 def run(
     settings: WalkSettings,
     out: Path,
@@ -158,7 +187,7 @@ def run(
     """
     validation.choice("model", settings.model, balance.MODELS)
     start = time.perf_counter()
-    refs = _perturbed(references(settings) if refs is None else refs, settings)
+    refs = perturbed(references(settings) if refs is None else refs, settings)
     out = Path(out)
     with atomic_folder(out) as folder:
         if settings.model == "nao-h25":
@@ -189,9 +218,7 @@ def _run_chain(
         progress=progress,
     )
     names = write_result_files(result, folder, html, recorder)
-    report = summary(result, settings, time.perf_counter() - start)
-    report["balance"] = balance.chain_row(settings.gait, settings.pattern, refs, result).as_dict()
-    return report, names
+    return chain_report(result, settings, refs, time.perf_counter() - start), names
 
 
 def write_result_files(

@@ -1,0 +1,3 @@
+"""Parameter sweeps of the chain walk (``naodyn sweep SPEC.toml --out DIR``): the spec and its sampling (``spec``),
+one chunk of walks → rows (``evaluate``), their CSV (``table``), where chunks run — inline, a local Dask cluster or
+an existing one (``cluster``), the resumable run (``run``) and its figure (``figure``)."""

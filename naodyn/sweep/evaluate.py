@@ -1,0 +1,112 @@
+"""One chunk of a sweep's walks → their rows: references, the batch simulation, the metrics of ``naodyn walk``.
+
+:func:`evaluate_chunk` is the task a Dask worker runs (:mod:`naodyn.sweep.run`). For each
+:class:`~naodyn.sweep.spec.Case` it builds the walk's gait parameters (the spec's gait with the varied ``gait.*``
+values), its references exactly as ``naodyn walk`` does (:func:`naodyn.studies.walk.references`, then the seeded
+initial offset of :func:`naodyn.studies.walk.perturbed`), and a :class:`naodyn.sim.batch.Walk` with the varied gain
+factors, mass factor and CoM offset; the chunk's walks run in one :func:`naodyn.sim.batch.simulate_batch` call, and
+each result is reduced by the same code as ``naodyn walk``'s summary (:func:`naodyn.studies.walk.chain_report`,
+:func:`naodyn.studies.walk.metrics`).
+
+A row depends on its case alone — not on the chunk, its size or the machine — so a sweep's rows are the same
+whichever worker ran them. A walk whose varied gait values the gait refuses (a reach or balance limit) is
+``rejected`` with the gait's message and not simulated; a walk that diverged is ``diverged`` with no metrics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+from naodyn import gait, validation
+from naodyn.errors import NaodynError, SimulationDiverged
+from naodyn.gait.gait_parameters import RawParameters
+from naodyn.studies import walk
+from naodyn.sweep.spec import Case, Spec
+
+
+@dataclass(frozen=True)
+class Row:
+    """The outcome of one walk: its case's index, varied values and perturbation seed; the metrics of
+    :func:`naodyn.studies.walk.metrics` (None when rejected or diverged); whether it diverged (None when rejected);
+    the gait's refusal (None when the walk ran)."""
+
+    index: int
+    values: tuple[Any, ...]
+    seed: int
+    metrics: dict[str, float | bool] | None
+    diverged: bool | None
+    rejected: str | None
+
+
+def values(spec: Spec, case: Case) -> dict[str, Any]:
+    """The case's varied values by key (``gait.f_c`` → 0.03)."""
+    return {v.key: x for v, x in zip(spec.vary, case.values)}
+
+
+def gait_overrides(spec: Spec, case: Case) -> dict[str, Any]:
+    """The case's ``gait.*`` values by GaitParameters field."""
+    return {k.removeprefix("gait."): x for k, x in values(spec, case).items() if k.startswith("gait.")}
+
+
+def raw_parameters(spec: Spec, case: Case) -> RawParameters:
+    """The case's gait parameters without validation: for the sample estimate before anything is allocated
+    (:func:`naodyn.studies.balance.reference_budget`)."""
+    return replace(spec.params._raw(), **gait_overrides(spec, case))
+
+
+def settings(spec: Spec, case: Case) -> walk.WalkSettings:
+    """The ``naodyn walk`` settings of the case: the spec's walk with its varied initial perturbation and seed."""
+    perturb = values(spec, case).get("start.perturb", spec.walk.perturb)
+    return replace(spec.walk, perturb=perturb, seed=case.seed)
+
+
+def _prepare(spec: Spec, case: Case) -> tuple[walk.WalkSettings, gait.References] | str:
+    """The case's settings and (perturbed) references, or the gait's message if it refuses the varied values."""
+    s = settings(spec, case)
+    try:
+        params = replace(spec.params, **gait_overrides(spec, case))
+        return s, walk.perturbed(walk.references(s, params), s)
+    except NaodynError as exc:
+        return str(exc)
+
+
+def evaluate_chunk(cases: Sequence[Case], spec: Spec, max_samples: int | None = None) -> list[Row]:
+    """The rows of ``cases`` (module docstring), in their order; ``max_samples`` is the sample cap in force where
+    the sweep was started (:func:`naodyn.validation.sample_cap`; a worker has no other way to know it)."""
+    import naodyn.sim.batch as batch
+
+    with validation.sample_cap(max_samples):
+        prepared = [_prepare(spec, c) for c in cases]
+        walks = []
+        for case, p in zip(cases, prepared):
+            if isinstance(p, str):
+                continue
+            v = values(spec, case)
+            walks.append(
+                batch.Walk(
+                    references=p[1],
+                    gains=(v.get("gains.kp", 1.0), v.get("gains.kv", 1.0), v.get("gains.ki", 1.0)),
+                    mass_factor=v.get("model.mass", 1.0),
+                    com_offset=(v.get("model.com_x", 0.0), v.get("model.com_y", 0.0), v.get("model.com_z", 0.0)),
+                )
+            )
+        w = spec.walk
+        results = iter(
+            batch.simulate_batch(w.model, walks, w.controller, integrator=w.integrator, saturate=w.saturate, threads=1)
+            if walks
+            else []
+        )
+    rows = []
+    for case, p in zip(cases, prepared):
+        if isinstance(p, str):
+            rows.append(Row(case.index, case.values, case.seed, None, None, p))
+            continue
+        result = next(results)
+        if isinstance(result, SimulationDiverged):
+            rows.append(Row(case.index, case.values, case.seed, None, True, None))
+        else:
+            report = walk.chain_report(result, p[0], p[1], 0.0)
+            rows.append(Row(case.index, case.values, case.seed, walk.metrics(report), False, None))
+    return rows

@@ -1,0 +1,181 @@
+"""``naodyn sweep``: a spec's walks in chunks, resumable, into one folder.
+
+:func:`run` splits the walks that are not done yet into chunks of consecutive samples, runs them where the scheduler
+says (:mod:`naodyn.sweep.cluster`: in this process, on this machine's cores, or on a Dask cluster), and writes each
+chunk's rows as soon as it completes — atomically, ``DIR/chunks/chunk-FIRST-LAST.csv`` (:mod:`naodyn.sweep.table`)
+— so an interrupted sweep, rerun with the same spec and folder, runs only the samples no complete chunk holds. Then
+it writes
+
+* ``DIR/sweep.csv``: one row per walk in sample order (the same bytes however the walks were chunked, on whichever
+  machine);
+* ``DIR/sweep.png``: the metrics over the most influential parameters (:mod:`naodyn.sweep.figure`);
+* ``DIR/sweep.json``: the spec, its hash, the counts (walks, run now, reused, diverged, rejected, admissible), the
+  best and worst walk by ``max_abs_error_rad``, the parameters' influence, the wall time and the files.
+
+``sweep.json`` is written first (``"status": "incomplete"``, with the spec's hash) and marks the folder as a sweep's:
+a folder that holds another spec's sweep is refused (:class:`~naodyn.errors.SweepMismatch`), and so is a non-empty
+folder that is not a sweep's (:func:`naodyn.io.outputs.check_folder`). Every walk's references are estimated against
+the sample cap before anything runs (:func:`naodyn.studies.balance.reference_budget`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from naodyn import validation
+from naodyn.errors import SweepMismatch
+from naodyn.io.outputs import check_folder, write_text
+from naodyn.studies import balance
+from naodyn.sweep import cluster, evaluate, figure, table
+from naodyn.sweep.spec import FORMAT, MAX_WALKS, Case, Spec
+
+#: The file that marks a folder as a sweep's (and holds its hash).
+MARKER = "sweep.json"
+#: The walks of one chunk (one Dask task) unless told otherwise.
+DEFAULT_CHUNK = 16
+
+
+def check_budget(spec: Spec, cases: Sequence[Case]) -> None:
+    """Refuse the sweep if any walk's references would exceed the sample cap, by arithmetic, before anything runs."""
+    seen = set()
+    for case in cases:
+        key = tuple(sorted(evaluate.gait_overrides(spec, case).items()))
+        if key not in seen:
+            seen.add(key)
+            raw = evaluate.raw_parameters(spec, case)
+            balance.reference_budget(raw, spec.walk.pattern, spec.walk.dt, spec.walk.steps)
+
+
+def plan(cases: Sequence[Case], done: set[int], chunk: int) -> list[list[Case]]:
+    """The cases not in ``done`` as chunks of at most ``chunk`` consecutive samples."""
+    chunks: list[list[Case]] = []
+    for case in cases:
+        if case.index in done:
+            continue
+        last = chunks[-1] if chunks else None
+        if last is not None and len(last) < chunk and last[-1].index == case.index - 1:
+            last.append(case)
+        else:
+            chunks.append([case])
+    return chunks
+
+
+def _check_marker(out: Path, spec: Spec) -> None:
+    """Refuse ``out`` if its ``sweep.json`` is another spec's (or not a sweep's)."""
+    path = out / MARKER
+    if not path.is_file():
+        return
+    try:
+        found = json.loads(path.read_text(encoding="utf-8"))
+        other = found["hash"] if found.get("format") == FORMAT else None
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise SweepMismatch(f"{path}: not the {MARKER} of a naodyn sweep ({exc}); give a new --out") from exc
+    if other != spec.hash:
+        raise SweepMismatch(
+            f"{out} holds the sweep of another spec (hash {str(other)[:12]}…, this spec's is {spec.hash[:12]}…); "
+            "valid: the same spec to resume it, or a new --out"
+        )
+
+
+def run(
+    spec: Spec,
+    out: str | Path,
+    scheduler: str = "local",
+    workers: int | None = None,
+    chunk: int = DEFAULT_CHUNK,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[dict[str, Any], dict[str, Path]]:
+    """Run the sweep into ``out`` (module docstring); return (``sweep.json``'s contents, name → path written).
+
+    ``scheduler``: ``"inline"``, ``"local"`` (``workers`` processes, default the cores) or a Dask scheduler
+    address; ``chunk``: walks per task; ``progress(done, total)`` is called with the walks done (reused included)
+    after each chunk."""
+    out = check_folder(out, "--out", marker=MARKER)
+    chunk = validation.integer("chunk", chunk, low=1, high=MAX_WALKS)
+    cases = spec.cases()
+    check_budget(spec, cases)
+    _check_marker(out, spec)
+    start = time.perf_counter()
+    write_text(
+        out / MARKER, _json({"format": FORMAT, "status": "incomplete", "hash": spec.hash, "spec": spec.as_dict()})
+    )
+    folder = out / "chunks"
+    done = {i for r in table.chunk_files(folder).values() for i in r if i < len(cases)}
+    chunks = plan(cases, done, chunk)
+    total = len(cases)
+    finished = len(done)
+    if progress is not None:
+        progress(finished, total)
+    cap = validation.max_samples()  # the workers' cap: a context variable does not travel
+    for _, chunk_rows in cluster.map_chunks(evaluate.evaluate_chunk, (spec, cap), chunks, scheduler, workers):
+        table.write_chunk(folder, spec, chunk_rows)
+        finished += len(chunk_rows)
+        if progress is not None:
+            progress(finished, total)
+    files = [p for p, r in table.chunk_files(folder).items() if r.start < total]
+    rows = table.write_sweep(out / "sweep.csv", spec, files)
+    header = table.header(spec)
+    parameters = [v.column for v in spec.vary]
+    figure.sweep_figure(header, rows, parameters, out / "sweep.png")
+    report = _report(spec, header, rows, parameters)
+    report.update(
+        walks_run=sum(len(c) for c in chunks),
+        walks_reused=len(done),
+        chunk=chunk,
+        chunks_run=len(chunks),
+        scheduler=scheduler,
+        wall_time_s=time.perf_counter() - start,
+    )
+    names = ["sweep.csv", "sweep.png", MARKER]
+    report["files"] = {name: str(out / name) for name in names}
+    write_text(out / MARKER, _json(report))
+    return report, {name: out / name for name in names}
+
+
+def _json(data: dict[str, Any]) -> str:
+    return json.dumps(data, indent=2, allow_nan=False) + "\n"
+
+
+def _value(cell: str) -> int | float | str:
+    """A parameter's CSV cell as the number it spells (or the name: ``gait.first_support``)."""
+    for kind in (int, float):
+        try:
+            return kind(cell)
+        except ValueError:
+            pass
+    return cell
+
+
+def _report(spec: Spec, header: list[str], rows: list[list[str]], parameters: list[str]) -> dict[str, Any]:
+    """The counts, best and worst walk (by ``max_abs_error_rad``) and the parameters' influence of a sweep."""
+    col = {name: i for i, name in enumerate(header)}
+    ran = [r for r in rows if r[col[figure.RANKED_BY]]]
+    errors = [float(r[col[figure.RANKED_BY]]) for r in ran]
+
+    def walk(k: int) -> dict[str, Any]:
+        r = ran[k]
+        return {"sample": int(r[0]), **{p: _value(r[col[p]]) for p in parameters}, figure.RANKED_BY: errors[k]}
+
+    columns = {name: figure.numbers([r[i] for r in rows]) for name, i in col.items() if name in parameters}
+    columns[figure.RANKED_BY] = figure.numbers([r[col[figure.RANKED_BY]] for r in rows])
+    influence = [[p, None if math.isnan(rho) else rho] for p, rho in figure.influence(columns, parameters)]
+    finite = [k for k, e in enumerate(errors) if math.isfinite(e)]
+    return {
+        "format": FORMAT,
+        "status": "complete",
+        "hash": spec.hash,
+        "spec": spec.as_dict(),
+        "walks": len(rows),
+        "diverged": sum(r[col["diverged"]] == "True" for r in rows),
+        "rejected": sum(bool(r[col["rejected"]]) for r in rows),
+        "admissible": sum(r[col["admissible"]] == "True" for r in rows),
+        "best": walk(min(finite, key=lambda k: errors[k])) if finite else None,
+        "worst": walk(max(finite, key=lambda k: errors[k])) if finite else None,
+        "influence_on": figure.RANKED_BY,
+        "influence": influence,
+    }
