@@ -63,3 +63,8 @@ def install() -> None:
     module = sys.modules[__name__]
     sys.modules["naodyn.sim.batch"] = module
     naodyn.sim.batch = module  # type: ignore[attr-defined]
+
+
+def dask_setup(worker: object) -> None:
+    """Dask's preload hook (``distributed.worker.preload = ["batch_double"]``): install the double on a worker."""
+    install()

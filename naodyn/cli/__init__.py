@@ -1,5 +1,5 @@
 """The ``naodyn`` command: one module per subcommand (``info``, ``check``, ``walk``, ``view``, ``export``,
-``verify``).
+``verify``, ``sweep``).
 
 Every subcommand prints what it did and where it wrote its files. Bad input (an unknown model or option value, an
 output that cannot be written) prints one line, ``naodyn: error: ...``, and exits with status 2 — never a
@@ -37,6 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
         check,
         export,
         info,
+        sweep,
         verify,
         view,
         walk,
@@ -47,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     debug = "on an unexpected error (a bug), print its traceback instead of one line"
     parser.add_argument("--debug", action="store_true", help=debug)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for command in (info, check, walk, view, export, verify):
+    for command in (info, check, walk, view, export, verify, sweep):
         # also after the command name; SUPPRESS keeps a --debug given before it
         command.add_parser(sub).add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
     return parser

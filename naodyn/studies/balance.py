@@ -8,8 +8,8 @@ fixed-base support wrench (:mod:`naodyn.sim.chain`), with the support polygon of
 double support) and the same three admissibility conditions on that wrench (both from the contact model,
 :mod:`naodyn.sim.contact`). :func:`compare` makes the table.
 
-:func:`search` is the thesis' "second study" (ch. 8): a grid over the lateral shift f_c and the step duration T1
-of the cycloidal walk, scored by the minimum ZMP margin of a cheap model — the cart-table ZMP
+:func:`search` is the thesis' "second study" (ch. 8): a grid sweep (:mod:`naodyn.sweep`) over the lateral shift f_c
+and the step duration T1 of the cycloidal walk, scored by the minimum ZMP margin of a cheap model — the cart-table ZMP
 p = c − (z_c/g)·c̈ of the CoM c = P + δ (pelvis pattern P, constant CoM offset δ of the real masses, z_c its
 height above the ground) — over the walk's full steps. The first instant is left out of the score on purpose: the
 walk starts in single support with the CoM between the feet and zero lateral acceleration, so p(0) = c(0) lies
@@ -20,7 +20,9 @@ best candidate is then verified with the whole-body simulation.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,6 +35,9 @@ from naodyn.models import MODELS, load, nao_h25
 from naodyn.models.params import GRAVITY
 from naodyn.sim import chain as sim
 from naodyn.sim import contact, wholebody
+
+if TYPE_CHECKING:
+    from naodyn.sweep.spec import Case
 
 PATTERNS = ("cycloidal", "preview")
 
@@ -248,8 +253,8 @@ def cart_table_margin(
     return margin, np.asarray(pat.step)
 
 
-def _score(args: tuple[gait.GaitParameters, float, float, np.ndarray]) -> tuple[float, float]:
-    base, f_c, t1, offset = args
+def _score(base: gait.GaitParameters, f_c: float, t1: float, offset: np.ndarray) -> tuple[float, float]:
+    """The search's score of (f_c, T1) and the margin at the start (NaN, NaN: the gait rejects them)."""
     try:
         params = replace(base, f_c=float(f_c), T1=float(t1))
     except ValueError:  # naodyn's OutOfRange / UnreachablePose: the gait rejects this candidate
@@ -257,6 +262,11 @@ def _score(args: tuple[gait.GaitParameters, float, float, np.ndarray]) -> tuple[
     margin, step = cart_table_margin(params, offset)
     full = (step >= 1) & (step < params.steps)  # the steps between the opening and the closing one
     return float(margin[full].min()), float(margin[0])
+
+
+def score_chunk(cases: Sequence[Case], base: gait.GaitParameters, offset: np.ndarray) -> list[tuple[float, float]]:
+    """The scores of a chunk of the search's grid (cases of ``gait.f_c``, ``gait.T1``): the search's sweep task."""
+    return [_score(base, case.values[0], case.values[1], offset) for case in cases]
 
 
 def search(
@@ -267,19 +277,28 @@ def search(
 ) -> SearchResult:
     """Grid search over (f_c, T1) of the cycloidal walk maximising the minimum cart-table ZMP margin of the full
     steps (default grid: f_c 12.1 … 82.1 mm — from the smallest shift the gait accepts — × T1 0.4 … 2 s, 15 × 8 = 120
-    candidates), on ``processes`` processes."""
+    candidates), on ``processes`` processes.
+
+    It is a sweep (:mod:`naodyn.sweep`): the grid spec of ``gait.f_c`` × ``gait.T1`` on ``base``, its cases in chunks
+    scored by :func:`score_chunk` — in this process for ``processes = 1``, else on a local Dask cluster of
+    ``processes`` workers (:func:`naodyn.sweep.cluster.map_chunks`)."""
+    from naodyn.studies.walk import WalkSettings
+    from naodyn.sweep import cluster  # naodyn.sweep builds on this module
+    from naodyn.sweep.spec import Samples, Spec, Vary
+
+    processes = validation.integer("processes", processes, low=1, high=1024)
     f_c = np.linspace(0.0121, 0.0821, 15) if f_c is None else np.asarray(f_c, dtype=float)
     T1 = np.linspace(0.4, 2.0, 8) if T1 is None else np.asarray(T1, dtype=float)
     start = time.perf_counter()
     offset = preview.com_offset(base, "nao-h25-legs")
-    jobs = [(base, a, b, offset) for a in f_c for b in T1]
-    if processes > 1:
-        from multiprocessing import get_context
-
-        with get_context("fork").Pool(processes) as pool:
-            scores = pool.map(_score, jobs, chunksize=max(1, len(jobs) // (4 * processes)))
-    else:
-        scores = [_score(j) for j in jobs]
+    grid = (Vary("gait.f_c", tuple(float(x) for x in f_c)), Vary("gait.T1", tuple(float(x) for x in T1)))
+    cases = Spec(WalkSettings(model="nao-h25-legs"), base, Samples("grid"), grid).cases()  # f_c slowest, as score
+    size = max(1, len(cases) // (4 * processes))
+    chunks = [cases[k : k + size] for k in range(0, len(cases), size)]
+    scheduler, workers = ("inline", None) if processes == 1 else ("local", processes)
+    with cluster.connect(scheduler, workers, len(chunks)) as client:
+        done = dict(cluster.map_chunks(score_chunk, (base, offset), chunks, client))
+    scores = [s for i in range(len(chunks)) for s in done[i]]
     score = np.array([s[0] for s in scores]).reshape(len(f_c), len(T1))
     start_margin = np.array([s[1] for s in scores]).reshape(len(f_c), len(T1))
     i, j = np.unravel_index(np.nanargmax(score), score.shape)

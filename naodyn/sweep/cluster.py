@@ -1,7 +1,7 @@
 """Where a sweep's chunks run: in this process, on a Dask cluster of this machine's cores, or on an existing cluster.
 
-:func:`map_chunks` calls ``function(chunk, *args)`` for every chunk and yields the results as they complete. The
-scheduler is
+:func:`connect` opens the scheduler, :func:`map_chunks` calls ``function(chunk, *args)`` for every chunk on it and
+yields the results as they complete. The scheduler is
 
 * ``"inline"``: one chunk after another in this process, in order — no Dask at all (tests, cheap searches);
 * ``"local"`` (the default of ``naodyn sweep``): a :class:`distributed.LocalCluster` of worker processes on this
@@ -39,9 +39,14 @@ def workers_for(workers: int | None, chunks: int) -> int:
 
 
 @contextlib.contextmanager
-def client(scheduler: str, workers: int | None = None, chunks: int = 1) -> Iterator[Any]:
-    """A :class:`distributed.Client` of the ``local`` cluster (:func:`workers_for` processes) or of a scheduler
-    address; closed (and the local cluster stopped) when the block ends."""
+def connect(scheduler: str, workers: int | None = None, chunks: int = 1) -> Iterator[Any]:
+    """None for ``inline``; else a :class:`distributed.Client` of the ``local`` cluster (:func:`workers_for`
+    processes) or of a scheduler address, closed (and the local cluster stopped) when the block ends."""
+    if scheduler == "inline":
+        if workers is not None:
+            raise OutOfRange("workers", workers, "omitted for the inline scheduler (it runs in this process)")
+        yield None
+        return
     from distributed import Client, LocalCluster
 
     if scheduler == "local":
@@ -52,7 +57,7 @@ def client(scheduler: str, workers: int | None = None, chunks: int = 1) -> Itera
                 threads_per_worker=1,
                 processes=True,
                 silence_logs=logging.ERROR,
-                dashboard_address=None,
+                dashboard_address=":0",  # its HTTP server on a free port, not 8787 of a `dask scheduler`
             ) as cluster,
             Client(cluster) as c,
         ):
@@ -73,15 +78,12 @@ def client(scheduler: str, workers: int | None = None, chunks: int = 1) -> Itera
 
 
 def map_chunks(
-    function: Callable[..., _R],
-    args: tuple[Any, ...],
-    chunks: Sequence[_C],
-    scheduler: str = "local",
-    workers: int | None = None,
+    function: Callable[..., _R], args: tuple[Any, ...], chunks: Sequence[_C], client: Any = None
 ) -> Iterator[tuple[int, _R]]:
-    """Yield (chunk number, ``function(chunk, *args)``) for every chunk as it completes (module docstring); the first
-    exception of a chunk is raised here and the remaining chunks are cancelled."""
-    if scheduler == "inline":
+    """Yield (chunk number, ``function(chunk, *args)``) for every chunk as it completes: in order in this process
+    when ``client`` is None, else as tasks of the Dask ``client`` (:func:`connect`; ``args`` sent once to every
+    worker). The first exception of a chunk is raised here and the remaining chunks are cancelled."""
+    if client is None:
         for i, chunk in enumerate(chunks):
             yield i, function(chunk, *args)
         return
@@ -89,11 +91,10 @@ def map_chunks(
         return
     from distributed import as_completed
 
-    with client(scheduler, workers, len(chunks)) as c:
-        shared = c.scatter(list(args), broadcast=True) if args else []
-        futures = {c.submit(function, chunk, *shared, pure=False): i for i, chunk in enumerate(chunks)}
-        try:
-            for future in as_completed(futures):
-                yield futures[future], future.result()
-        finally:
-            c.cancel(list(futures))
+    shared = client.scatter(list(args), broadcast=True) if args else []
+    futures = {client.submit(function, chunk, *shared, pure=False): i for i, chunk in enumerate(chunks)}
+    try:
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+    finally:
+        client.cancel(list(futures))

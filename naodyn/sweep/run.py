@@ -101,22 +101,24 @@ def run(
     check_budget(spec, cases)
     _check_marker(out, spec)
     start = time.perf_counter()
-    write_text(
-        out / MARKER, _json({"format": FORMAT, "status": "incomplete", "hash": spec.hash, "spec": spec.as_dict()})
-    )
     folder = out / "chunks"
     done = {i for r in table.chunk_files(folder).values() for i in r if i < len(cases)}
     chunks = plan(cases, done, chunk)
     total = len(cases)
     finished = len(done)
-    if progress is not None:
-        progress(finished, total)
-    cap = validation.max_samples()  # the workers' cap: a context variable does not travel
-    for _, chunk_rows in cluster.map_chunks(evaluate.evaluate_chunk, (spec, cap), chunks, scheduler, workers):
-        table.write_chunk(folder, spec, chunk_rows)
-        finished += len(chunk_rows)
+    # the scheduler first (an unreachable one leaves the folder as it was), then the marker, then the chunks
+    with cluster.connect(scheduler if chunks else "inline", workers if chunks else None, len(chunks)) as client:
+        write_text(
+            out / MARKER, _json({"format": FORMAT, "status": "incomplete", "hash": spec.hash, "spec": spec.as_dict()})
+        )
         if progress is not None:
             progress(finished, total)
+        cap = validation.max_samples()  # the workers' cap: a context variable does not travel
+        for _, chunk_rows in cluster.map_chunks(evaluate.evaluate_chunk, (spec, cap), chunks, client):
+            table.write_chunk(folder, spec, chunk_rows)
+            finished += len(chunk_rows)
+            if progress is not None:
+                progress(finished, total)
     files = [p for p, r in table.chunk_files(folder).items() if r.start < total]
     rows = table.write_sweep(out / "sweep.csv", spec, files)
     header = table.header(spec)
