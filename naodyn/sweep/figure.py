@@ -76,14 +76,16 @@ def sweep_figure(
             y = columns[metric] * scale
             for ok, colour, name in ((True, "tab:green", "admissible"), (False, "tab:red", "inadmissible")):
                 pick = (admissible == ok) & np.isfinite(y)
-                ax.scatter(columns[p][pick], y[pick], s=12, color=colour, label=name)
+                if pick.any():
+                    ax.scatter(columns[p][pick], y[pick], s=12, color=colour, label=name)
             ax.grid(True, linewidth=0.3)
             if j == 0:
                 ax.set_ylabel(label)
         axes[-1, j].set_xlabel(p)
         if p in rho:
             axes[0, j].set_title(f"Spearman ρ = {rho[p]:.2f} with max |error|", fontsize=9)
-    axes[0, 0].legend(fontsize=8)
+    if np.isfinite(columns[PANELS[0][0]]).any():
+        axes[0, 0].legend(fontsize=8)
     fig.suptitle(f"{len(rows)} walks: {diverged} diverged, {rejected} rejected by the gait")
     if path is not None:
         with atomic_file(path) as tmp:
