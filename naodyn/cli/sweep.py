@@ -23,12 +23,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument(
         "--out",
         type=Path,
+        metavar="DIR",
         default=Path("naodyn-sweep"),
         help="output folder (default ./naodyn-sweep/); rerun into it to resume an interrupted sweep",
     )
-    p.add_argument("--scheduler", default="local", help=SCHEDULER_HELP)
-    p.add_argument("--workers", help="worker processes of the local cluster, an integer in [1, 1024] (default: cores)")
-    p.add_argument("--chunk", help="walks per task, an integer >= 1 (default 16)")
+    p.add_argument("--scheduler", default="local", metavar="ADDRESS", help=SCHEDULER_HELP)
+    workers = "worker processes of the local cluster, an integer in [1, 1024] (default: cores)"
+    p.add_argument("--workers", metavar="N", help=workers)
+    p.add_argument("--chunk", metavar="N", help="walks per task, an integer >= 1 (default 16)")
     options.add_max_samples(p)
     p.set_defaults(run=options.capped(run))
     return p
