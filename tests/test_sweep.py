@@ -1,8 +1,7 @@
 """naodyn sweep (issue 13, §3–4): the spec, its sampling, the rows against naodyn walk, resume, Dask.
 
-Every test that simulates runs on ``batch_double`` (tests/batch_double.py), a TEST DOUBLE of ``naodyn.sim.batch``
-(the batch engine, built in another branch) that runs :func:`naodyn.sim.chain.simulate` per unperturbed walk; the
-``engine`` fixture installs it in this process, and the Dask tests on their workers.
+Every test that simulates runs on the batch engine (:func:`naodyn.sim.batch.simulate_batch`); the ``engine``
+fixture records its calls in this process (the Dask tests check that none was made here: the workers ran them).
 """
 
 from __future__ import annotations
@@ -10,20 +9,18 @@ from __future__ import annotations
 import csv
 import json
 import logging
-import sys
 import time
 from dataclasses import replace
 from itertools import product
 from pathlib import Path
 
-import batch_double
 import numpy as np
 import pytest
 
 import naodyn
-import naodyn.sim
 from naodyn import cli
 from naodyn.errors import NaodynError, SchedulerUnreachable, SweepMismatch
+from naodyn.sim import batch
 from naodyn.studies import walk
 from naodyn.sweep import evaluate, spec
 from naodyn.sweep import run as sweep
@@ -34,13 +31,23 @@ WORKTREE = Path(naodyn.__file__).resolve().parent.parent
 SHORT = 'walk = { gait = "table6.1", model = "thesis-legs", controller = "pid", steps = 1, dt = 0.005 }\n'
 
 
+class Engine:
+    """The batch engine as the sweep calls it in this process, with a record of the calls (model, walks)."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch):
+        self.calls: list[tuple[str, list[batch.Walk]]] = []
+        real = batch.simulate_batch
+
+        def recorded(model, walks, *args, **kwargs):
+            self.calls.append((model, list(walks)))
+            return real(model, walks, *args, **kwargs)
+
+        monkeypatch.setattr(batch, "simulate_batch", recorded)
+
+
 @pytest.fixture
-def engine(monkeypatch: pytest.MonkeyPatch):
-    """The test double as ``naodyn.sim.batch`` in this process; its record of calls, emptied."""
-    monkeypatch.setitem(sys.modules, "naodyn.sim.batch", batch_double)
-    monkeypatch.setattr(naodyn.sim, "batch", batch_double, raising=False)
-    batch_double.calls.clear()
-    return batch_double
+def engine(monkeypatch: pytest.MonkeyPatch) -> Engine:
+    return Engine(monkeypatch)
 
 
 def _spec(tmp_path: Path, text: str, name: str = "spec.toml") -> Path:
@@ -260,16 +267,11 @@ def test_rejected_and_diverged_walks_have_no_metrics(tmp_path, engine):
     assert len(engine.calls) == 1 and len(engine.calls[0][1]) == 1  # the rejected walk is not simulated
 
 
-def test_gains_mass_and_com_offset_reach_the_engine(monkeypatch, engine):
-    double = batch_double.simulate_batch
-
-    def unperturbed(model, walks, *args, **kwargs):  # records the walks, runs them without their perturbations
-        engine.calls.append((model, list(walks)))
-        return double(model, [batch_double.Walk(w.references) for w in walks], *args, **kwargs)
-
-    monkeypatch.setattr(batch_double, "simulate_batch", unperturbed)
+def test_gains_mass_and_com_offset_reach_the_engine(engine):
+    """Each sample's gain factors, mass factor and CoM offset are the engine's walk of that sample, and they change
+    its metrics (a nominal walk next to them differs)."""
     vary = {"gains.kp": (0.5, 2.0), "gains.ki": (0.8, 0.9), "model.mass": (0.9, 1.1), "model.com_y": (-0.01, 0.01)}
-    s = replace(_sampled("random", 2, vary), walk=walk.WalkSettings(steps=1, dt=0.005, controller="pd-gravity"))
+    s = replace(_sampled("random", 2, vary), walk=walk.WalkSettings(steps=1, dt=0.005))
     cases = s.cases()
     rows = evaluate.evaluate_chunk(cases, s)
     (model, walks), *_ = engine.calls
@@ -278,6 +280,9 @@ def test_gains_mass_and_com_offset_reach_the_engine(monkeypatch, engine):
         kp, ki, mass, com_y = case.values
         assert (w.gains, w.mass_factor, w.com_offset) == ((kp, 1.0, ki), mass, (0.0, com_y, 0.0))
         assert row.metrics is not None and row.diverged is False
+    nominal = evaluate.evaluate_chunk([replace(cases[0], values=(1.0, 1.0, 1.0, 0.0))], s)[0]
+    assert nominal.metrics is not None and rows[0].metrics is not None
+    assert all(nominal.metrics[k] != rows[0].metrics[k] for k in ("max_abs_error_rad", "peak_tau_to_limit"))
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -389,25 +394,21 @@ def test_a_local_cluster_of_two_workers_gives_the_inline_rows(tmp_path, engine):
         ) as cluster,
         Client(cluster) as client,
     ):
-        client.run(batch_double.install)
         files = set(client.run(lambda: naodyn.__file__).values())
         assert files == {naodyn.__file__} and Path(naodyn.__file__).is_relative_to(WORKTREE)
         report, _ = sweep.run(s, tmp_path / "cluster", cluster.scheduler_address, chunk=3)
-        ran = client.run(lambda: len(batch_double.calls))
-    assert len(ran) == 2 and sum(ran.values()) == 3 and engine.calls == []  # the workers ran the 3 chunks
+        assert len(client.scheduler_info()["workers"]) == 2
+    assert engine.calls == []  # the workers ran the 3 chunks, not this process
     assert report["scheduler"] == cluster.scheduler_address
     assert (tmp_path / "cluster" / "sweep.csv").read_bytes() == (tmp_path / "inline" / "sweep.csv").read_bytes()
 
 
 def test_the_default_local_cluster_through_the_command(tmp_path, engine, capsys):
-    import dask
-
     text = SHORT + 'samples = { count = 4, seed = 9 }\n[vary]\n"start.perturb" = [0, 0.01]\n'
     path = _spec(tmp_path, text)
     sweep.run(spec.load(path), tmp_path / "inline", "inline")
     engine.calls.clear()
-    with dask.config.set({"distributed.worker.preload": ["batch_double"]}):  # the double on the cluster's workers
-        assert cli.main(["sweep", str(path), "--out", str(tmp_path / "local"), "--workers", "2", "--chunk", "2"]) == 0
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "local"), "--workers", "2", "--chunk", "2"]) == 0
     assert "scheduler local" in capsys.readouterr().out and engine.calls == []
     assert (tmp_path / "local" / "sweep.csv").read_bytes() == (tmp_path / "inline" / "sweep.csv").read_bytes()
 
