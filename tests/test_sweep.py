@@ -24,6 +24,7 @@ from naodyn.sim import batch
 from naodyn.studies import walk
 from naodyn.sweep import evaluate, spec
 from naodyn.sweep import run as sweep
+from naodyn.validation import max_samples
 
 WORKTREE = Path(naodyn.__file__).resolve().parent.parent
 
@@ -283,6 +284,30 @@ def test_gains_mass_and_com_offset_reach_the_engine(engine):
     nominal = evaluate.evaluate_chunk([replace(cases[0], values=(1.0, 1.0, 1.0, 0.0))], s)[0]
     assert nominal.metrics is not None and rows[0].metrics is not None
     assert all(nominal.metrics[k] != rows[0].metrics[k] for k in ("max_abs_error_rad", "peak_tau_to_limit"))
+
+
+def test_walks_of_one_gait_share_its_references_and_get_the_rows_of_their_own(engine):
+    """A chunk of sixteen walks of two gaits computes each gait's references once and shares them (the initial
+    perturbation copies them first); its rows equal those of each walk evaluated alone with references of its own."""
+    vary = {"gait.f_c": (0.03, 0.04), "start.perturb": (0.0, 0.01), "gains.kp": (0.9, 1.1), "model.mass": (1.0, 1.1)}
+    s = replace(_sampled("grid", None, vary), walk=walk.WalkSettings(steps=1, dt=0.005))
+    cases = s.cases()
+    evaluate._references.cache_clear()
+    shared = evaluate.evaluate_chunk(cases, s)
+    assert evaluate._references.cache_info().misses == 2  # one per gait
+    (_, walks), *_ = engine.calls
+    unperturbed = [w.references for w, c in zip(walks, cases) if c.values[1] == 0.0]
+    assert len({id(r) for r in unperturbed}) == 2 and not unperturbed[0].q_ref.flags.writeable
+    for w, c in zip(walks, cases):
+        params = replace(s.params, **evaluate.gait_overrides(s, c))
+        base = evaluate._references(replace(evaluate.settings(s, c), perturb=0.0, seed=0), params, max_samples())
+        assert (w.references.q_ref[1:] == base.q_ref[1:]).all()
+        assert (w.references.q_ref[0] != base.q_ref[0]).all() == (c.values[1] > 0.0)
+    alone = []
+    for case in cases:
+        evaluate._references.cache_clear()
+        alone.extend(evaluate.evaluate_chunk([case], s))
+    assert shared == alone
 
 
 # ----------------------------------------------------------------------------------------------------------------

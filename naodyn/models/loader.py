@@ -16,6 +16,7 @@ coupled by default: its URDF declares RHipYawPitch ``<mimic>`` of LHipYawPitch a
 
 from __future__ import annotations
 
+from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -70,14 +71,23 @@ def load(name: str, support: str = "right", coupled: bool | None = None) -> Robo
 
     Returns:
         A new ``pinocchio.RobotWrapper`` (its own model and data) with visual and collision models (primitive
-        geometry).
+        geometry): copies of the models parsed from the URDF once per process (:func:`_parsed`; a copy costs
+        ~50 µs, a parse ~3 ms).
     """
     path = urdf_path(name, support)
     if coupled is None:
         coupled = name == "nao-h25"
     validation.choice("coupled", coupled, (True, False))
-    if name == "nao-h25":
-        robot = RobotWrapper.BuildFromURDF(str(path), root_joint=pin.JointModelFreeFlyer(), mimic=bool(coupled))
+    parsed = _parsed(path, name == "nao-h25", bool(coupled))
+    return RobotWrapper(parsed.model.copy(), parsed.collision_model.copy(), parsed.visual_model.copy())
+
+
+@cache
+def _parsed(path: Path, free_flyer: bool, coupled: bool) -> RobotWrapper:
+    """The models of a URDF as :func:`load` builds them, parsed once per process. Never handed out: :func:`load`
+    copies them."""
+    if free_flyer:
+        robot = RobotWrapper.BuildFromURDF(str(path), root_joint=pin.JointModelFreeFlyer(), mimic=coupled)
         _finish(robot.model)
         return robot
     robot = RobotWrapper.BuildFromURDF(str(path))

@@ -8,6 +8,12 @@ factors, mass factor and CoM offset; the chunk's walks run in one :func:`naodyn.
 each result is reduced by the same code as ``naodyn walk``'s summary (:func:`naodyn.studies.walk.chain_report`,
 :func:`naodyn.studies.walk.metrics`).
 
+**Shared references.** The references depend on the gait parameters, pattern, model, dt and steps only — not on
+the gains, masses, CoM offset or initial perturbation — so each distinct gait's are computed once per process
+(:func:`_references`, an LRU cache of :data:`REFERENCE_CACHE` gaits; its arrays are read-only) and shared by every
+walk of that gait, in this chunk and in the later chunks the same worker runs; the perturbation copies ``q_ref``
+before it offsets its first row (:func:`naodyn.studies.walk.perturbed`), so no walk sees another's.
+
 A row depends on its case alone — not on the chunk, its size or the machine — so a sweep's rows are the same
 whichever worker ran them. A walk whose varied gait values the gait refuses (a reach or balance limit) is
 ``rejected`` with the gait's message and not simulated; a walk that diverged is ``diverged`` with no metrics.
@@ -17,13 +23,17 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from typing import Any
 
 from naodyn import gait, validation
 from naodyn.errors import NaodynError, SimulationDiverged
-from naodyn.gait.gait_parameters import RawParameters
+from naodyn.gait.gait_parameters import GaitParameters, RawParameters
 from naodyn.studies import walk
 from naodyn.sweep.spec import Case, Spec
+
+#: The distinct gaits whose references a process keeps (:func:`_references`).
+REFERENCE_CACHE = 8
 
 
 @dataclass(frozen=True)
@@ -62,12 +72,24 @@ def settings(spec: Spec, case: Case) -> walk.WalkSettings:
     return replace(spec.walk, perturb=perturb, seed=case.seed)
 
 
+@lru_cache(maxsize=REFERENCE_CACHE)
+def _references(settings: walk.WalkSettings, params: GaitParameters, cap: int) -> gait.References:
+    """:func:`naodyn.studies.walk.references` of ``settings`` (without perturbation) and ``params``, computed once
+    per process for each gait and sample cap ``cap`` (the cap in force, part of the key so that a smaller cap still
+    refuses)."""
+    with validation.sample_cap(cap):
+        return walk.references(settings, params)
+
+
 def _prepare(spec: Spec, case: Case) -> tuple[walk.WalkSettings, gait.References] | str:
-    """The case's settings and (perturbed) references, or the gait's message if it refuses the varied values."""
+    """The case's settings and (perturbed) references, or the gait's message if it refuses the varied values; the
+    unperturbed references are shared with every case of the same gait (:func:`_references`)."""
     s = settings(spec, case)
     try:
-        params = replace(spec.params, **gait_overrides(spec, case))
-        return s, walk.perturbed(walk.references(s, params), s)
+        overrides = gait_overrides(spec, case)
+        params = replace(spec.params, **overrides) if overrides else spec.params  # replace re-checks the reach
+        shared = _references(replace(s, perturb=0.0, seed=0), params, validation.max_samples())
+        return s, walk.perturbed(shared, s)
     except NaodynError as exc:
         return str(exc)
 
