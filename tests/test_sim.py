@@ -155,7 +155,7 @@ def test_static_ground_reaction_is_the_weight_at_the_com():
             for _ in range(10):
                 q = rng.uniform(-0.4, 0.4, 12)
                 ankle = np.array([0.0, -0.05 if side == "right" else 0.05, 0.0])
-                force, moment = sim.support_wrench(m, d, q, np.zeros(12), np.zeros(12), ankle)
+                force, moment = sim.support_wrench(sim.floating_twin(m), q, np.zeros(12), np.zeros(12), ankle)
                 total = sum(i.mass for i in m.inertias)
                 np.testing.assert_allclose(force[0], [0, 0, total * 9.81], rtol=0, atol=1e-12 * total * 9.81)
                 pin.centerOfMass(m, d, q)
@@ -163,6 +163,34 @@ def test_static_ground_reaction_is_the_weight_at_the_com():
                 zmp = contact.zero_moment_point(force[0], moment[0], ankle, 0.04519)
                 np.testing.assert_allclose(zmp[:2], com[:2], atol=1e-12)
                 assert zmp[2] == pytest.approx(-0.04519)
+
+
+def test_support_wrench_is_the_force_the_base_transmits_to_link_1_minus_the_foot_weight():
+    """The free-flyer twin's base torques equal the fixed-base RNEA's data.f[1] (moved to the world by liMi[1]) minus
+    the foot's weight at its CoM, to 1e-12 relative: both models and sides, a perturbed plant, a tilted gravity,
+    random states — and the same on two threads as on one."""
+    rng = np.random.default_rng(3)
+    tilt = pin.rpy.rpyToMatrix(0.01, -0.02, 0.3)
+    for name in ("thesis-legs", "nao-h25-legs"):
+        for side in ("right", "left"):
+            m = sim.perturb(robot(name, side).model, 1.1, (0.01, -0.005, 0.002))
+            m.gravity = pin.Motion(tilt.T @ np.array([0.0, 0.0, -9.81]), np.zeros(3))
+            d = m.createData()
+            q, v, a = rng.normal(size=(3, 40, 12))
+            ankle = np.array([0.0, -0.05 if side == "right" else 0.05, 0.0])
+            twin = sim.floating_twin(m)
+            force, moment = sim.support_wrench(twin, q, v, a, ankle)
+            foot = m.inertias[0]
+            weight = foot.mass * m.gravity.linear
+            for k in range(len(q)):
+                pin.rnea(m, d, q[k], v[k], a[k])
+                f1 = d.liMi[1].act(d.f[1]).vector
+                expected_force = f1[:3] - weight
+                expected_moment = f1[3:] - np.cross(foot.lever, weight) - np.cross(ankle, expected_force)
+                scale = np.abs(f1).max()
+                np.testing.assert_allclose(force[k], expected_force, rtol=0, atol=1e-12 * scale)
+                np.testing.assert_allclose(moment[k], expected_moment, rtol=0, atol=1e-12 * scale)
+            assert all((x == y).all() for x, y in zip(sim.support_wrench(twin, q, v, a, ankle, 2), (force, moment)))
 
 
 def test_sole_margin():

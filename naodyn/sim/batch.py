@@ -178,7 +178,9 @@ def simulate_batch(
     batch = _Batch(plans, model, controller, integrator, saturate, threads, limit, dt)
     batch.run(progress)
     return [
-        p.error if p.error is not None else chain._result(model, factory, integrator, dt, p.refs, *batch.outputs(i))
+        p.error
+        if p.error is not None
+        else chain._result(model, factory, integrator, dt, p.refs, *batch.outputs(i), threads)
         for i, p in enumerate(plans)
     ]
 
@@ -212,11 +214,9 @@ def _plan(
     chains = {}
     for side, nom in nominal.items():
         sim = chain.perturb(nom.copy(), mass, offset)
-        analysis = chain.perturb(nom.copy(), mass, offset)
         ctrl = control.scale_gains(factory(nom.copy()), gains)
-        chains[side] = chain._Chain(
-            side, sim, sim.createData(), analysis, analysis.createData(), ctrl, ankles[side], ImplicitPD(sim, dt)
-        )
+        floating = chain.floating_twin(sim)
+        chains[side] = chain._Chain(side, sim, sim.createData(), floating, ctrl, ankles[side], ImplicitPD(sim, dt))
     refs = walk.references
     n = len(refs.t)
     bounds = np.flatnonzero(np.diff(refs.step)) + 1

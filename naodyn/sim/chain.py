@@ -25,9 +25,11 @@ with other gains.
 **Divergence.** A non-finite or runaway joint velocity (|θ̇| > ``max_velocity``, default 1000 rad/s) stops the run
 with :class:`naodyn.errors.SimulationDiverged`, naming the time, joint and value.
 
-**Support wrench and ZMP.** After the run, RNEA on the fixed-base chain gives the spatial force the support foot
-transmits to link 1 (Pinocchio's ``data.f[1]``); adding the support foot's own weight (``nao-h25-legs``; the thesis
-model has no foot mass) gives the ground reaction and its moment about the support ankle (:func:`support_wrench`);
+**Support wrench and ZMP.** After the run, the ground reaction on the support foot and its moment about the support
+ankle (:func:`support_wrench`) are the spatial force the ground transmits to the chain with its foot (the support
+foot's own weight included: ``nao-h25-legs``; the thesis model has no foot mass): the first six RNEA torques of the
+chain on a free-flyer base held at rest at the chain's world origin (:func:`floating_twin`), every sample of a
+support phase in one ``pin.rneaInParallel`` call;
 the contact model (:mod:`naodyn.sim.contact`) gives the zero-moment point on the sole plane (FootHeight below the
 ankle, docs/sources.md#S-3a) and its signed margin to the sole rectangle (docs/sources.md#S-1c, > 0 inside).
 """
@@ -59,20 +61,20 @@ INTEGRATORS = ("implicit-pd", "semi-implicit", "explicit-euler", "rk4")
 @dataclass(eq=False)
 class _Chain:
     """The models of one support side: a simulation copy (with the implicit armature of ``step``), one for the
-    controller and one for the wrench analysis, all with the gravity of the current step's world."""
+    controller and the free-flyer twin of the plant for the wrench analysis (:func:`floating_twin`), all with the
+    gravity of the current step's world."""
 
     side: str
     sim: pin.Model
     sim_data: pin.Data
-    analysis: pin.Model
-    analysis_data: pin.Data
+    floating: pin.Model
     controller: Controller
     ankle: NDArray[np.float64]  # the support ankle in the chain's own world (0, ∓d7, 0)
     step: ImplicitPD  # the implicit-pd step on ``sim`` (armature zero for the other integrators)
 
     def set_gravity(self, world_rotation: NDArray[np.float64]) -> None:
         g = world_rotation.T @ np.array([0.0, 0.0, -params.GRAVITY])
-        for m in (self.sim, self.analysis, getattr(self.controller, "model", None)):
+        for m in (self.sim, self.floating, getattr(self.controller, "model", None)):
             if m is not None:
                 m.gravity = pin.Motion(g, np.zeros(3))
 
@@ -130,13 +132,13 @@ def _chain(
 ) -> _Chain:
     """The chain of one side: the plant (``sim``, ``analysis``) with the walk's mass and CoM perturbation, the
     controller (gains times ``gains``) on the nominal model — a model error is the plant's, not the controller's."""
-    sim, analysis, ctrl_model = (load(model, side).model for _ in range(3))
-    sim, analysis = perturb(sim, mass_factor, com_offset), perturb(analysis, mass_factor, com_offset)
+    sim, ctrl_model = (load(model, side).model for _ in range(2))
+    sim = perturb(sim, mass_factor, com_offset)
     controller = control.scale_gains(factory(ctrl_model), gains)
-    data = analysis.createData()
-    pin.framesForwardKinematics(analysis, data, np.zeros(analysis.nq))
-    ankle = data.oMf[analysis.getFrameId("support_ankle")].translation.copy()
-    return _Chain(side, sim, sim.createData(), analysis, data, controller, ankle, ImplicitPD(sim, dt))
+    data = sim.createData()
+    pin.framesForwardKinematics(sim, data, np.zeros(sim.nq))
+    ankle = data.oMf[sim.getFrameId("support_ankle")].translation.copy()
+    return _Chain(side, sim, data, floating_twin(sim), controller, ankle, ImplicitPD(sim, dt))
 
 
 def _default_integrator(controller: Controller) -> str:
@@ -400,27 +402,49 @@ _STEPPERS: dict[str, Callable[..., tuple[NDArray[np.float64], NDArray[np.float64
 # ----------------------------------------------------------------------------------------------------------------
 
 
+def floating_twin(chain_model: pin.Model) -> pin.Model:
+    """The chain on a free-flyer root joint: the base body (the support foot, the chain model's joint-0 inertia)
+    carried by a free-flyer joint at the world origin, then the chain's joints with their placements and inertias, and
+    the chain's gravity. At the base configuration (0, 0, 0, 0, 0, 0, 1) with zero base velocity and acceleration its
+    kinematics are the chain's; the first six RNEA torques are then the spatial force (f, n_O) that holds the base:
+    f = Σ_i m_i·(a_ci − g), n_O = Σ_i (c_i × m_i·(a_ci − g) + ḣ_i) over every body i, foot included (a_ci, c_i its CoM's
+    acceleration and position, ḣ_i the rate of its angular momentum about c_i) — the ground reaction, world axes,
+    moment about the origin (:func:`support_wrench`)."""
+    twin = pin.Model()
+    twin.name = chain_model.name
+    base = twin.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "support_foot")
+    twin.appendBodyToJoint(base, chain_model.inertias[0], pin.SE3.Identity())
+    for i in range(1, chain_model.njoints):
+        j = twin.addJoint(
+            chain_model.parents[i] + 1, chain_model.joints[i], chain_model.jointPlacements[i], chain_model.names[i]
+        )
+        twin.appendBodyToJoint(j, chain_model.inertias[i], pin.SE3.Identity())
+    twin.gravity = chain_model.gravity
+    return twin
+
+
 def support_wrench(
-    chain_model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike, a: ArrayLike, ankle: NDArray[np.float64]
+    floating: pin.Model, q: ArrayLike, v: ArrayLike, a: ArrayLike, ankle: NDArray[np.float64], threads: int = 1
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Ground reaction on the support foot (force N, moment N·m about the support ankle), chain-world axes, for
-    states (N, n) — the rows of one support phase.
+    states (N, n) — the rows of one support phase — of the chain whose free-flyer twin is ``floating``
+    (:func:`floating_twin`, with that phase's gravity).
 
-    RNEA gives the spatial force the base transmits to link 1 (``data.f[1]``, joint-1 frame); the foot's own weight
-    (the model's joint-0 inertia, zero for the thesis chain) is added: ground reaction = f₁ − m₀·g at the foot CoM.
-    """
+    RNEA on the twin at (q_b, θ) = ((0, 0, 0, 0, 0, 0, 1), q), (v_b, θ̇) = (0, v), (a_b, θ̈) = (0, a), all samples in one
+    ``pin.rneaInParallel`` call on ``threads`` OpenMP threads, gives τ_b = (f, n_O): the force and the moment about the
+    origin that the ground applies to the foot — the spatial force the base transmits to link 1 (``data.f[1]`` of the
+    fixed-base RNEA) minus the foot's weight m₀·g at its CoM c₀; the moment about the ankle p is n_O − p × f."""
     q, v, a = (np.atleast_2d(x) for x in (q, v, a))
-    f1 = np.empty((q.shape[0], 6))
-    for i in range(q.shape[0]):
-        pin.rnea(chain_model, data, q[i], v[i], a[i])
-        f1[i] = (
-            data.liMi[1].act(data.f[1]).vector
-        )  # joint 1's parent is the world: liMi[1] = oMi[1] (rnea sets liMi only)
-    foot = chain_model.inertias[0]
-    weight = foot.mass * chain_model.gravity.linear
-    force = f1[:, :3] - weight
-    moment = f1[:, 3:] - np.cross(foot.lever, weight) - np.cross(ankle, force)
-    return force, moment
+    n, nj = q.shape
+    big_q = np.zeros((nj + 7, n), order="F")
+    big_q[6] = 1.0
+    big_q[7:] = q.T
+    big_v, big_a = np.zeros((nj + 6, n), order="F"), np.zeros((nj + 6, n), order="F")
+    big_v[6:], big_a[6:] = v.T, a.T
+    tau = np.empty((nj + 6, n), order="F")
+    pin.rneaInParallel(threads, pin.ModelPool(floating, threads), big_q, big_v, big_a, tau)
+    force = tau[:3].T
+    return force, tau[3:6].T - np.cross(ankle, force)
 
 
 def _result(
@@ -432,7 +456,10 @@ def _result(
     out: dict[str, NDArray[np.float64]],
     worlds: NDArray[np.float64],
     chains: dict[str, _Chain],
+    threads: int = 1,
 ) -> Result:
+    """The :class:`~naodyn.io.result.Result` of a run: its rows ``out``, the chain-world placements ``worlds`` and,
+    per support phase, the support wrench (:func:`support_wrench` on ``threads`` threads), ZMP and sole margin."""
     n = worlds.shape[0]
     force, moment, zmp_local, margin = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n)
     ankle = np.zeros((n, 3))
@@ -441,7 +468,7 @@ def _result(
         chain = chains[str(refs.support[i0])]
         chain.set_gravity(worlds[i0][:3, :3])
         force[i0:i1], moment[i0:i1] = support_wrench(
-            chain.analysis, chain.analysis_data, out["q"][i0:i1], out["v"][i0:i1], out["a"][i0:i1], chain.ankle
+            chain.floating, out["q"][i0:i1], out["v"][i0:i1], out["a"][i0:i1], chain.ankle, threads
         )
         ankle[i0:i1] = chain.ankle
         zmp_local[i0:i1] = contact.zero_moment_point(force[i0:i1], moment[i0:i1], ankle[i0:i1], nao_h25.FOOT_HEIGHT)
