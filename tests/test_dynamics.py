@@ -144,3 +144,19 @@ def test_bad_input_names_the_argument(function, coupled):
                 bad_v[index] = value
                 with pytest.raises(NonFiniteValue, match=rf"v\[{index}\] = {text} is not finite"):
                     call(m, d, good, bad_v)
+
+
+@pytest.mark.parametrize(("name", "coupled"), [("thesis-legs", False), ("nao-h25-legs", True), ("nao-h25", True)])
+def test_gravity_refuses_a_non_finite_entry_anywhere_in_q(name, coupled):
+    """G's fast path tests G₁ alone (a single-root model): a NaN or inf in any entry of q, the free flyer's
+    position and quaternion included, is still refused, naming the entry."""
+    r = robot(name, "left", coupled)
+    m, d = r.model, r.data
+    good = pin.neutral(m) if name == "nao-h25" else np.full(m.nq, 0.1)
+    assert np.isfinite(dynamics.gravity(m, d, good)).all()
+    for index in range(m.nq):
+        for value, text in ((np.nan, "nan"), (np.inf, "inf"), (-np.inf, "-inf")):
+            bad = good.copy()
+            bad[index] = value
+            with pytest.raises(NonFiniteValue, match=rf"q\[{index}\] = {text} is not finite"):
+                dynamics.gravity(m, d, bad)

@@ -7,6 +7,12 @@ or when its result is not finite (for M and C, whose entries do not all depend o
 q·q (+ v·v) tests the input instead). Whether a model is coupled is looked up once: the last uncoupled model passed
 is remembered, so repeated calls on it cost an identity test.
 
+For G(q) one entry is tested: on a model whose joints all descend from joint 1 (a single root: the chains, the
+free-flyer robot), G₁ = S₁ᵀ·Σ_b ¹X_b*·f_b sums the gravity force f_b = I_b·(ᵇR_0·g) of every body b through the
+placements of every joint, so a NaN or inf anywhere in q (a NaN rotation, sin ∞ = NaN, 0·NaN = NaN) makes G₁ NaN,
+and a finite q gives a finite G (bounded rotations, finite inertias): G₁ finite ⇔ q finite ⇔ G finite. A model with
+several roots is tested by G·G.
+
 Coupled models (mimic joints, see :mod:`naodyn.models.coupling`) are handled where Pinocchio 4.1 does not:
 
 * ``crba`` on a mimic model returns a wrong M from its second call on the same ``Data`` on (the error grows by a
@@ -40,6 +46,8 @@ _nle = pin.nonLinearEffects
 
 #: The last model seen without mimic joints (nv == nvExtended): the fast path's identity test.
 _uncoupled: pin.Model | None = None
+#: The last model seen whose joints all descend from joint 1: its G₁ tests G (module docstring).
+_single_root: pin.Model | None = None
 
 
 def _is_coupled(model: pin.Model) -> bool:
@@ -49,6 +57,16 @@ def _is_coupled(model: pin.Model) -> bool:
         return True
     _uncoupled = model
     return False
+
+
+def _is_single_root(model: pin.Model) -> bool:
+    """Whether every joint of ``model`` but joint 1 has a parent other than the universe (and joint 1 moves);
+    remembers such a model for the identity test."""
+    global _single_root
+    if model.njoints < 2 or model.joints[1].nv == 0 or any(model.parents[i] == 0 for i in range(2, model.njoints)):
+        return False
+    _single_root = model
+    return True
 
 
 def _checked(model: pin.Model, **arrays: ArrayLike) -> list[NDArray[np.float64]]:
@@ -82,10 +100,11 @@ def gravity(model: pin.Model, data: pin.Data, q: ArrayLike) -> NDArray[np.float6
     """Generalized gravity G(q) = ∂V/∂q of eq. (3.54), N·m, one entry per joint (``pin.computeGeneralizedGravity``).
 
     V = Σ_c m_c·g·h_c(q) is the potential energy of eq. 3.51 (heights h_c of eqs. 3.45–3.50, g = ``model.gravity``).
+    Its finiteness is tested on G₁ alone where the model has a single root (module docstring).
     """
     try:
         g = _gravity(model, data, q)
-        if isfinite(g.dot(g)):
+        if isfinite(g[0]) if model is _single_root or _is_single_root(model) else isfinite(g.dot(g)):
             return g
     except (TypeError, ValueError):
         pass
