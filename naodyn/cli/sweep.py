@@ -30,7 +30,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default="local", metavar="ADDRESS", help=SCHEDULER_HELP)
     workers = "worker processes of the local cluster, an integer in [1, 1024] (default: cores)"
     p.add_argument("--workers", metavar="N", help=workers)
-    p.add_argument("--chunk", metavar="N", help="walks per task, an integer >= 1 (default 16)")
+    chunk = "walks per task, an integer >= 1 (default: the walks shared evenly by the workers, at most 64)"
+    p.add_argument("--chunk", metavar="N", help=chunk)
     options.add_max_samples(p)
     p.set_defaults(run=options.capped(run))
     return p
@@ -46,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
 
     outputs.check_folder(args.out, "--out", marker=sweep.MARKER)  # refused at once, before the spec is read
     workers = None if args.workers is None else options.integer("--workers", args.workers, low=1, high=1024)
-    chunk = options.integer("--chunk", args.chunk, default=sweep.DEFAULT_CHUNK, low=1, high=spec.MAX_WALKS)
+    chunk = None if args.chunk is None else options.integer("--chunk", args.chunk, low=1, high=spec.MAX_WALKS)
     if workers is not None and args.scheduler not in cluster.LOCAL:
         raise UsageError(f"--workers {workers} is for the local cluster; omit it with --scheduler {args.scheduler}")
     s = spec.load(args.spec)

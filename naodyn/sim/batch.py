@@ -21,8 +21,11 @@ gains, and the gravity direction of their current support world —, so the batc
 ``abaInParallel(T, pool, …)`` call per group gives every walk its own model. :func:`_thread_map_ok` checks that the
 OpenMP runtime maps columns to entries so (once per process); where it does not, the groups have one column.
 A support switch replaces the walk's pool entry by its chain of the other side (a copy into the pool, a few µs).
-The threads of one call wait for each other, so on cores that other processes also use ``threads=1`` can be the
-faster choice (benchmarks/bench_sweep.py measures both).
+The threads of one call wait for each other at its end, once per group and step, for one ABA (~3 µs) of work each:
+on two cores that another process also uses, 2 threads measured 6–30× slower than 1 (K = 64 and 128, one-step
+walks; at best 7 % faster on idle cores), so the default is one thread (benchmarks/bench_sweep.py measures both), and
+a sweep uses its cores with one process per core (:mod:`naodyn.sweep.cluster`). The support wrenches of the Results
+run on the same threads, one ``rneaInParallel`` call per support phase.
 
 **Events.** A walk's switch (:func:`naodyn.kinematics.change_support`, world and gravity, the PID integral reset, as
 in the single loop) and its end are handled at that walk only. A walk that diverges (|θ̇|² ≥ ``max_velocity``²,
@@ -37,7 +40,6 @@ torque a per-walk RNEA at each of them; neither is vectorised here.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -135,7 +137,7 @@ def simulate_batch(
 ) -> list[Result | SimulationDiverged]:
     """Simulate ``walks`` on ``model`` ("thesis-legs" or "nao-h25-legs") in lockstep with ``controller``
     (:data:`BATCH_CONTROLLERS`) and ``integrator`` (:data:`BATCH_INTEGRATORS`; "auto": implicit-pd), on
-    ``threads`` OpenMP threads (default: the CPUs this process may use). Returns one entry per walk, in order: its
+    ``threads`` OpenMP threads (default 1: see the module docstring). Returns one entry per walk, in order: its
     Result, or the SimulationDiverged that stopped it. ``progress(done, total)`` is called every
     :data:`PROGRESS_EVERY` steps of the longest walk. All walks must share one sampling step; their lengths and
     support-switch times may differ. See the module docstring."""
@@ -150,8 +152,7 @@ def simulate_batch(
     validation.choice("batched integrator", integrator, BATCH_INTEGRATORS)
     validation.choice("saturate", saturate, (True, False))
     limit = validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
-    cpus = len(os.sched_getaffinity(0))
-    threads = cpus if threads is None else validation.integer("threads", threads, low=1, high=256)
+    threads = 1 if threads is None else validation.integer("threads", threads, low=1, high=256)
     walks = list(walks)
     validation.integer("number of walks", len(walks), low=1)
     for i, w in enumerate(walks):

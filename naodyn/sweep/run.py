@@ -36,8 +36,15 @@ from naodyn.sweep.spec import FORMAT, MAX_WALKS, Case, Spec
 
 #: The file that marks a folder as a sweep's (and holds its hash).
 MARKER = "sweep.json"
-#: The walks of one chunk (one Dask task) unless told otherwise.
-DEFAULT_CHUNK = 16
+#: The most walks of one chunk (one Dask task, one batch) unless told otherwise (:func:`default_chunk`).
+DEFAULT_CHUNK = 64
+
+
+def default_chunk(walks: int, workers: int) -> int:
+    """The chunk size when none is given: ``walks`` shared evenly by the ``workers`` processes, at most
+    :data:`DEFAULT_CHUNK` — a batch large enough that the per-step NumPy work of the lockstep loop is spread over
+    many walks, and one chunk per worker at least while there are walks for it."""
+    return max(1, min(DEFAULT_CHUNK, -(-walks // workers)))
 
 
 def check_budget(spec: Spec, cases: Sequence[Case]) -> None:
@@ -87,22 +94,26 @@ def run(
     out: str | Path,
     scheduler: str = "local",
     workers: int | None = None,
-    chunk: int = DEFAULT_CHUNK,
+    chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> tuple[dict[str, Any], dict[str, Path]]:
     """Run the sweep into ``out`` (module docstring); return (``sweep.json``'s contents, name → path written).
 
     ``scheduler``: ``"inline"``, ``"local"`` (``workers`` processes, default the cores) or a Dask scheduler
-    address; ``chunk``: walks per task; ``progress(done, total)`` is called with the walks done (reused included)
+    address; ``chunk``: walks per task (None: :func:`default_chunk` of the walks to run and the local workers, one
+    worker for ``inline`` or an address); ``progress(done, total)`` is called with the walks done (reused included)
     after each chunk."""
     out = check_folder(out, "--out", marker=MARKER)
-    chunk = validation.integer("chunk", chunk, low=1, high=MAX_WALKS)
     cases = spec.cases()
     check_budget(spec, cases)
     _check_marker(out, spec)
     start = time.perf_counter()
     folder = out / "chunks"
     done = {i for r in table.chunk_files(folder).values() for i in r if i < len(cases)}
+    if chunk is None:
+        todo = len(cases) - len(done)
+        chunk = default_chunk(todo, cluster.workers_for(workers, todo) if scheduler == "local" else 1)
+    chunk = validation.integer("chunk", chunk, low=1, high=MAX_WALKS)
     chunks = plan(cases, done, chunk)
     total = len(cases)
     finished = len(done)
