@@ -23,9 +23,10 @@ OpenMP runtime maps columns to entries so (once per process); where it does not,
 A support switch replaces the walk's pool entry by its chain of the other side (a copy into the pool, a few µs).
 The threads of one call wait for each other at its end, once per group and step, for one ABA (~3 µs) of work each:
 on two cores that another process also uses, 2 threads measured 6–30× slower than 1 (K = 64 and 128, one-step
-walks; at best 7 % faster on idle cores), so the default is one thread (benchmarks/bench_sweep.py measures both), and
-a sweep uses its cores with one process per core (:mod:`naodyn.sweep.cluster`). The support wrenches of the Results
-run on the same threads, one ``rneaInParallel`` call per support phase.
+walks), on idle cores up to 1.6× faster (3.3 against 5.2 µs per walk-step at K = 64), so the default is one
+thread (benchmarks/bench_sweep.py measures both), and a sweep uses its cores with one process per core
+(:mod:`naodyn.sweep.cluster`). The support wrenches of the Results run on the same threads, one ``rneaInParallel``
+call per support phase.
 
 **Events.** A walk's switch (:func:`naodyn.kinematics.change_support`, world and gravity, the PID integral reset, as
 in the single loop) and its end are handled at that walk only. A walk that diverges (|θ̇|² ≥ ``max_velocity``²,
@@ -51,6 +52,7 @@ from numpy.typing import NDArray
 
 from naodyn import kinematics, validation
 from naodyn.control import joint_space as control
+from naodyn.control.base import Reference
 from naodyn.errors import NotBatched, OutOfRange, SimulationDiverged
 from naodyn.gait import References
 from naodyn.io.result import Result
@@ -250,11 +252,18 @@ class _Batch:
         self.target_q, self.target_v = np.empty((steps, k, nv)), np.zeros((steps, k, nv))
         self.next_q = self.target_q if self.implicit else np.empty((steps, k, nv))
         self.events: dict[int, list[tuple[int, int]]] = {}
+        ends: dict[tuple[int, str, bytes], Reference] = {}  # walks of one gait share their switches' end references
         for w, p in enumerate(plans):
             r = p.refs
             for k0, k1 in p.phases:
-                last = k1 == p.n - 1
-                end = (r.q_ref[k1], r.v_ref[k1], r.a_ref[k1]) if last else chain._end_of_step_reference(r, k1, model)
+                if k1 == p.n - 1:
+                    end = (r.q_ref[k1], r.v_ref[k1], r.a_ref[k1])
+                else:  # keyed on every input of _end_of_step_reference
+                    rows = (r.q_ref[k1], r.v_ref[k1], r.a_ref[k1 - 2 : k1])
+                    key = (k1, str(r.support[k1]), b"".join(x.tobytes() for x in rows))
+                    if key not in ends:
+                        ends[key] = chain._end_of_step_reference(r, k1, model)
+                    end = ends[key]
                 after = chain._references_after(r, k0, k1, end)
                 self.next_q[k0:k1, w] = after[0]
                 if self.implicit:
