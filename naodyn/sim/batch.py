@@ -21,8 +21,12 @@ gains, and the gravity direction of their current support world —, so the batc
 ``abaInParallel(T, pool, …)`` call per group gives every walk its own model. :func:`_thread_map_ok` checks that the
 OpenMP runtime maps columns to entries so (once per process); where it does not, the groups have one column.
 A support switch replaces the walk's pool entry by its chain of the other side (a copy into the pool, a few µs).
-The threads of one call wait for each other, so on cores that other processes also use ``threads=1`` can be the
-faster choice (benchmarks/bench_sweep.py measures both).
+The threads of one call wait for each other at its end, once per group and step, for one ABA (~3 µs) of work each:
+on two cores that another process also uses, 2 threads measured 6–30× slower than 1 (K = 64 and 128, one-step
+walks), on idle cores up to 1.6× faster (3.3 against 5.2 µs per walk-step at K = 64), so the default is one
+thread (benchmarks/bench_sweep.py measures both), and a sweep uses its cores with one process per core
+(:mod:`naodyn.sweep.cluster`). The support wrenches of the Results run on the same threads, one ``rneaInParallel``
+call per support phase.
 
 **Events.** A walk's switch (:func:`naodyn.kinematics.change_support`, world and gravity, the PID integral reset, as
 in the single loop) and its end are handled at that walk only. A walk that diverges (|θ̇|² ≥ ``max_velocity``²,
@@ -37,7 +41,6 @@ torque a per-walk RNEA at each of them; neither is vectorised here.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -49,6 +52,7 @@ from numpy.typing import NDArray
 
 from naodyn import kinematics, validation
 from naodyn.control import joint_space as control
+from naodyn.control.base import Reference
 from naodyn.errors import NotBatched, OutOfRange, SimulationDiverged
 from naodyn.gait import References
 from naodyn.io.result import Result
@@ -135,7 +139,7 @@ def simulate_batch(
 ) -> list[Result | SimulationDiverged]:
     """Simulate ``walks`` on ``model`` ("thesis-legs" or "nao-h25-legs") in lockstep with ``controller``
     (:data:`BATCH_CONTROLLERS`) and ``integrator`` (:data:`BATCH_INTEGRATORS`; "auto": implicit-pd), on
-    ``threads`` OpenMP threads (default: the CPUs this process may use). Returns one entry per walk, in order: its
+    ``threads`` OpenMP threads (default 1: see the module docstring). Returns one entry per walk, in order: its
     Result, or the SimulationDiverged that stopped it. ``progress(done, total)`` is called every
     :data:`PROGRESS_EVERY` steps of the longest walk. All walks must share one sampling step; their lengths and
     support-switch times may differ. See the module docstring."""
@@ -150,8 +154,7 @@ def simulate_batch(
     validation.choice("batched integrator", integrator, BATCH_INTEGRATORS)
     validation.choice("saturate", saturate, (True, False))
     limit = validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
-    cpus = len(os.sched_getaffinity(0))
-    threads = cpus if threads is None else validation.integer("threads", threads, low=1, high=256)
+    threads = 1 if threads is None else validation.integer("threads", threads, low=1, high=256)
     walks = list(walks)
     validation.integer("number of walks", len(walks), low=1)
     for i, w in enumerate(walks):
@@ -178,7 +181,9 @@ def simulate_batch(
     batch = _Batch(plans, model, controller, integrator, saturate, threads, limit, dt)
     batch.run(progress)
     return [
-        p.error if p.error is not None else chain._result(model, factory, integrator, dt, p.refs, *batch.outputs(i))
+        p.error
+        if p.error is not None
+        else chain._result(model, factory, integrator, dt, p.refs, *batch.outputs(i), threads)
         for i, p in enumerate(plans)
     ]
 
@@ -212,11 +217,9 @@ def _plan(
     chains = {}
     for side, nom in nominal.items():
         sim = chain.perturb(nom.copy(), mass, offset)
-        analysis = chain.perturb(nom.copy(), mass, offset)
         ctrl = control.scale_gains(factory(nom.copy()), gains)
-        chains[side] = chain._Chain(
-            side, sim, sim.createData(), analysis, analysis.createData(), ctrl, ankles[side], ImplicitPD(sim, dt)
-        )
+        floating = chain.floating_twin(sim)
+        chains[side] = chain._Chain(side, sim, sim.createData(), floating, ctrl, ankles[side], ImplicitPD(sim, dt))
     refs = walk.references
     n = len(refs.t)
     bounds = np.flatnonzero(np.diff(refs.step)) + 1
@@ -249,11 +252,18 @@ class _Batch:
         self.target_q, self.target_v = np.empty((steps, k, nv)), np.zeros((steps, k, nv))
         self.next_q = self.target_q if self.implicit else np.empty((steps, k, nv))
         self.events: dict[int, list[tuple[int, int]]] = {}
+        ends: dict[tuple[int, str, bytes], Reference] = {}  # walks of one gait share their switches' end references
         for w, p in enumerate(plans):
             r = p.refs
             for k0, k1 in p.phases:
-                last = k1 == p.n - 1
-                end = (r.q_ref[k1], r.v_ref[k1], r.a_ref[k1]) if last else chain._end_of_step_reference(r, k1, model)
+                if k1 == p.n - 1:
+                    end = (r.q_ref[k1], r.v_ref[k1], r.a_ref[k1])
+                else:  # keyed on every input of _end_of_step_reference
+                    rows = (r.q_ref[k1], r.v_ref[k1], r.a_ref[k1 - 2 : k1])
+                    key = (k1, str(r.support[k1]), b"".join(x.tobytes() for x in rows))
+                    if key not in ends:
+                        ends[key] = chain._end_of_step_reference(r, k1, model)
+                    end = ends[key]
                 after = chain._references_after(r, k0, k1, end)
                 self.next_q[k0:k1, w] = after[0]
                 if self.implicit:
