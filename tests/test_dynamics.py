@@ -146,17 +146,28 @@ def test_bad_input_names_the_argument(function, coupled):
                     call(m, d, good, bad_v)
 
 
-@pytest.mark.parametrize(("name", "coupled"), [("thesis-legs", False), ("nao-h25-legs", True), ("nao-h25", True)])
-def test_gravity_refuses_a_non_finite_entry_anywhere_in_q(name, coupled):
-    """G's fast path tests G₁ alone (a single-root model): a NaN or inf in any entry of q, the free flyer's
-    position and quaternion included, is still refused, naming the entry."""
+@pytest.mark.parametrize("function", CALLS)
+@pytest.mark.parametrize(
+    ("name", "coupled"), [("thesis-legs", False), ("nao-h25-legs", True), ("nao-h25", False), ("nao-h25", True)]
+)
+def test_a_non_finite_entry_anywhere_in_the_inputs_is_refused(function, name, coupled):
+    """The fast paths test one entry of the result (and q₁ for M) on a single-root model (module docstring of
+    naodyn.dynamics.rigid_body): a NaN or inf in any entry of q — the free flyer's position and quaternion
+    included — or of v (also the acceleration or torque here) is still refused, naming the entry."""
+    call, takes_v = CALLS[function]
     r = robot(name, "left", coupled)
     m, d = r.model, r.data
     good = pin.neutral(m) if name == "nao-h25" else np.full(m.nq, 0.1)
-    assert np.isfinite(dynamics.gravity(m, d, good)).all()
-    for index in range(m.nq):
-        for value, text in ((np.nan, "nan"), (np.inf, "inf"), (-np.inf, "-inf")):
+    good_v = np.linspace(-0.5, 0.5, m.nv)
+    assert np.isfinite(call(m, d, good, good_v)).all()
+    for value, text in ((np.nan, "nan"), (np.inf, "inf"), (-np.inf, "-inf")):
+        for index in range(m.nq):
             bad = good.copy()
             bad[index] = value
             with pytest.raises(NonFiniteValue, match=rf"q\[{index}\] = {text} is not finite"):
-                dynamics.gravity(m, d, bad)
+                call(m, d, bad, good_v)
+        for index in range(m.nv if takes_v else 0):
+            bad_v = good_v.copy()
+            bad_v[index] = value
+            with pytest.raises(NonFiniteValue, match=rf"v\[{index}\] = {text} is not finite"):
+                call(m, d, good, bad_v)

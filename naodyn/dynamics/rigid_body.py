@@ -3,15 +3,19 @@
 Every function takes ``(model, data, ...)`` like Pinocchio, returns a fresh array (never a view into ``data``),
 and raises a :mod:`naodyn.errors` type naming the bad argument for a wrong length, a non-array, or a NaN/inf entry.
 The checks stay off the hot path: the Pinocchio call runs first, and the arguments are examined only when it fails
-or when its result is not finite (for M and C, whose entries do not all depend on every joint angle, one dot product
-q·q (+ v·v) tests the input instead). Whether a model is coupled is looked up once: the last uncoupled model passed
-is remembered, so repeated calls on it cost an identity test.
+or when its result is not finite. Whether a model is coupled, and whether it has a single root, is looked up once:
+the last model of each kind is remembered, so repeated calls on it cost an identity test.
 
-For G(q) one entry is tested: on a model whose joints all descend from joint 1 (a single root: the chains, the
-free-flyer robot), G₁ = S₁ᵀ·Σ_b ¹X_b*·f_b sums the gravity force f_b = I_b·(ᵇR_0·g) of every body b through the
-placements of every joint, so a NaN or inf anywhere in q (a NaN rotation, sin ∞ = NaN, 0·NaN = NaN) makes G₁ NaN,
-and a finite q gives a finite G (bounded rotations, finite inertias): G₁ finite ⇔ q finite ⇔ G finite. A model with
-several roots is tested by G·G.
+**One entry tests the result.** On a model whose joints all descend from joint 1 (a single root: the chains, the
+free-flyer robot), the first entry of each result gathers every body through the placements and motions of every
+joint: G₁ = S₁ᵀ·Σ_b ¹X_b*·f_b (the gravity force f_b = I_b·(ᵇR_0·g) of every body), τ₁ of RNEA (every body's
+force), a₁ of ABA (every body's articulated bias force), C₁₁ (every body's velocity), M₁₁ = S₁ᵀ·I₁ᶜ·S₁ (the
+composite inertia of every body but through joint 1's own angle). A NaN or inf anywhere in the inputs (a NaN
+rotation, sin ∞ = NaN, 0·NaN = NaN) makes that entry non-finite, and finite inputs give a finite result (bounded
+rotations, finite inertias): so one finite entry proves the whole result finite. M does not depend on q₁, so
+q₁ is tested too; M₁₁ of a free-flyer root is the constant mass, so there (and on a model with several roots) the
+input q·q, or the whole result, is tested instead (``tests/test_dynamics.py`` plants a NaN and an inf in every
+entry of every input).
 
 Coupled models (mimic joints, see :mod:`naodyn.models.coupling`) are handled where Pinocchio 4.1 does not:
 
@@ -46,8 +50,10 @@ _nle = pin.nonLinearEffects
 
 #: The last model seen without mimic joints (nv == nvExtended): the fast path's identity test.
 _uncoupled: pin.Model | None = None
-#: The last model seen whose joints all descend from joint 1: its G₁ tests G (module docstring).
+#: The last model seen whose joints all descend from joint 1: the first entry of a result tests it (module docstring).
 _single_root: pin.Model | None = None
+#: The last single-root model seen whose joint 1 has one degree of freedom (the chains): M₁₁ (and q₁) test M.
+_chain_root: pin.Model | None = None
 
 
 def _is_coupled(model: pin.Model) -> bool:
@@ -69,6 +75,15 @@ def _is_single_root(model: pin.Model) -> bool:
     return True
 
 
+def _is_chain_root(model: pin.Model) -> bool:
+    """Whether ``model`` has a single root (:func:`_is_single_root`) with a one-dof joint 1; remembers it."""
+    global _chain_root
+    if not (model is _single_root or _is_single_root(model)) or model.joints[1].nv != 1:
+        return False
+    _chain_root = model
+    return True
+
+
 def _checked(model: pin.Model, **arrays: ArrayLike) -> list[NDArray[np.float64]]:
     """Validate named arguments (``q`` has nq entries, every other one nv); raise the error of the first bad one."""
     return [validation.vector(name, x, model.nq if name == "q" else model.nv) for name, x in arrays.items()]
@@ -87,9 +102,13 @@ def mass_matrix(model: pin.Model, data: pin.Data, q: ArrayLike) -> NDArray[np.fl
     """
     if model is not _uncoupled and _is_coupled(model):
         return _coupled_mass_matrix(model, q)
-    try:  # an array has .dot; anything else (a list, a scalar) raises AttributeError and is validated below
-        if isfinite(q.dot(q)):  # type: ignore[union-attr]
-            return _crba(model, data, q)
+    try:  # an array has .item and .dot; anything else (a list, a scalar) raises AttributeError, validated below
+        m = _crba(model, data, q)
+        if model is _chain_root or _is_chain_root(model):
+            if isfinite(m.item(0)) and isfinite(q.item(0)):  # type: ignore[union-attr]
+                return m
+        elif isfinite(q.dot(q)):  # type: ignore[union-attr]
+            return m
     except (AttributeError, TypeError, ValueError):
         pass
     (q,) = _checked(model, q=q)
@@ -129,7 +148,7 @@ def inverse_dynamics(
     """
     try:
         tau = _rnea(model, data, q, v, a) if fext is None else _rnea(model, data, q, v, a, fext)
-        if isfinite(tau.dot(tau)):
+        if isfinite(tau.item(0)) if model is _single_root or _is_single_root(model) else isfinite(tau.dot(tau)):
             return tau
     except (TypeError, ValueError):
         pass
@@ -157,7 +176,7 @@ def forward_dynamics(
         return _coupled_forward_dynamics(model, data, q, v, tau, fext)
     try:
         a = _aba(model, data, q, v, tau) if fext is None else _aba(model, data, q, v, tau, fext)
-        if isfinite(a.dot(a)):
+        if isfinite(a.item(0)) if model is _single_root or _is_single_root(model) else isfinite(a.dot(a)):
             return a
     except (TypeError, ValueError):
         pass
@@ -188,8 +207,12 @@ def coriolis_matrix(model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike
     if model is not _uncoupled and _is_coupled(model):
         return _coupled_coriolis_matrix(model, q, v)
     try:  # as in mass_matrix: .dot on a non-array raises AttributeError
-        if isfinite(q.dot(q) + v.dot(v)):  # type: ignore[union-attr]
-            return _coriolis(model, data, q, v)
+        c = _coriolis(model, data, q, v)
+        if model is _single_root or _is_single_root(model):
+            if isfinite(c.item(0)):
+                return c
+        elif isfinite(q.dot(q) + v.dot(v)):  # type: ignore[union-attr]
+            return c
     except (AttributeError, TypeError, ValueError):
         pass
     q, v = _checked(model, q=q, v=v)
