@@ -161,3 +161,18 @@ def test_export_of_a_gait_takes_its_pattern(tmp_path):
     np.testing.assert_allclose(back.angles, export.Motion.from_references(refs).angles, rtol=0, atol=1e-12)
     cycloidal = export.Motion.from_references(gait.references(gait.TABLE_6_1, 0.01))
     assert np.abs(back.angles[: len(cycloidal.t)] - cycloidal.angles).max() > 1e-3  # another pelvis motion
+
+
+def test_a_whole_body_file_whose_fields_disagree_is_refused(saved, tmp_path):
+    """The chain angles must be the body's leg angles through the joint map, and a sole off the floor carries no
+    wrench: an altered file is named by the field that disagrees."""
+    arrays = export.files.read_arrays(saved, InvalidResultFile)
+    q = arrays["q"].copy()
+    q[11, 4] += 1e-3
+    refused(Result.load, resaved(saved, tmp_path / "q.npz", q=q), "'q'", "[11, 4]", "body_q")
+    wrench = arrays["body_sole_wrench"].copy()
+    off = np.argwhere(~arrays["body_contact"])[0]
+    wrench[off[0], off[1], 2] = 5.0
+    refused(
+        Result.load, resaved(saved, tmp_path / "w.npz", body_sole_wrench=wrench), "'body_sole_wrench'", "off the floor"
+    )

@@ -143,3 +143,29 @@ def test_out_not_writable(short_walk, tmp_path, capsys):
         assert cli.main(["verify", str(short_walk / "walk.npz"), "--out", str(out)]) == 2
         assert "cannot write --out" in capsys.readouterr().err
     assert (tmp_path / "theirs" / "notes.txt").read_text() == "keep"
+
+
+def test_a_settling_shorter_than_a_tick_is_no_settling():
+    """A settling below half a control tick holds the posture for no tick, and the travel is measured from the
+    start as with no settling (it was once measured from the last tick: 0 m)."""
+    targets = _targets(_lean(1.0, -0.1))
+    walk = inputs.kinematic_walk(targets)
+    none = physics.measure(physics.simulate(targets, walk, 50.0, settle=0.0), walk)
+    tiny = physics.measure(physics.simulate(targets, walk, 50.0, settle=4e-4), walk)
+    assert tiny["travel_m"] == none["travel_m"] and abs(none["travel_m"]) > 1e-4
+
+
+def test_an_export_that_leaves_a_leg_motor_out_is_refused(short_walk, tmp_path, capsys):
+    """A Webots .motion without its LKneePitch column: verify would have to invent that joint's motion."""
+    assert (
+        cli.main(["export", "webots", "--result", str(short_walk / "walk.npz"), "--out", str(tmp_path / "w.motion")])
+        == 0
+    )
+    lines = (tmp_path / "w.motion").read_text().splitlines()
+    column = lines[0].split(",").index("LKneePitch")
+    cut = [",".join(x for i, x in enumerate(line.split(",")) if i != column) for line in lines]
+    (tmp_path / "cut.motion").write_text("\n".join(cut) + "\n")
+    capsys.readouterr()
+    assert cli.main(["verify", str(tmp_path / "cut.motion"), "--out", str(tmp_path / "v")]) == 2
+    err = capsys.readouterr().err
+    assert "drives no LKneePitch" in err and err.count("\n") == 1, err

@@ -210,3 +210,12 @@ def test_naodyn_walk_runs_the_qp_on_the_whole_robot_only(tmp_path, capsys):
         assert cli.main([*bad, "--no-html", "--out", str(tmp_path / "x")]) == 2
         err = capsys.readouterr().err
         assert says in err and err.count("\n") == 1, err
+
+
+def test_the_plant_takes_the_qp_s_own_contact_stabilisation():
+    """A QP built with other Baumgarte gains drives a plant with those gains: the plant's acceleration stays the
+    QP's (it was 0.25 m/s² off when the plant kept the default gains)."""
+    refs = _walk("table6.1", "preview", 4e-3, 1)
+    qp = whole_body.WholeBodyQP(baumgarte=(1e3, 60.0))
+    wholebody.simulate(refs, qp)
+    assert qp.stats.plant_mismatch <= 1e-6, qp.stats.plant_mismatch

@@ -304,8 +304,31 @@ def check_fields(f: NpzFields) -> dict[str, Any]:
         if extra:
             raise f.fail(extra[0], f"belongs to a whole-body result; a {out['model']} (chain) result has none")
         return out
-    out["body"] = _check_body(f, n)
+    out["body"] = body = _check_body(f, n)
+    _check_consistent(f, out, body)
     return out
+
+
+#: Largest difference (rad) between a whole-body result's leg angles as θ (``q``) and in its body state.
+CONSISTENCY_TOL = 1e-9
+
+
+def _check_consistent(f: NpzFields, out: dict[str, Any], body: BodyState) -> None:
+    """A whole-body result's fields agree: ``q`` is ``body_q``'s leg angles through each row's joint map, and a sole
+    not in contact carries no wrench."""
+    m = load("nao-h25", coupled=False).model
+    legs = [m.joints[m.getJointId(name)].idx_q for name in nao_h25.LEG_JOINTS]
+    gap = np.abs(from_naoqi_array(body.q[:, legs], out["support"]) - out["q"])
+    if gap.max() > CONSISTENCY_TOL:
+        i, j = (int(x) for x in np.unravel_index(np.argmax(gap), gap.shape))
+        raise f.fail("q", f"[{i}, {j}] differs from the leg angle of body_q by {gap[i, j]!r} rad (an altered file?)")
+    loose = np.abs(body.sole_wrench).max(axis=2) * ~body.contact
+    if (loose > 0).any():
+        i, k = (int(x) for x in np.unravel_index(np.argmax(loose), loose.shape))
+        side = SUPPORTS[k]
+        raise f.fail(
+            "body_sole_wrench", f"[{i}, {k}] is non-zero on the {side} sole, which body_contact has off the floor"
+        )
 
 
 #: Largest |‖quaternion‖ − 1| of a saved torso pose, and largest |RᵀR − I| of a saved sole placement.

@@ -27,7 +27,9 @@ RHipYawPitch = LHipYawPitch and one position actuator on LHipYawPitch; position 
 joints: τ = clamp(k_p (q_target − q) − k_v q̇, ±effort), ``forcerange`` = ± the joint's effort limit (NAO's motor
 torque, docs/sources.md#S-1). k_v = 2 ζ √(k_p m_j) with ζ = :data:`DAMPING_RATIO` (MuJoCo's ``dampratio``: m_j the
 joint's reflected inertia at q = 0), so the damping ratio stays ζ when k_p changes
-(:func:`naodyn.models.mujoco_model` rescales k_v by √(k_p / k_p0)).
+(:func:`naodyn.models.mujoco_model` rescales k_v by √(k_p / k_p0)). MuJoCo takes m_j of the hip yaw-pitch servo
+from LHipYawPitch alone (6.1e-4 kg·m²), not from the two joints its equality moves together (1.3e-3 kg·m²), so that
+one motor is damped at about 0.69 ζ.
 
 **Default stiffness** k_p = :data:`DEFAULT_STIFFNESS` = 50 N·m/rad: the motors' torque limits (3.0–3.3 N·m) are
 reached at a position error of 3.8°, and the ~1 N·m the knees and ankles hold while standing costs about 1° of

@@ -276,7 +276,7 @@ def _simulate_qp(
     ``qp.stats.plant_mismatch`` (rad/s² or m/s²)."""
     t = np.asarray(references.t, dtype=float)
     n, dt = len(t), float(t[1] - t[0])
-    body = WholeBody()
+    body = WholeBody(baumgarte=qp.baumgarte)
     m = body.model
     step = ImplicitPD(m, dt, body.leg_v)  # armature zero: the plain semi-implicit Euler step
     refs = whole_body.task_references(references)

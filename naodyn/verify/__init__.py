@@ -104,7 +104,7 @@ def verify_targets(
             "engine": "MuJoCo, naodyn.models.mujoco_model (urdf/nao_h25.mjcf.xml)",
             "timestep_s": mjcfgen.TIMESTEP,
             "control_period_s": CONTROL_PERIOD,
-            "settle_s": settle,
+            "settle_s": runs[0].settle,  # rounded to whole 1 ms control ticks
             "servo_damping_ratio": mjcfgen.DAMPING_RATIO,
             "sole_friction": nao_h25.SOLE_FRICTION,
             "upright": f"torso tilt < {physics.UPRIGHT_TILT_DEG:g} deg and torso height > "
@@ -112,7 +112,12 @@ def verify_targets(
             "loaded_foot": f"sole normal force >= {physics.LOAD_FRACTION:g} x the robot's weight",
             "slip": "largest horizontal motion of a loaded sole from where its loaded interval began",
             "travel": "torso world-x displacement from the end of the settling to the end",
-            "planned_travel": "the joint trajectory with each support sole fixed flat on the floor",
+            "planned_travel": "the joint trajectory with each support sole fixed flat on the floor"
+            + (
+                ""
+                if targets.kind == "naodyn walk result"
+                else " (an export: its lead-in from the standing zero included)"
+            ),
         },
         "runs": [physics.measure(run, kinematic) for run in runs],
     }

@@ -22,6 +22,7 @@ would go more than :data:`SWITCH_DEPTH` below the floor: the lower foot carries 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +31,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from naodyn import validation
+from naodyn.errors import InvalidExportFile
 from naodyn.io.motion import NAMES, Motion, commanded
 from naodyn.io.naoqi import read_naoqi
 from naodyn.io.result import Result
@@ -87,6 +89,7 @@ def read(path: str | Path) -> Targets:
         return from_motion(Motion.from_result(Result.load(path), source=f"result {path}"), str(path))
     if kind == ".json":
         keys = read_naoqi(path)
+        _every_motor(path, keys.names)
         t = _grid(0.0, float(max(times[-1] for times in keys.times)))
         sent = keys.sample(t)
         angles = np.zeros((len(t), len(NAMES)))
@@ -94,6 +97,7 @@ def read(path: str | Path) -> Targets:
             angles[:, NAMES.index(name)] = sent[:, k]
     else:
         webots = read_webots(path)
+        _every_motor(path, webots.names)
         t = _grid(float(webots.times[0]), float(webots.times[-1]))
         sent = webots.sample(t)
         angles = np.zeros((len(t), len(NAMES)))
@@ -101,6 +105,17 @@ def read(path: str | Path) -> Targets:
             angles[:, NAMES.index(name)] = sent[:, k]
         t = t - t[0]
     return Targets(t, commanded(angles), None, str(path), KINDS[kind])
+
+
+def _every_motor(path: Path, names: Sequence[str]) -> None:
+    """Refuse an export that does not drive every leg motor (RHipYawPitch follows LHipYawPitch, so it may be
+    left out): the check would have to invent the missing joints' motion."""
+    missing = [name for name in NAMES if name != "RHipYawPitch" and name not in names]
+    if missing:
+        raise InvalidExportFile(
+            f"{path}: drives no {', '.join(missing)}; naodyn verify plays exports that drive every leg motor "
+            f"({', '.join(n for n in NAMES if n != 'RHipYawPitch')})"
+        )
 
 
 def _flat(placement: pin.SE3) -> pin.SE3:

@@ -46,7 +46,7 @@ LOAD_FRACTION = 0.25
 #: Memory of the recorded run per control tick (bytes), for :func:`naodyn.validation.sample_budget`.
 BYTES_PER_TICK = 400
 
-_SOLES = ("left", "right")
+_SOLES = ("left", "right")  # the row order of Run.sole_pos, sole_zz and force (left first, unlike SUPPORTS)
 _SITES = {"left": "l_sole", "right": "r_sole"}
 
 
@@ -120,7 +120,8 @@ def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settl
         tau[k] = d.actuator_force
         defect[k] = d.qpos[hyp[0]] - d.qpos[hyp[1]]
     weight = float(m.body_mass.sum() * GRAVITY)
-    return Run(t, torso, sole_pos, sole_zz, force, tau, defect, settle, float(stiffness), weight)
+    # the settling actually held: whole control ticks
+    return Run(t, torso, sole_pos, sole_zz, force, tau, defect, n_settle * CONTROL_PERIOD, float(stiffness), weight)
 
 
 def torso_tilt(run: Run) -> NDArray[np.float64]:
@@ -160,8 +161,8 @@ def measure(run: Run, kinematic: KinematicWalk) -> dict[str, Any]:
     fall = None if ok.all() else float(run.t[int(np.argmin(ok))])
     feet = np.degrees(foot_tilt(run))
     slips = slip(run)
-    start = round(run.settle / CONTROL_PERIOD) - 1 if run.settle > 0 else 0
-    x0 = float(run.torso[start, 0]) if run.settle > 0 else float(kinematic.q[0, 0])
+    n_settle = round(run.settle / CONTROL_PERIOD)  # whole ticks (simulate rounds the settling to them)
+    x0 = float(run.torso[n_settle - 1, 0]) if n_settle else float(kinematic.q[0, 0])
     peaks = np.abs(run.tau).max(axis=0) / np.array([nao_h25.JOINT_BY_NAME[n].effort for n in mjcfgen.MOTORS])
     any_loaded = loaded(run).any(axis=0)
 
