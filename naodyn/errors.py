@@ -8,6 +8,7 @@ reading a stack trace.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 
 class NaodynError(Exception):
@@ -233,15 +234,35 @@ class OutputNotWritable(NaodynError, OSError):
 
 
 class SimulationDiverged(NaodynError, RuntimeError):
-    """A simulation whose state became non-finite or ran away: at time ``time`` (s), joint ``joint`` (1-based,
-    thesis order) had ``quantity`` = ``value``, beyond ``limit``."""
+    """A simulation whose state became non-finite or ran away: at time ``time`` (s) the speed ``norm`` — the
+    2-norm of ``quantity`` over all joints — passed ``limit`` (or a value was not finite); joint ``joint`` (1-based,
+    the result's order) is the fastest, at ``value``."""
 
-    def __init__(self, time: float, joint: int, quantity: str, value: float, limit: float):
-        self.time, self.joint, self.quantity, self.value, self.limit = time, joint, quantity, value, limit
-        super().__init__(
-            f"simulation diverged at t = {time:.4f} s: joint {joint} {quantity} = {value!r} "
-            f"(limit |{quantity}| <= {limit:g}); use a stable integrator (implicit-pd), a smaller dt or softer gains"
+    def __init__(self, time: float, joint: int, quantity: str, value: float, limit: float, norm: float):
+        self.time, self.joint, self.quantity, self.value, self.limit, self.norm = (
+            time,
+            joint,
+            quantity,
+            value,
+            limit,
+            norm,
         )
+        super().__init__(
+            f"simulation diverged at t = {time:.4f} s: speed ||{quantity}|| = {norm:.6g} over all joints "
+            f"(limit {limit:g}), the fastest joint {joint} at {value!r}; use a stable integrator (implicit-pd), a "
+            "smaller dt or softer gains"
+        )
+
+
+def diverged(time: float, quantity: str, v: Any, limit: float) -> SimulationDiverged:
+    """The :class:`SimulationDiverged` of a velocity vector ``v`` whose 2-norm passed ``limit`` at ``time``: the
+    first non-finite entry, else the largest in magnitude, named as the fastest joint."""
+    import numpy as np
+
+    v = np.asarray(v, dtype=float)
+    bad = ~np.isfinite(v)
+    j = int(np.argmax(bad)) if bad.any() else int(np.argmax(np.abs(v)))
+    return SimulationDiverged(time, j + 1, quantity, float(v[j]), limit, float(np.sqrt(v.dot(v))))
 
 
 class PhysicsCheckDiverged(NaodynError, RuntimeError):

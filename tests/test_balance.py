@@ -159,3 +159,13 @@ def test_cli_walk_whole_body_preview(tmp_path, capsys):
 
     report = json.loads((tmp_path / "summary.json").read_text())
     assert report["balance"]["admissible"] and report["hip_yaw_pitch_max_defect_rad"] < 1e-12
+
+
+def test_search_scores_values_no_gait_can_hold_as_rejected():
+    """Candidates the gait rejects, also those beyond any gait's range (T1 = 0, f_c = 5 m), score NaN, as
+    SearchResult says; a grid without any accepted candidate is a clear error."""
+    s = balance.search(f_c=np.array([0.0121, 5.0]), T1=np.array([0.0, 1.0]), processes=1)
+    assert np.isnan(s.score[:, 0]).all() and np.isnan(s.score[1]).all() and np.isfinite(s.score[0, 1])
+    assert (s.best.f_c, s.best.T1) == (0.0121, 1.0)
+    with pytest.raises(OutOfRange, match="search grid = '1 x 1 candidates' is out of range; valid: at least one"):
+        balance.search(f_c=np.array([5.0]), T1=np.array([1.0]), processes=1)

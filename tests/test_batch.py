@@ -16,8 +16,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from naodyn import gait
-from naodyn.errors import InvalidShape, NotBatched, OutOfRange, SimulationDiverged
+from naodyn import gait, validation
+from naodyn.errors import InvalidShape, NearSingular, NotBatched, OutOfRange, SimulationDiverged, TooLarge
 from naodyn.models import load
 from naodyn.sim import batch
 from naodyn.sim import chain as sim
@@ -174,3 +174,53 @@ def test_bad_batches_are_refused():
         batch.simulate_batch("thesis-legs", [w], threads=0)
     with pytest.raises(OutOfRange, match="no gain ki"):
         batch.simulate_batch("thesis-legs", [batch.Walk(walk_refs(), gains=(1.0, 1.0, 2.0))], "pd-gravity")
+
+
+@pytest.mark.parametrize("controller", ["pid", "pd-gravity"])
+def test_saturated_walks_equal_their_single_runs(controller: str):
+    """Saturated thesis gains chatter at the torque limits, a chaotic run that amplifies a last-bit difference to
+    O(1): the batch and the single loop use the same ABA (WORLD convention), so they still agree (measured: 0)."""
+    walks = [batch.Walk(walk_refs(), mass_factor=0.95), batch.Walk(walk_refs(0.6, 0.02, first="left"))]
+    results = batch.simulate_batch("thesis-legs", walks, controller, "implicit-pd", saturate=True)
+    for w, r in zip(walks, results):
+        s = sim.simulate(
+            "thesis-legs", w.references, controller, integrator="implicit-pd", saturate=True, mass_factor=w.mass_factor
+        )
+        assert not isinstance(r, SimulationDiverged)
+        assert np.abs(r.q - s.q).max() <= 1e-9
+
+
+def test_a_walk_that_cannot_switch_support_stops_alone():
+    """A soft walk whose knee stretches at its switch (NearSingular, as its single run raises) stops with that
+    error; the other walk of the batch ends with its single result."""
+
+    def refs(t1: float) -> gait.References:
+        params = replace(gait.TABLE_6_1, steps=2, T1=t1, f_c=0.04, first_support="left")
+        return gait.references(params, 2e-3, "thesis-legs")
+
+    walks = [batch.Walk(refs(0.5)), batch.Walk(refs(0.7), mass_factor=0.8, com_offset=(-0.01, 0.01, 0.0))]
+    results = batch.simulate_batch("thesis-legs", walks, "pd-gravity", "implicit-pd", saturate=True)
+    with pytest.raises(NearSingular) as alone:
+        sim.simulate(
+            "thesis-legs",
+            walks[1].references,
+            "pd-gravity",
+            integrator="implicit-pd",
+            saturate=True,
+            mass_factor=0.8,
+            com_offset=(-0.01, 0.01, 0.0),
+        )
+    assert isinstance(results[1], NearSingular) and str(results[1]) == str(alone.value)
+    good = sim.simulate("thesis-legs", walks[0].references, "pd-gravity", integrator="implicit-pd", saturate=True)
+    assert np.abs(results[0].q - good.q).max() <= 1e-9
+
+
+def test_the_sample_cap_applies_to_each_walk_as_to_a_single_run():
+    """Each walk's arrays are allocated apart, so the cap bounds each walk (as one run), not the batch's sum: a sweep's
+    success does not depend on its chunk size."""
+    walks = [batch.Walk(walk_refs()), batch.Walk(walk_refs(0.6))]
+    n = max(len(w.references.t) for w in walks)
+    with validation.sample_cap(n):
+        assert len(batch.simulate_batch("thesis-legs", walks, "pid")) == 2  # the sum, 2n, is beyond the cap
+    with validation.sample_cap(n - 1), pytest.raises(TooLarge, match="walk 1 of the batch"):
+        batch.simulate_batch("thesis-legs", [batch.Walk(walk_refs(0.5, 0.03)), walks[1]], "pid")

@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 from conftest import robot
 
-from naodyn import gait
+from naodyn import errors, gait
 from naodyn.control import joint_space as control
 from naodyn.errors import InvalidChoice, OutOfRange, SimulationDiverged
 from naodyn.models import dh
@@ -96,9 +96,22 @@ def test_implicit_pd_agrees_with_small_step_rk4_where_both_are_stable():
 
 def test_explicit_euler_with_the_thesis_gains_stops_with_a_clear_error():
     for integrator in ("explicit-euler", "semi-implicit"):
-        with pytest.raises(SimulationDiverged, match=r"diverged at t = 0\.00\d+ s: joint \d+ velocity") as info:
+        match = r"diverged at t = 0\.00\d+ s: speed \|\|velocity \(rad/s\)\|\| = \S+ over all joints \(limit 1000\)"
+        with pytest.raises(SimulationDiverged, match=match) as info:
             sim.simulate("thesis-legs", first_step(1e-3), "pid", integrator=integrator)
-        assert info.value.time < 0.01 and 1 <= info.value.joint <= 12 and abs(info.value.value) > 1000
+        e = info.value
+        assert e.time < 0.01 and 1 <= e.joint <= 12 and e.norm > 1000 and abs(e.value) >= e.norm / 12**0.5
+
+
+def test_a_divergence_names_the_speed_and_the_fastest_joint():
+    """The check is on the speed ||v|| (2-norm): when no single joint passes the limit, the error still names the
+    fastest joint and the speed, and a non-finite entry is named first."""
+    v = np.array([0.1, -0.2, 0.3, -0.9, 0.5, 0.0, 0.0, 0.4, 0.0, 0.0, 0.0, 0.0])
+    e = errors.diverged(1.5, "velocity (rad/s)", v, 1.0)
+    assert (e.joint, e.value, round(e.norm, 12)) == (4, -0.9, round(float(np.linalg.norm(v)), 12))
+    assert "speed ||velocity (rad/s)|| = 1.16619 over all joints (limit 1), the fastest joint 4 at -0.9" in str(e)
+    v[7] = np.nan
+    assert errors.diverged(1.5, "velocity (rad/s)", v, 1.0).joint == 8
 
 
 def world_poses(r, k: int) -> dict[str, np.ndarray]:

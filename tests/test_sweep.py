@@ -93,7 +93,17 @@ PERTURB_10 = 'samples = { method = "random", count = 10, seed = 3 }\n[vary]\n"st
         ('samples = { count = 4 }\n[vary]\n"gait.f_c" = [0.05, 0.03]\n', "valid: [low, high] with low <= high"),
         (
             'samples = { count = 4 }\n[vary]\n"gains.kp" = [-1, 2]\n',
-            "vary.gains.kp[0] = -1.0 is out of range; valid: [0, 100] factor",
+            "vary.gains.kp[0] = -1.0 is out of range; valid: (0, 100] factor",
+        ),
+        (
+            'samples = { count = 4 }\n[vary]\n"gains.kp" = [0, 2]\n',
+            "vary.gains.kp[0] = 0.0 is out of range; valid: (0, 100] factor",
+        ),
+        ('walk = { controller = "computed-torque" }\n', "unknown walk.controller (a sweep batches these)"),
+        ('walk = { integrator = "rk4" }\n', "unknown walk.integrator (a sweep batches these) 'rk4'"),
+        (
+            'walk = { controller = "pd-gravity" }\nsamples = { count = 4 }\n[vary]\n"gains.ki" = [0.5, 2]\n',
+            "vary.gains.ki = 'pd-gravity' is out of range; valid: walk.controller = 'pid'",
         ),
         (
             'samples = { count = 4 }\n[vary]\n"model.mass" = [0, 2]\n',

@@ -5,8 +5,9 @@ Each :class:`Walk` has its own references (its gait, support-switch times and le
 (the first reference sample) and plant perturbation (mass factor, CoM offset: :func:`naodyn.sim.chain.perturb`).
 :func:`simulate_batch` returns, per walk, the :class:`naodyn.io.result.Result` that
 ``naodyn.sim.chain.simulate(model, walk.references, controller, integrator=…, gains=…, mass_factor=…,
-com_offset=…)`` returns — equal to round-off (the tests hold it to 1e-9 rad) — or the
-:class:`~naodyn.errors.SimulationDiverged` that stopped that walk alone.
+com_offset=…)`` returns — equal to round-off (the tests hold it to 1e-9 rad) — or the error that stopped that walk
+alone: :class:`~naodyn.errors.SimulationDiverged`, or the naodyn error of a support switch that cannot be made
+(e.g. :class:`~naodyn.errors.NearSingular` at a stretched knee), as the single run raises it.
 
 **Layout.** States, torques and gains are (K × 12) arrays, one row per walk; their transposes are the (12 × K)
 Fortran-ordered arrays Pinocchio's parallel algorithms take, one column per walk. The controller laws are evaluated
@@ -53,7 +54,7 @@ from numpy.typing import NDArray
 from naodyn import kinematics, validation
 from naodyn.control import joint_space as control
 from naodyn.control.base import Reference
-from naodyn.errors import NotBatched, OutOfRange, SimulationDiverged
+from naodyn.errors import NaodynError, NotBatched, OutOfRange, diverged
 from naodyn.gait import References
 from naodyn.io.result import Result
 from naodyn.models import CHAIN_MODELS, load
@@ -123,7 +124,7 @@ class _WalkPlan:
     n: int
     world: NDArray[np.float64]
     worlds: list[tuple[int, NDArray[np.float64]]]
-    error: SimulationDiverged | None = None
+    error: NaodynError | None = None  # what stopped the walk: a divergence, or a support switch that failed
     active: bool = True
 
 
@@ -136,11 +137,11 @@ def simulate_batch(
     threads: int | None = None,
     max_velocity: float = 1000.0,
     progress: Callable[[int, int], None] | None = None,
-) -> list[Result | SimulationDiverged]:
+) -> list[Result | NaodynError]:
     """Simulate ``walks`` on ``model`` ("thesis-legs" or "nao-h25-legs") in lockstep with ``controller``
     (:data:`BATCH_CONTROLLERS`) and ``integrator`` (:data:`BATCH_INTEGRATORS`; "auto": implicit-pd), on
     ``threads`` OpenMP threads (default 1: see the module docstring). Returns one entry per walk, in order: its
-    Result, or the SimulationDiverged that stopped it. ``progress(done, total)`` is called every
+    Result, or the error that stopped it (module docstring). ``progress(done, total)`` is called every
     :data:`PROGRESS_EVERY` steps of the longest walk. All walks must share one sampling step; their lengths and
     support-switch times may differ. See the module docstring."""
     validation.choice("model", model, CHAIN_MODELS)
@@ -161,19 +162,17 @@ def simulate_batch(
         if not isinstance(w, Walk):
             raise OutOfRange(f"walks[{i}]", type(w).__name__, "a naodyn.sim.batch.Walk")
     perturbations = [chain.perturbation(w.gains, w.mass_factor, w.com_offset) for w in walks]
-    lengths = [
-        validation.integer(f"walks[{i}]: reference samples", len(w.references.t), low=3) for i, w in enumerate(walks)
-    ]
-    validation.sample_budget(f"the batch of {len(walks)} {model} walks", sum(lengths), chain.BYTES_PER_SAMPLE)
+    for i, w in enumerate(walks):  # each walk's arrays are allocated apart: the cap applies to each, as to one run
+        n = validation.integer(f"walks[{i}]: reference samples", len(w.references.t), low=3)
+        validation.sample_budget(f"walk {i} of the batch ({model})", n, chain.BYTES_PER_SAMPLE)
     dt = float(walks[0].references.t[1] - walks[0].references.t[0])
+    t0 = float(walks[0].references.t[0])
     for i, w in enumerate(walks):
         step = float(w.references.t[1] - w.references.t[0])
-        if abs(step - dt) > 1e-12 or abs(float(w.references.t[0]) - float(walks[0].references.t[0])) > 1e-12:
-            raise OutOfRange(
-                f"walks[{i}]: sampling step",
-                step,
-                f"{dt:g} s from t = {walks[0].references.t[0]:g} s, as walks[0] (one time grid for the batch)",
-            )
+        if abs(step - dt) > 1e-12:
+            raise OutOfRange(f"walks[{i}]: sampling step", step, f"{dt:g} s, as walks[0] (one time grid for the batch)")
+        if abs(float(w.references.t[0]) - t0) > 1e-12:
+            raise OutOfRange(f"walks[{i}]: start time", float(w.references.t[0]), f"{t0:g} s, as walks[0]")
     factory = control.controller_factory(controller)
     nominal = {side: load(model, side).model for side in validation.SUPPORTS}
     ankles = {side: _ankle(m) for side, m in nominal.items()}
@@ -247,7 +246,6 @@ class _Batch:
         k, nv = len(plans), plans[0].chains["right"].sim.nv
         self.n_max = max(p.n for p in plans)
         steps = self.n_max - 1
-        self.t = np.asarray(max(plans, key=lambda p: p.n).refs.t, dtype=float)
         # the reference the torque takes at step k (θ_d, θ̇_d) and θ_d(t_{k+1}) for the PID integral, (steps, K, nv)
         self.target_q, self.target_v = np.empty((steps, k, nv)), np.zeros((steps, k, nv))
         self.next_q = self.target_q if self.implicit else np.empty((steps, k, nv))
@@ -430,11 +428,7 @@ class _Batch:
         for w in (int(i) for i in bad):
             p = self.plans[w]
             if p.active:
-                row = self.v[w]
-                j = int(np.argmax(~np.isfinite(row) | (np.abs(row) > self.max_velocity)))
-                p.error = SimulationDiverged(
-                    float(p.refs.t[k] + self.dt), j + 1, "velocity (rad/s)", float(row[j]), self.max_velocity
-                )
+                p.error = diverged(float(p.refs.t[k] + self.dt), "velocity (rad/s)", self.v[w], self.max_velocity)
                 p.active = False
             self.q[w], self.v[w], self.integral[w] = self.next_q[k, w], 0.0, 0.0
 
@@ -450,7 +444,12 @@ class _Batch:
                 continue
             phase = next(i for i, (_, b) in enumerate(p.phases) if b == k1)
             side = str(p.refs.support[p.phases[phase][0]])
-            change = kinematics.change_support(self.q[w].copy(), self.v[w].copy(), side, model=self.model)
+            try:
+                change = kinematics.change_support(self.q[w].copy(), self.v[w].copy(), side, model=self.model)
+            except NaodynError as exc:  # this walk cannot switch (the single run raises the same): it stops alone
+                p.error, p.active = exc, False
+                self.q[w], self.v[w], self.integral[w] = self.next_q[k, w], 0.0, 0.0
+                continue
             p.world = p.world @ change.world
             self.q[w], self.v[w] = change.theta, change.theta_dot
             self._start_phase(w, phase + 1)

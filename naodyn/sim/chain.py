@@ -22,8 +22,9 @@ landing error of a few mrad of tilt is carried exactly, not rounded away. The th
 its integral of the error restarts at zero at every switch, because joint i of the new chain is another physical joint
 with other gains.
 
-**Divergence.** A non-finite or runaway joint velocity (|θ̇| > ``max_velocity``, default 1000 rad/s) stops the run
-with :class:`naodyn.errors.SimulationDiverged`, naming the time, joint and value.
+**Divergence.** A non-finite or runaway velocity (the speed ‖θ̇‖, the 2-norm over the joints, above ``max_velocity``,
+default 1000 rad/s) stops the run with :class:`naodyn.errors.SimulationDiverged`, naming the time, the speed and the
+fastest joint.
 
 **Support wrench and ZMP.** After the run, the ground reaction on the support foot and its moment about the support
 ankle (:func:`support_wrench`) are the spatial force the ground transmits to the chain with its foot (the support
@@ -48,7 +49,7 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn import kinematics, validation
 from naodyn.control import joint_space as control
 from naodyn.control.base import Controller, ControllerFactory, Reference, torque_writer
-from naodyn.errors import OutOfRange, SimulationDiverged
+from naodyn.errors import OutOfRange, diverged
 from naodyn.gait import References
 from naodyn.io.result import Result
 from naodyn.models import CHAIN_MODELS, load, nao_h25, params
@@ -130,8 +131,9 @@ def _chain(
     mass_factor: float = 1.0,
     com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> _Chain:
-    """The chain of one side: the plant (``sim``, ``analysis``) with the walk's mass and CoM perturbation, the
-    controller (gains times ``gains``) on the nominal model — a model error is the plant's, not the controller's."""
+    """The chain of one side: the plant (``sim``, and its free-flyer twin ``floating`` for the wrenches) with the
+    walk's mass and CoM perturbation, the controller (gains times ``gains``) on the nominal model — a model error is
+    the plant's, not the controller's."""
     sim, ctrl_model = (load(model, side).model for _ in range(2))
     sim = perturb(sim, mass_factor, com_offset)
     controller = control.scale_gains(factory(ctrl_model), gains)
@@ -148,6 +150,11 @@ def _default_integrator(controller: Controller) -> str:
 
 #: Memory of a chain simulation per step (bytes: q, v, a, τ, the world placements, the contact wrench and ZMP; the
 #: peak measured at 1 kHz, rounded up), for the estimate of :func:`naodyn.validation.sample_budget`.
+#: The convention of every ABA call (``pin.aba(..., WORLD)``): the one ``pin.abaInParallel`` uses, so a batched walk
+#: (:mod:`naodyn.sim.batch`) gets the single run's floating-point operations, even where a chaotic (saturated) run
+#: would amplify a last-bit difference; it is also the faster of the two here.
+WORLD = pin.Convention.WORLD
+
 BYTES_PER_SAMPLE = 1_200
 
 
@@ -167,7 +174,8 @@ def simulate(
     """Track ``references`` (sampled every ``dt``, from :func:`naodyn.gait.references`) on ``model``
     ("thesis-legs" or "nao-h25-legs") with ``controller`` (a name of :data:`naodyn.control.joint_space.CONTROLLERS`
     or a factory model → :class:`naodyn.control.base.Controller`); see the module docstring. ``saturate`` clips τ at
-    the NAO effort limits (off, as in the thesis). ``progress(done, total)`` is called every 200 steps. Returns a
+    the NAO effort limits (off, as in the thesis). ``progress(done, total)`` is called at the end of each support
+    phase. Returns a
     :class:`naodyn.io.result.Result`. References of more samples than the cap of
     :func:`naodyn.validation.sample_budget` are refused (:class:`~naodyn.errors.TooLarge`) before anything is
     allocated.
@@ -175,7 +183,9 @@ def simulate(
     Perturbations (:func:`perturbation` for the ranges; the defaults change nothing): ``gains`` multiply the
     controller's (K_p, K_v, K_i) — a factor ≠ 1 on a gain the controller does not have is refused —, ``mass_factor``
     every link's mass and rotational inertia, and ``com_offset`` (m) is added to every link's CoM (:func:`perturb`).
-    They act on the simulated plant only: the controller's model (PD + gravity, computed torque) stays nominal."""
+    The mass factor and the CoM offset act on the simulated plant only — the controller's model (PD + gravity,
+    computed torque) stays nominal, so they are model errors —; the gain factors act on the controller (and on the
+    implicit-PD damping D that follows from its gains)."""
     validation.choice("model", model, CHAIN_MODELS)
     t = np.asarray(references.t)
     n = validation.integer("number of reference samples", t.shape[0], low=2)
@@ -254,8 +264,7 @@ def _references_after(references: References, k0: int, k1: int, end: Reference) 
 
 
 def _diverged(t: float, v: NDArray[np.float64], limit: float) -> None:
-    j = int(np.argmax(~np.isfinite(v) | (np.abs(v) > limit)))
-    raise SimulationDiverged(t, j + 1, "velocity (rad/s)", float(v[j]), limit)
+    raise diverged(t, "velocity (rad/s)", v, limit)
 
 
 def _euler_steps(
@@ -288,7 +297,7 @@ def _euler_steps(
     m, d, ctrl, step = chain.sim, chain.sim_data, chain.controller, chain.step
     implicit, explicit = mode == "implicit-pd", mode == "explicit-euler"
     limit, limit2 = m.upperEffortLimit, max_velocity**2
-    aba, clip, advance_ctrl = pin.aba, step.clip, ctrl.advance
+    aba, world, clip, advance_ctrl = pin.aba, WORLD, step.clip, ctrl.advance
     torque_into = torque_writer(ctrl)
     oq, ov, oa, otau = out["q"], out["v"], out["a"], out["tau"]
     oq[k0], ov[k0] = q, v
@@ -311,7 +320,7 @@ def _euler_steps(
         if saturate:
             tau[:] = clip(tau, limit)
             damping = step.damping
-        a = aba(m, d, q, v, tau)
+        a = aba(m, d, q, v, tau, world)
         oa[k] = a
         if implicit:
             np.multiply(damping, a, work)
@@ -359,7 +368,7 @@ def _rk4_steps(
         tau = ctrl.torque(time, q, v, ref)
         if saturate:
             tau = np.clip(tau, -limit, limit)
-        return pin.aba(m, d, q, v, tau), tau
+        return pin.aba(m, d, q, v, tau, WORLD), tau
 
     for k in range(k0, k1):
         out["q"][k], out["v"][k] = q, v

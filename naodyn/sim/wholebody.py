@@ -44,7 +44,7 @@ from naodyn import models, validation
 from naodyn.control import joint_space as control
 from naodyn.control import whole_body
 from naodyn.control.base import Controller, ControllerFactory
-from naodyn.errors import OutOfRange, SimulationDiverged
+from naodyn.errors import OutOfRange, diverged
 from naodyn.gait import References
 from naodyn.models import nao_h25
 from naodyn.sim import contact
@@ -205,8 +205,7 @@ def simulate(
         q, v = implicit.advance(q, v, a)
         ctrl.advance(dt, q[body.leg_q][cols] * signs, nxt)
         if not v.dot(v) < max_velocity**2:
-            i = int(np.argmax(np.abs(v)))
-            raise SimulationDiverged(float(t[k] + dt), i + 1, "velocity (rad/s or m/s)", float(v[i]), max_velocity)
+            raise diverged(float(t[k] + dt), "velocity (rad/s or m/s)", v, max_velocity)
         if progress is not None and (k % 500 == 0 or k == n - 1):
             progress(k + 1, n)
     implicit.release()
@@ -306,8 +305,7 @@ def _simulate_qp(
                 wrench[k, i] = forces[sides.index(s)]
         q, v = step.advance(q, v, a)
         if not v.dot(v) < max_velocity**2:
-            i = int(np.argmax(np.abs(v)))
-            raise SimulationDiverged(float(t[k] + dt), i + 1, "velocity (rad/s or m/s)", float(v[i]), max_velocity)
+            raise diverged(float(t[k] + dt), "velocity (rad/s or m/s)", v, max_velocity)
         if progress is not None and (k % 500 == 0 or k == n - 1):
             progress(k + 1, n)
     qp.stats.plant_mismatch = max(qp.stats.plant_mismatch, mismatch)

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from naodyn import gait, validation
-from naodyn.errors import TooLarge
+from naodyn.errors import NaodynError, OutOfRange, TooLarge
 from naodyn.gait import preview, walking_pattern
 from naodyn.gait.gait_parameters import RawParameters
 from naodyn.io.result import Result
@@ -264,6 +264,17 @@ def _score(base: gait.GaitParameters, f_c: float, t1: float, offset: np.ndarray)
     return float(margin[full].min()), float(margin[0])
 
 
+def _in_range(field: str, value: float) -> bool:
+    """Whether a sweep may vary the gait field to ``value`` (:data:`naodyn.sweep.spec.PARAMETERS`)."""
+    from naodyn.sweep.spec import PARAMETERS
+
+    try:
+        PARAMETERS[f"gait.{field}"].check(f"gait.{field}", value)
+    except NaodynError:
+        return False
+    return True
+
+
 def score_chunk(cases: Sequence[Case], base: gait.GaitParameters, offset: np.ndarray) -> list[tuple[float, float]]:
     """The scores of a chunk of the search's grid (cases of ``gait.f_c``, ``gait.T1``): the search's sweep task."""
     return [_score(base, case.values[0], case.values[1], offset) for case in cases]
@@ -291,16 +302,25 @@ def search(
     T1 = np.linspace(0.4, 2.0, 8) if T1 is None else np.asarray(T1, dtype=float)
     start = time.perf_counter()
     offset = preview.com_offset(base, "nao-h25-legs")
-    grid = (Vary("gait.f_c", tuple(float(x) for x in f_c)), Vary("gait.T1", tuple(float(x) for x in T1)))
-    cases = Spec(WalkSettings(model="nao-h25-legs"), base, Samples("grid"), grid).cases()  # f_c slowest, as score
-    size = max(1, len(cases) // (4 * processes))
-    chunks = [cases[k : k + size] for k in range(0, len(cases), size)]
-    scheduler, workers = ("inline", None) if processes == 1 else ("local", processes)
-    with cluster.connect(scheduler, workers, len(chunks)) as client:
-        done = dict(cluster.map_chunks(score_chunk, (base, offset), chunks, client))
-    scores = [s for i in range(len(chunks)) for s in done[i]]
-    score = np.array([s[0] for s in scores]).reshape(len(f_c), len(T1))
-    start_margin = np.array([s[1] for s in scores]).reshape(len(f_c), len(T1))
+    # values outside what a gait may hold at all (e.g. T1 <= 0) are rejected candidates (NaN), like the gait's own
+    ok_fc, ok_t1 = (np.array([_in_range(key, x) for x in values]) for key, values in (("f_c", f_c), ("T1", T1)))
+    score = np.full((len(f_c), len(T1)), np.nan)
+    start_margin = np.full((len(f_c), len(T1)), np.nan)
+    if ok_fc.any() and ok_t1.any():
+        grid = (
+            Vary("gait.f_c", tuple(float(x) for x in f_c[ok_fc])),
+            Vary("gait.T1", tuple(float(x) for x in T1[ok_t1])),
+        )
+        cases = Spec(WalkSettings(model="nao-h25-legs"), base, Samples("grid"), grid).cases()  # f_c slowest
+        size = max(1, len(cases) // (4 * processes))
+        chunks = [cases[k : k + size] for k in range(0, len(cases), size)]
+        scheduler, workers = ("inline", None) if processes == 1 else ("local", processes)
+        with cluster.connect(scheduler, workers, len(chunks)) as client:
+            done = dict(cluster.map_chunks(score_chunk, (base, offset), chunks, client))
+        scores = np.array([s for i in range(len(chunks)) for s in done[i]]).reshape(ok_fc.sum(), ok_t1.sum(), 2)
+        score[np.ix_(ok_fc, ok_t1)], start_margin[np.ix_(ok_fc, ok_t1)] = scores[..., 0], scores[..., 1]
+    if np.isnan(score).all():
+        raise OutOfRange("search grid", f"{len(f_c)} x {len(T1)} candidates", "at least one that the gait accepts")
     i, j = np.unravel_index(np.nanargmax(score), score.shape)
     best = replace(base, f_c=float(f_c[i]), T1=float(T1[j]))
     return SearchResult(f_c, T1, score, start_margin, best, float(score[i, j]), time.perf_counter() - start)

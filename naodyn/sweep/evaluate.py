@@ -16,7 +16,9 @@ before it offsets its first row (:func:`naodyn.studies.walk.perturbed`), so no w
 
 A row depends on its case alone — not on the chunk, its size or the machine — so a sweep's rows are the same
 whichever worker ran them. A walk whose varied gait values the gait refuses (a reach or balance limit) is
-``rejected`` with the gait's message and not simulated; a walk that diverged is ``diverged`` with no metrics.
+``rejected`` with the gait's message and not simulated; a walk that stopped before its end — its velocity ran away
+(:class:`~naodyn.errors.SimulationDiverged`), or a support switch could not be made (its IK at a stretched knee,
+as ``naodyn walk`` would fail there) — is ``diverged`` with no metrics; the other walks of its chunk go on.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from functools import lru_cache
 from typing import Any
 
 from naodyn import gait, validation
-from naodyn.errors import NaodynError, SimulationDiverged
+from naodyn.errors import NaodynError
 from naodyn.gait.gait_parameters import GaitParameters, RawParameters
 from naodyn.studies import walk
 from naodyn.sweep.spec import Case, Spec
@@ -126,7 +128,7 @@ def evaluate_chunk(cases: Sequence[Case], spec: Spec, max_samples: int | None = 
             rows.append(Row(case.index, case.values, case.seed, None, None, p))
             continue
         result = next(results)
-        if isinstance(result, SimulationDiverged):
+        if isinstance(result, NaodynError):  # it stopped before its end: a divergence or an impossible switch
             rows.append(Row(case.index, case.values, case.seed, None, True, None))
         else:
             report = walk.chain_report(result, p[0], p[1], 0.0)

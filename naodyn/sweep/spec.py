@@ -41,12 +41,11 @@ from typing import Any
 import numpy as np
 
 from naodyn import gait, validation
-from naodyn.control.joint_space import CONTROLLERS
 from naodyn.errors import InvalidChoice, InvalidSweepSpec, MissingParameter, NaodynError, OutOfRange
 from naodyn.gait.gait_parameters import GaitParameters
 from naodyn.io.files import read_text
 from naodyn.models import CHAIN_MODELS
-from naodyn.sim.chain import INTEGRATORS
+from naodyn.sim.batch import BATCH_CONTROLLERS, BATCH_INTEGRATORS
 from naodyn.studies.balance import PATTERNS
 from naodyn.studies.walk import DT_RANGE, MAX_PERTURB, WalkSettings
 
@@ -88,7 +87,7 @@ class Parameter:
 
 _LENGTH = Parameter("m", low=-gait.gait_parameters.MAX_LENGTH, high=gait.gait_parameters.MAX_LENGTH)
 _TIME = Parameter("s", low=0.0, high=gait.gait_parameters.MAX_T1, low_open=True)
-_FACTOR_GAIN = Parameter("factor", low=0.0, high=100.0)
+_FACTOR_GAIN = Parameter("factor", low=0.0, high=100.0, low_open=True)
 
 #: Every ``[vary]`` key. ``gait.*``: a field of :class:`~naodyn.gait.GaitParameters` (checked again per sample by
 #: the gait); ``gains.*``: factors on K_p, K_v, K_i; ``model.mass``: a factor on every link's mass and rotational
@@ -199,8 +198,8 @@ def check(spec: Spec) -> None:
     """Check every field of ``spec``; raise the error naming the first bad key, its value and the valid range."""
     w = spec.walk
     validation.choice("walk.model", w.model, CHAIN_MODELS)
-    validation.choice("walk.controller", w.controller, CONTROLLERS)
-    validation.choice("walk.integrator", w.integrator, ("auto",) + INTEGRATORS)
+    validation.choice("walk.controller (a sweep batches these)", w.controller, BATCH_CONTROLLERS)
+    validation.choice("walk.integrator (a sweep batches these)", w.integrator, ("auto",) + BATCH_INTEGRATORS)
     validation.choice("walk.pattern", w.pattern, PATTERNS)
     validation.real("walk.dt", w.dt, low=DT_RANGE[0], high=DT_RANGE[1], unit="s")
     if w.steps is not None:
@@ -224,6 +223,8 @@ def check(spec: Spec) -> None:
         _check_vary(v, s.method)
         if keys.count(v.key) > 1:
             raise OutOfRange(f"vary.{v.key}", "given twice", "each key once")
+    if "gains.ki" in keys and w.controller != "pid":
+        raise OutOfRange("vary.gains.ki", w.controller, "walk.controller = 'pid' (the only controller with K_i)")
     if "gait.steps" in keys and w.steps is not None:
         raise OutOfRange("walk.steps", w.steps, "omitted when [vary] has gait.steps")
     if "start.perturb" in keys and w.perturb != 0.0:
