@@ -95,7 +95,7 @@ class Bare:
             m.armature = np.zeros(12)
             for k in range(k0, k1):
                 tau = pin.computeGeneralizedGravity(m, dg, q) + kp * (qr[k] - q) + kv * (vr[k] - v)
-                a = pin.aba(m, d, q, v, tau)
+                a = pin.aba(m, d, q, v, tau, pin.Convention.WORLD)
                 Q[k], V[k], A[k], T[k] = q, v, a, tau
                 v = v + dt * a
                 q = q + dt * v
@@ -117,7 +117,7 @@ class Bare:
                 tau = kp * (nq[i] - (q + dt * v))
                 tau += kv * (nv[i] - v)
                 tau += ki * integral
-                a = pin.aba(m, d, q, v, tau)
+                a = pin.aba(m, d, q, v, tau, pin.Convention.WORLD)
                 Q[k], V[k], A[k], T[k] = q, v, a, tau - damping * a
                 v = v + dt * a
                 q = q + dt * v
