@@ -96,9 +96,11 @@ def _prepare(spec: Spec, case: Case) -> tuple[walk.WalkSettings, gait.References
         return str(exc)
 
 
-def evaluate_chunk(cases: Sequence[Case], spec: Spec, max_samples: int | None = None) -> list[Row]:
+def evaluate_chunk(cases: Sequence[Case], spec: Spec, max_samples: int | None = None, threads: int = 1) -> list[Row]:
     """The rows of ``cases`` (module docstring), in their order; ``max_samples`` is the sample cap in force where
-    the sweep was started (:func:`naodyn.validation.sample_cap`; a worker has no other way to know it)."""
+    the sweep was started (:func:`naodyn.validation.sample_cap`; a worker has no other way to know it); ``threads``
+    the OpenMP threads of the batch (1 on a Dask worker, which has a core of its own; the cores for the inline
+    scheduler). The rows do not depend on ``threads``."""
     import naodyn.sim.batch as batch
 
     with validation.sample_cap(max_samples):
@@ -118,7 +120,9 @@ def evaluate_chunk(cases: Sequence[Case], spec: Spec, max_samples: int | None = 
             )
         w = spec.walk
         results = iter(
-            batch.simulate_batch(w.model, walks, w.controller, integrator=w.integrator, saturate=w.saturate, threads=1)
+            batch.simulate_batch(
+                w.model, walks, w.controller, integrator=w.integrator, saturate=w.saturate, threads=threads
+            )
             if walks
             else []
         )

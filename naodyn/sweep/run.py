@@ -99,9 +99,10 @@ def run(
 ) -> tuple[dict[str, Any], dict[str, Path]]:
     """Run the sweep into ``out`` (module docstring); return (``sweep.json``'s contents, name → path written).
 
-    ``scheduler``: ``"inline"``, ``"local"`` (``workers`` processes, default the cores) or a Dask scheduler
-    address; ``chunk``: walks per task (None: :func:`default_chunk` of the walks to run and the local workers, one
-    worker for ``inline`` or an address); ``progress(done, total)`` is called with the walks done (reused included)
+    ``scheduler``: ``"inline"`` (this process; its batches on as many OpenMP threads as the machine has cores),
+    ``"local"`` (``workers`` processes, default the cores, one thread each) or a Dask scheduler address;
+    ``chunk``: walks per task (None: :func:`default_chunk` of the walks to run and the local workers, one worker for
+    ``inline`` or an address); ``progress(done, total)`` is called with the walks done (reused included)
     after each chunk."""
     out = check_folder(out, "--out", marker=MARKER)
     cases = spec.cases()
@@ -125,7 +126,8 @@ def run(
         if progress is not None:
             progress(finished, total)
         cap = validation.max_samples()  # the workers' cap: a context variable does not travel
-        for _, chunk_rows in cluster.map_chunks(evaluate.evaluate_chunk, (spec, cap), chunks, client):
+        threads = cluster.workers_for(None, chunk) if client is None else 1  # inline: the cores, as OpenMP threads
+        for _, chunk_rows in cluster.map_chunks(evaluate.evaluate_chunk, (spec, cap, threads), chunks, client):
             table.write_chunk(folder, spec, chunk_rows)
             finished += len(chunk_rows)
             if progress is not None:
