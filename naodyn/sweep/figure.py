@@ -68,7 +68,11 @@ def sweep_figure(
     admissible = np.array([x == "True" for x in raw["admissible"]])
     diverged = sum(x == "True" for x in raw["diverged"])
     rejected = sum(bool(x) for x in raw["rejected"])
-    fig = Figure(figsize=(3.6 * len(shown) + 0.8, 9.0), layout="constrained")
+    fig = Figure(figsize=(3.6 * len(shown) + 0.8, 9.0))
+    # fixed margins: constrained layout measured half the time of a 64-walk sweep's figure
+    fig.subplots_adjust(
+        left=0.8 / (3.6 * len(shown) + 0.8), right=0.98, bottom=0.07, top=0.92, wspace=0.25, hspace=0.12
+    )
     axes = fig.subplots(len(PANELS), len(shown), squeeze=False, sharex="col")
     for j, p in enumerate(shown):
         for i, (metric, label, scale) in enumerate(PANELS):
@@ -89,5 +93,5 @@ def sweep_figure(
     fig.suptitle(f"{len(rows)} walks: {diverged} diverged, {rejected} rejected by the gait")
     if path is not None:
         with atomic_file(path) as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
+            fig.savefig(tmp, dpi=90, format="png")
     return fig
