@@ -186,7 +186,8 @@ def main() -> None:
     refs_s, sim_s = single_walk_seconds(settings, s64, 4)
     single64, single64_shared = 64 * (refs_s + sim_s), 64 * sim_s
     print(
-        f"  64 walks: sweep {t64_local:.1f} s (local, 2 workers), {t64_inline:.1f} s (inline: 1 process, its cores as OpenMP threads); "
+        f"  64 walks: sweep {t64_local:.1f} s (local, 2 workers), "
+        f"{t64_inline:.1f} s (inline: 1 process, its cores as OpenMP threads); "
         f"64 single walks {single64:.1f} s (each: references {refs_s:.3f} s + simulate and metrics {sim_s:.3f} s; "
         f"4 measured x 16)"
     )
