@@ -145,7 +145,7 @@ def simulate(
     dt = float(t[1] - t[0])
     validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
     validation.choice("saturate", saturate, (True, False))
-    if isinstance(controller, whole_body.WholeBodyQP) or controller == "qp":
+    if isinstance(controller, whole_body.WholeBodyQP) or controller == "qp":  # as use_qp, narrowing the type
         if saturate:
             raise OutOfRange("saturate", saturate, "False with the QP controller (it keeps the torque limits itself)")
         if not coupled:
@@ -156,21 +156,11 @@ def simulate(
     ctrls = {side: factory(models.load("nao-h25-legs", side).model) for side in validation.SUPPORTS}
     maps = {side: models.naoqi_columns(side) for side in validation.SUPPORTS}
     body = WholeBody(coupled)
-    m = body.model
-    implicit = ImplicitPD(m, dt, body.leg_v)  # controlled joints: the 12 legs, NAOqi order
+    implicit = ImplicitPD(body.model, dt, body.leg_v)  # controlled joints: the 12 legs, NAOqi order
     qr, vr, _ = naoqi_references(references)
-    support = np.asarray(references.support).astype(str)
-    double = contact.double_support(references)
-
-    side0 = support[0]
-    sole0 = pin.SE3(np.eye(3), np.asarray(references.support_ankle[0]) - [0.0, 0.0, nao_h25.FOOT_HEIGHT])
-    q = body.configuration(qr[0], side0, sole0)
-    v = body.velocity(q, vr[0], side0)
-    out_q, out_v, out_a = np.empty((n, m.nq)), np.empty((n, m.nv)), np.empty((n, m.nv))
-    out_tau, out_lam = np.empty((n, 12)), np.empty(n)
-    wrench, sole, in_contact = np.zeros((n, 2, 6)), np.empty((n, 2, 4, 4)), np.zeros((n, 2), dtype=bool)
-    order = validation.SUPPORTS
-    ids = [body.sole_id[s] for s in order]
+    run = _Record(body, references)
+    support = run.support
+    q, v = run.start(qr[0], vr[0])
     # set at k = 0, where references.step[0] != None
     ctrl: Controller
     cols: NDArray[np.intp]
@@ -183,8 +173,7 @@ def simulate(
             ctrl.reset()
             cols, signs = maps[support[k]]
             implicit.engage(ctrl, cols)
-        sides = (support[k], validation.other_side(support[k])) if double[k] else (support[k],)
-        body.set_contacts(q, sides)
+        sides = run.contacts(k, q)
         j = min(k + 1, n - 1)
         legs_q, legs_v = q[body.leg_q], v[body.leg_v]
         nxt = (qr[j][cols] * signs, vr[j][cols] * signs, np.zeros(12))
@@ -196,20 +185,12 @@ def simulate(
         else:
             a, forces, lam = body.dynamics(q, v, tau, dt)
             tau = implicit.torque(tau, a[body.leg_v])
-        out_q[k], out_v[k], out_a[k], out_tau[k], out_lam[k] = q, v, a, tau, lam
-        for i, s in enumerate(order):
-            sole[k, i] = (body.data.oMi[m.frames[ids[i]].parentJoint] * m.frames[ids[i]].placement).homogeneous
-            if s in sides:
-                in_contact[k, i] = True
-                wrench[k, i] = forces[sides.index(s)]
+        run.store(k, q, v, a, tau, lam, sides, forces)
         q, v = implicit.advance(q, v, a)
         ctrl.advance(dt, q[body.leg_q][cols] * signs, nxt)
-        if not v.dot(v) < max_velocity**2:
-            raise diverged(float(t[k] + dt), "velocity (rad/s or m/s)", v, max_velocity)
-        if progress is not None and (k % 500 == 0 or k == n - 1):
-            progress(k + 1, n)
+        run.check(k, v, max_velocity, progress)
     implicit.release()
-    return _result(references, body, out_q, out_v, out_a, qr, out_tau, out_lam, in_contact, wrench, sole)
+    return run.result(qr)
 
 
 _HYP = (nao_h25.LEG_JOINTS.index("LHipYawPitch"), nao_h25.LEG_JOINTS.index("RHipYawPitch"))
@@ -276,40 +257,103 @@ def _simulate_qp(
     t = np.asarray(references.t, dtype=float)
     n, dt = len(t), float(t[1] - t[0])
     body = WholeBody(baumgarte=qp.baumgarte)
-    m = body.model
-    step = ImplicitPD(m, dt, body.leg_v)  # armature zero: the plain semi-implicit Euler step
+    step = ImplicitPD(body.model, dt, body.leg_v)  # armature zero: the plain semi-implicit Euler step
     refs = whole_body.task_references(references)
-    support = np.asarray(references.support).astype(str)
-    double = contact.double_support(references)
-    side0 = support[0]
-    sole0 = pin.SE3(np.eye(3), np.asarray(references.support_ankle[0]) - [0.0, 0.0, nao_h25.FOOT_HEIGHT])
-    q = body.configuration(refs.legs[0, 0], side0, sole0)
-    v = body.velocity(q, refs.legs[0, 1], side0)
-    out_q, out_v, out_a = np.empty((n, m.nq)), np.empty((n, m.nv)), np.empty((n, m.nv))
-    out_tau, out_lam = np.empty((n, 12)), np.empty(n)
-    wrench, sole, in_contact = np.zeros((n, 2, 6)), np.empty((n, 2, 4, 4)), np.zeros((n, 2), dtype=bool)
-    order = validation.SUPPORTS
-    ids = [body.sole_id[s] for s in order]
+    run = _Record(body, references)
+    q, v = run.start(refs.legs[0, 0], refs.legs[0, 1])
     mismatch = 0.0
     for k in range(n):
-        sides = (support[k], validation.other_side(support[k])) if double[k] else (support[k],)
-        body.set_contacts(q, sides)
+        sides = run.contacts(k, q)
         sol = qp.solve(float(t[k]), q, v, body.contact_placements(), refs, k, dt)
         a, forces, lam = body.dynamics(q, v, sol.tau, dt)
         mismatch = max(mismatch, float(np.abs(a - sol.a).max()))
-        out_q[k], out_v[k], out_a[k], out_tau[k], out_lam[k] = q, v, a, sol.tau, lam
-        for i, s in enumerate(order):
-            sole[k, i] = (body.data.oMi[m.frames[ids[i]].parentJoint] * m.frames[ids[i]].placement).homogeneous
-            if s in sides:
-                in_contact[k, i] = True
-                wrench[k, i] = forces[sides.index(s)]
+        run.store(k, q, v, a, sol.tau, lam, sides, forces)
         q, v = step.advance(q, v, a)
+        run.check(k, v, max_velocity, progress)
+    qp.stats.plant_mismatch = max(qp.stats.plant_mismatch, mismatch)
+    return run.result(refs.legs[:, 0])
+
+
+class _Record:
+    """What both whole-body loops share: the contact schedule of the references (module docstring), the start on
+    the first support sole, one row per step of the state, torques and contacts, the divergence check and the
+    progress calls, and the result (:func:`_result`)."""
+
+    def __init__(self, body: WholeBody, references: References):
+        self.body, self.references = body, references
+        self.t = np.asarray(references.t, dtype=float)
+        self.dt = float(self.t[1] - self.t[0])
+        n, m = len(self.t), body.model
+        self.support = np.asarray(references.support).astype(str)
+        self.double = contact.double_support(references)
+        self.q, self.v, self.a = np.empty((n, m.nq)), np.empty((n, m.nv)), np.empty((n, m.nv))
+        self.tau, self.lam = np.empty((n, 12)), np.empty(n)
+        self.wrench, self.sole = np.zeros((n, 2, 6)), np.empty((n, 2, 4, 4))
+        self.in_contact = np.zeros((n, 2), dtype=bool)
+        self._soles = [m.frames[body.sole_id[side]] for side in validation.SUPPORTS]  # order right, left
+
+    def start(self, legs: NDArray[np.float64], legs_v: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        """(q, v) at the first sample: leg angles and velocities ``legs``, ``legs_v`` (NAOqi order), the support
+        sole flat at the first support ankle's projection, at rest."""
+        side = self.support[0]
+        sole = pin.SE3(np.eye(3), np.asarray(self.references.support_ankle[0]) - [0.0, 0.0, nao_h25.FOOT_HEIGHT])
+        q = self.body.configuration(legs, side, sole)
+        return q, self.body.velocity(q, legs_v, side)
+
+    def contacts(self, k: int, q: NDArray[np.float64]) -> tuple[str, ...]:
+        """The soles in contact at sample k (support sole; both in double support), set on the body at q."""
+        side = self.support[k]
+        sides = (side, validation.other_side(side)) if self.double[k] else (side,)
+        self.body.set_contacts(q, sides)
+        return sides
+
+    def store(
+        self,
+        k: int,
+        q: NDArray[np.float64],
+        v: NDArray[np.float64],
+        a: NDArray[np.float64],
+        tau: NDArray[np.float64],
+        lam: float,
+        sides: tuple[str, ...],
+        forces: NDArray[np.float64],
+    ) -> None:
+        """Row k: the state, accelerations, leg torques, coupling torque, both sole placements (from the dynamics'
+        joint placements) and the wrenches of the soles ``sides`` in contact."""
+        self.q[k], self.v[k], self.a[k], self.tau[k], self.lam[k] = q, v, a, tau, lam
+        o_mi = self.body.data.oMi
+        for i, (side, frame) in enumerate(zip(validation.SUPPORTS, self._soles)):
+            self.sole[k, i] = (o_mi[frame.parentJoint] * frame.placement).homogeneous
+            if side in sides:
+                self.in_contact[k, i] = True
+                self.wrench[k, i] = forces[sides.index(side)]
+
+    def check(
+        self, k: int, v: NDArray[np.float64], max_velocity: float, progress: Callable[[int, int], None] | None
+    ) -> None:
+        """After step k: stop on a runaway velocity (:func:`naodyn.errors.diverged`), report progress every 500
+        steps."""
+        n = len(self.t)
         if not v.dot(v) < max_velocity**2:
-            raise diverged(float(t[k] + dt), "velocity (rad/s or m/s)", v, max_velocity)
+            raise diverged(float(self.t[k] + self.dt), "velocity (rad/s or m/s)", v, max_velocity)
         if progress is not None and (k % 500 == 0 or k == n - 1):
             progress(k + 1, n)
-    qp.stats.plant_mismatch = max(qp.stats.plant_mismatch, mismatch)
-    return _result(references, body, out_q, out_v, out_a, refs.legs[:, 0], out_tau, out_lam, in_contact, wrench, sole)
+
+    def result(self, legs_ref: NDArray[np.float64]) -> WholeBodyResult:
+        """The run as a :class:`WholeBodyResult` with the leg references ``legs_ref`` (NAOqi order)."""
+        return _result(
+            self.references,
+            self.body,
+            self.q,
+            self.v,
+            self.a,
+            legs_ref,
+            self.tau,
+            self.lam,
+            self.in_contact,
+            self.wrench,
+            self.sole,
+        )
 
 
 def _result(
