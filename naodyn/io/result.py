@@ -21,7 +21,7 @@ import numpy as np
 from naodyn.errors import NaodynError
 from naodyn.io.files import NpzFields, read_arrays
 from naodyn.io.outputs import atomic_file
-from naodyn.models import CHAIN_MODELS, MODELS, dh, from_naoqi_array, load, nao_h25
+from naodyn.models import CHAIN_MODELS, MODELS, dh, from_naoqi_array, leg_indices, load, nao_h25
 from naodyn.validation import SUPPORTS
 
 if TYPE_CHECKING:
@@ -169,8 +169,7 @@ class Result:
 
         total = contact.world_wrench(run.wrench, run.sole).sum(axis=1)  # moment about the world origin
         total[:, 3:] -= np.cross(ankle, total[:, :3])
-        m = load("nao-h25", coupled=False).model
-        legs = [m.joints[m.getJointId(name)].idx_v for name in nao_h25.LEG_JOINTS]
+        legs = leg_indices(load("nao-h25", coupled=False).model)[1]
         v, a = run.v[:, legs], run.a[:, legs]
         return cls(
             model="nao-h25",
@@ -316,8 +315,7 @@ CONSISTENCY_TOL = 1e-9
 def _check_consistent(f: NpzFields, out: dict[str, Any], body: BodyState) -> None:
     """A whole-body result's fields agree: ``q`` is ``body_q``'s leg angles through each row's joint map, and a sole
     not in contact carries no wrench."""
-    m = load("nao-h25", coupled=False).model
-    legs = [m.joints[m.getJointId(name)].idx_q for name in nao_h25.LEG_JOINTS]
+    legs = leg_indices(load("nao-h25", coupled=False).model)[0]
     gap = np.abs(from_naoqi_array(body.q[:, legs], out["support"]) - out["q"])
     if gap.max() > CONSISTENCY_TOL:
         i, j = (int(x) for x in np.unravel_index(np.argmax(gap), gap.shape))

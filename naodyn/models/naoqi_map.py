@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
@@ -110,3 +111,10 @@ def naoqi_names(supports: ArrayLike) -> NDArray[np.object_]:
     for side in validation.SUPPORTS:
         names[sides == side] = dh.naoqi_names(side)
     return names
+
+
+def leg_indices(model: pin.Model) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """The configuration and velocity indices (``idx_q``, ``idx_v``) of the 12 leg joints of a ``nao-h25`` model, in
+    NAOqi order (:data:`~naodyn.models.nao_h25.LEG_JOINTS`)."""
+    joints = [model.joints[model.getJointId(name)] for name in nao_h25.LEG_JOINTS]
+    return np.array([j.idx_q for j in joints]), np.array([j.idx_v for j in joints])

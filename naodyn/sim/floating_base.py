@@ -29,7 +29,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from naodyn import models, validation
 from naodyn.errors import OutOfRange
-from naodyn.models import nao_h25
 
 #: The sole frames of ``nao-h25`` by side.
 SOLES = {"right": "r_sole", "left": "l_sole"}
@@ -55,8 +54,7 @@ class WholeBody:
         m = self.model
         self.coupled = coupled
         self.mass = float(pin.computeTotalMass(m))
-        self.leg_q = np.array([m.joints[m.getJointId(n)].idx_q for n in nao_h25.LEG_JOINTS])
-        self.leg_v = np.array([m.joints[m.getJointId(n)].idx_v for n in nao_h25.LEG_JOINTS])
+        self.leg_q, self.leg_v = models.leg_indices(m)
         hyp = [m.joints[m.getJointId(name)] for name in ("LHipYawPitch", "RHipYawPitch")]
         self.coupling_row = np.zeros(m.nv)  # e: e·v = v_LHipYawPitch − v_RHipYawPitch
         self.coupling_row[hyp[0].idx_v], self.coupling_row[hyp[1].idx_v] = 1.0, -1.0
