@@ -263,10 +263,6 @@ def _references_after(references: References, k0: int, k1: int, end: Reference) 
     return cast(Reference, tuple(np.concatenate([x[k0 + 1 : k1], np.asarray(e)[None]]) for x, e in zip(rows, end)))
 
 
-def _diverged(t: float, v: NDArray[np.float64], limit: float) -> None:
-    raise diverged(t, "velocity (rad/s)", v, limit)
-
-
 def _euler_steps(
     chain: _Chain,
     refs: References,
@@ -340,7 +336,7 @@ def _euler_steps(
         q, v = q_new, v_new
         advance_ctrl(dt, q, nxt)
         if not v.dot(v) < limit2:
-            _diverged(float(refs.t[k] + dt), v, max_velocity)
+            raise diverged(float(refs.t[k] + dt), "velocity (rad/s)", v, max_velocity)
     return q, v
 
 
@@ -383,7 +379,7 @@ def _rk4_steps(
         v = v + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
         ctrl.advance(dt, q, nxt)
         if not v.dot(v) < max_velocity**2:
-            _diverged(float(t[k] + dt), v, max_velocity)
+            raise diverged(float(t[k] + dt), "velocity (rad/s)", v, max_velocity)
         out["a"][k], out["tau"][k] = a1, tau
     return q, v
 
