@@ -1,4 +1,4 @@
-"""Benchmark batched simulation (naodyn.sim.batch) and the sweep (naodyn.sweep) against single walks.
+"""Benchmark batched simulation (naodyn.sim.batch) and the sweep (naodyn.sweeps) against single walks.
 
     python benchmarks/bench_sweep.py [--quick]
 
@@ -12,7 +12,7 @@ factors (uniform in [0.8, 1.2], seeded) so every walk has its own models. Prints
   are slow where another process holds a core); and the stepping loop on both cores: two processes, each a K = 64
   batch on 1 thread, at the same time (the walk-steps of both over the wall time of the slower);
 * the 1000-walk sweep of the Table 6.1 walk (``gains.kp`` in [0.8, 1.2], ``model.mass`` in [0.9, 1.1],
-  ``start.perturb`` in [0, 0.01] rad), measured end to end by ``naodyn.sweep.run.run`` on a local cluster of two
+  ``start.perturb`` in [0, 0.01] rad), measured end to end by ``naodyn.sweeps.run.run`` on a local cluster of two
   worker processes (references, simulation, each walk's metrics, the CSV, figure and JSON; cluster start included);
 * the 64-walk sweep of the same spec, local cluster and inline, against 64 single walks — each its references,
   ``naodyn.sim.chain.simulate`` and the metrics of ``naodyn walk`` (the single walk's time measured on 4 walks, times
@@ -43,8 +43,8 @@ from naodyn.control import joint_space as control
 from naodyn.sim import batch
 from naodyn.sim import chain as sim
 from naodyn.studies import walk
-from naodyn.sweep import run as sweep
-from naodyn.sweep import spec
+from naodyn.sweeps import run as sweep
+from naodyn.sweeps import spec
 
 
 def walks(refs: gait.References, k: int, seed: int = 11) -> list[batch.Walk]:

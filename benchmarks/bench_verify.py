@@ -1,4 +1,4 @@
-"""Benchmark ``naodyn verify`` (naodyn.verify): the MuJoCo check of the 9 s Table 6.1 preview walk.
+"""Benchmark ``naodyn verify`` (naodyn.verification): the MuJoCo check of the 9 s Table 6.1 preview walk.
 
     python benchmarks/bench_verify.py
 
@@ -18,11 +18,11 @@ from pathlib import Path
 import mujoco
 from _timing import per_call_us, save, seconds
 
-from naodyn import gait, models, verify
+from naodyn import gait, models, verification
 from naodyn.io.result import Result
 from naodyn.models.mjcfgen import DEFAULT_STIFFNESS
 from naodyn.studies import balance
-from naodyn.verify import inputs, physics
+from naodyn.verification import inputs, physics
 
 
 def main() -> None:
@@ -30,7 +30,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Result.from_references(refs).save(Path(tmp) / "walk.npz")
         t0 = time.perf_counter()
-        report, _ = verify.verify(path, Path(tmp) / "verify")
+        report, _ = verification.verify(path, Path(tmp) / "verify")
         wall = time.perf_counter() - t0
         targets = inputs.read(path)
     walk = inputs.kinematic_walk(targets)

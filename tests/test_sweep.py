@@ -22,8 +22,8 @@ from naodyn import cli
 from naodyn.errors import NaodynError, SchedulerUnreachable, SweepMismatch
 from naodyn.sim import batch
 from naodyn.studies import walk
-from naodyn.sweep import evaluate, spec
-from naodyn.sweep import run as sweep
+from naodyn.sweeps import evaluate, spec
+from naodyn.sweeps import run as sweep
 from naodyn.validation import max_samples
 
 WORKTREE = Path(naodyn.__file__).resolve().parent.parent

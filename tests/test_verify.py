@@ -15,7 +15,7 @@ from naodyn.errors import PhysicsCheckDiverged
 from naodyn.io import export_naoqi
 from naodyn.io.motion import NAMES, Motion
 from naodyn.io.result import Result
-from naodyn.verify import inputs, physics
+from naodyn.verification import inputs, physics
 
 
 def _targets(angles: np.ndarray) -> inputs.Targets:

@@ -42,8 +42,8 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from naodyn.io import outputs
-    from naodyn.sweep import cluster, spec
-    from naodyn.sweep import run as sweep
+    from naodyn.sweeps import cluster, spec
+    from naodyn.sweeps import run as sweep
 
     outputs.check_folder(args.out, "--out", marker=sweep.MARKER)  # refused at once, before the spec is read
     workers = None if args.workers is None else options.integer("--workers", args.workers, low=1, high=1024)

@@ -1,5 +1,5 @@
 """``naodyn verify``: check a walk in MuJoCo (soft contacts, NAO's torque-limited position servos) and write its
-findings (:mod:`naodyn.verify`)."""
+findings (:mod:`naodyn.verification`)."""
 
 from __future__ import annotations
 
@@ -37,13 +37,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Check ``--out`` first, then the options, then verify and print one line per stiffness."""
     outputs.check_folder(args.out, "--out", marker="verify.json")
-    from naodyn import verify
-    from naodyn.verify.physics import SETTLE
+    from naodyn import verification
+    from naodyn.verification.physics import SETTLE
 
     texts = [DEFAULT_STIFFNESS] if args.stiffness is None else str(args.stiffness).split(",")
     stiffnesses = [options.real("--stiffness", text, low=0, low_open=True, unit="N m/rad") for text in texts]
-    settle = options.real("--settle", args.settle, default=SETTLE, low=0, high=verify.MAX_SETTLE, unit="s")
-    report, written = verify.verify(args.file, args.out, stiffnesses, settle)
+    settle = options.real("--settle", args.settle, default=SETTLE, low=0, high=verification.MAX_SETTLE, unit="s")
+    report, written = verification.verify(args.file, args.out, stiffnesses, settle)
     print(f"naodyn verify: {report['source']} ({report['kind']}, {report['duration_s']:.2f} s) in MuJoCo")
     print(
         f"{'k_p N m/rad':>11s} {'upright':>7s} {'torso deg':>9s} {'foot deg':>8s} {'slip mm':>7s} "

@@ -26,7 +26,7 @@ The threads of one call wait for each other at its end, once per group and step,
 on two cores that another process also uses, 2 threads measured 6–30× slower than 1 (K = 64 and 128, one-step
 walks), on idle cores up to 1.6× faster (3.3 against 5.2 µs per walk-step at K = 64), so the default is one
 thread (benchmarks/bench_sweep.py measures both), and a sweep uses its cores with one process per core
-(:mod:`naodyn.sweep.cluster`). The support wrenches of the Results run on the same threads, one ``rneaInParallel``
+(:mod:`naodyn.sweeps.cluster`). The support wrenches of the Results run on the same threads, one ``rneaInParallel``
 call per support phase.
 
 **Events.** A walk's switch (:func:`naodyn.kinematics.change_support`, world and gravity, the PID integral reset, as

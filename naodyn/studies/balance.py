@@ -8,7 +8,7 @@ fixed-base support wrench (:mod:`naodyn.sim.chain`), with the support polygon of
 double support) and the same three admissibility conditions on that wrench (both from the contact model,
 :mod:`naodyn.sim.contact`). :func:`compare` makes the table.
 
-:func:`search` is the thesis' "second study" (ch. 8): a grid sweep (:mod:`naodyn.sweep`) over the lateral shift f_c
+:func:`search` is the thesis' "second study" (ch. 8): a grid sweep (:mod:`naodyn.sweeps`) over the lateral shift f_c
 and the step duration T1 of the cycloidal walk, scored by the minimum ZMP margin of a cheap model — the cart-table ZMP
 p = c − (z_c/g)·c̈ of the CoM c = P + δ (pelvis pattern P, constant CoM offset δ of the real masses, z_c its
 height above the ground) — over the walk's full steps. The first instant is left out of the score on purpose: the
@@ -37,7 +37,7 @@ from naodyn.sim import chain as sim
 from naodyn.sim import contact, wholebody
 
 if TYPE_CHECKING:
-    from naodyn.sweep.spec import Case
+    from naodyn.sweeps.spec import Case
 
 PATTERNS = ("cycloidal", "preview")
 
@@ -265,8 +265,8 @@ def _score(base: gait.GaitParameters, f_c: float, t1: float, offset: np.ndarray)
 
 
 def _in_range(field: str, value: float) -> bool:
-    """Whether a sweep may vary the gait field to ``value`` (:data:`naodyn.sweep.spec.PARAMETERS`)."""
-    from naodyn.sweep.spec import PARAMETERS
+    """Whether a sweep may vary the gait field to ``value`` (:data:`naodyn.sweeps.spec.PARAMETERS`)."""
+    from naodyn.sweeps.spec import PARAMETERS
 
     try:
         PARAMETERS[f"gait.{field}"].check(f"gait.{field}", value)
@@ -290,12 +290,12 @@ def search(
     steps (default grid: f_c 12.1 … 82.1 mm — from the smallest shift the gait accepts — × T1 0.4 … 2 s, 15 × 8 = 120
     candidates), on ``processes`` processes.
 
-    It is a sweep (:mod:`naodyn.sweep`): the grid spec of ``gait.f_c`` × ``gait.T1`` on ``base``, its cases in chunks
+    It is a sweep (:mod:`naodyn.sweeps`): the grid spec of ``gait.f_c`` × ``gait.T1`` on ``base``, its cases in chunks
     scored by :func:`score_chunk` — in this process for ``processes = 1``, else on a local Dask cluster of
-    ``processes`` workers (:func:`naodyn.sweep.cluster.map_chunks`)."""
+    ``processes`` workers (:func:`naodyn.sweeps.cluster.map_chunks`)."""
     from naodyn.studies.walk import WalkSettings
-    from naodyn.sweep import cluster  # naodyn.sweep builds on this module
-    from naodyn.sweep.spec import Samples, Spec, Vary
+    from naodyn.sweeps import cluster  # naodyn.sweeps builds on this module
+    from naodyn.sweeps.spec import Samples, Spec, Vary
 
     processes = validation.integer("processes", processes, low=1, high=1024)
     f_c = np.linspace(0.0121, 0.0821, 15) if f_c is None else np.asarray(f_c, dtype=float)

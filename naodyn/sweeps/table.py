@@ -21,8 +21,8 @@ from pathlib import Path
 
 from naodyn.io.outputs import write_text
 from naodyn.studies.walk import METRICS
-from naodyn.sweep.evaluate import Row
-from naodyn.sweep.spec import Spec
+from naodyn.sweeps.evaluate import Row
+from naodyn.sweeps.spec import Spec
 
 #: The name of a chunk file: its first and last sample index.
 CHUNK_NAME = re.compile(r"chunk-(\d{6,})-(\d{6,})\.csv")

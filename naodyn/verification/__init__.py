@@ -1,9 +1,9 @@
 """``naodyn verify``: an independent physics check of a walk with MuJoCo — soft sole contacts with friction and NAO's
 position servos limited to its motor torques — against naodyn's own rigid-contact model.
 
-:func:`verify` reads a walk file (:mod:`naodyn.verify.inputs`: a walk result ``.npz``, a NAOqi ``.json`` or a
+:func:`verify` reads a walk file (:mod:`naodyn.verification.inputs`: a walk result ``.npz``, a NAOqi ``.json`` or a
 Webots ``.motion`` export), replays it kinematically with ideal feet (the planned travel), runs MuJoCo on it once per
-servo stiffness (:mod:`naodyn.verify.physics`) and writes ``verify.json`` (the findings of each run) and
+servo stiffness (:mod:`naodyn.verification.physics`) and writes ``verify.json`` (the findings of each run) and
 ``verify.png`` (torso tilt, loaded-foot tilt, servo torque / limit and travel over time) into the output folder.
 """
 
@@ -21,9 +21,9 @@ from naodyn import validation
 from naodyn.errors import OutOfRange
 from naodyn.io.outputs import atomic_folder
 from naodyn.models import mjcfgen, nao_h25
-from naodyn.verify import inputs, physics
-from naodyn.verify.inputs import CONTROL_PERIOD, KinematicWalk, Targets
-from naodyn.verify.physics import SETTLE, Run
+from naodyn.verification import inputs, physics
+from naodyn.verification.inputs import CONTROL_PERIOD, KinematicWalk, Targets
+from naodyn.verification.physics import SETTLE, Run
 
 #: The file that marks a folder as the output of an earlier ``naodyn verify``.
 MARKER = "verify.json"

@@ -1,7 +1,7 @@
 """One chunk of a sweep's walks → their rows: references, the batch simulation, the metrics of ``naodyn walk``.
 
-:func:`evaluate_chunk` is the task a Dask worker runs (:mod:`naodyn.sweep.run`). For each
-:class:`~naodyn.sweep.spec.Case` it builds the walk's gait parameters (the spec's gait with the varied ``gait.*``
+:func:`evaluate_chunk` is the task a Dask worker runs (:mod:`naodyn.sweeps.run`). For each
+:class:`~naodyn.sweeps.spec.Case` it builds the walk's gait parameters (the spec's gait with the varied ``gait.*``
 values), its references exactly as ``naodyn walk`` does (:func:`naodyn.studies.walk.references`, then the seeded
 initial offset of :func:`naodyn.studies.walk.perturbed`), and a :class:`naodyn.sim.batch.Walk` with the varied gain
 factors, mass factor and CoM offset; the chunk's walks run in one :func:`naodyn.sim.batch.simulate_batch` call, and
@@ -32,7 +32,7 @@ from naodyn import gait, validation
 from naodyn.errors import NaodynError
 from naodyn.gait.gait_parameters import GaitParameters, RawParameters
 from naodyn.studies import walk
-from naodyn.sweep.spec import Case, Spec
+from naodyn.sweeps.spec import Case, Spec
 
 #: The distinct gaits whose references a process keeps (:func:`_references`).
 REFERENCE_CACHE = 8

@@ -24,7 +24,7 @@ index (:func:`perturb_seed`), so a sample is the same walk in any chunk and on a
 :func:`load` reads and checks a file: every bad key or value raises a :class:`~naodyn.errors.NaodynError` on one line
 naming the file, the key, the value and the valid choices or range. A varied gait value that the gait rejects in one
 sample (a reach or balance limit of :class:`~naodyn.gait.GaitParameters`) is not an error of the spec: that walk's
-row says why (:mod:`naodyn.sweep.evaluate`).
+row says why (:mod:`naodyn.sweeps.evaluate`).
 """
 
 from __future__ import annotations

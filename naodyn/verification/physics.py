@@ -2,7 +2,7 @@
 
 **Run** (:func:`simulate`). The MuJoCo model :func:`naodyn.models.mujoco_model` (soft sole contacts with friction
 0.7, 11 position servos limited to NAO's motor torques, timestep 0.5 ms) starts at the first posture of the
-kinematic walk (:func:`naodyn.verify.inputs.kinematic_walk`: the support sole flat on the floor, and the other one
+kinematic walk (:func:`naodyn.verification.inputs.kinematic_walk`: the support sole flat on the floor, and the other one
 too when the motion starts in double support), at rest. The servos hold the first posture for :data:`SETTLE` s (the
 soft contacts take the weight and the servos deflect under gravity), then play the targets:
 the control updates every 1 ms (two MuJoCo steps per control period). A MuJoCo warning (a non-finite or huge
@@ -35,7 +35,7 @@ from naodyn.errors import PhysicsCheckDiverged
 from naodyn.io.motion import NAMES
 from naodyn.models import mjcfgen, nao_h25
 from naodyn.models.params import GRAVITY
-from naodyn.verify.inputs import CONTROL_PERIOD, KinematicWalk, Targets
+from naodyn.verification.inputs import CONTROL_PERIOD, KinematicWalk, Targets
 
 #: Time (s) the servos hold the first posture before the targets play.
 SETTLE = 0.5

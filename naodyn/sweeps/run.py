@@ -1,14 +1,14 @@
 """``naodyn sweep``: a spec's walks in chunks, resumable, into one folder.
 
 :func:`run` splits the walks that are not done yet into chunks of consecutive samples, runs them where the scheduler
-says (:mod:`naodyn.sweep.cluster`: in this process, on this machine's cores, or on a Dask cluster), and writes each
-chunk's rows as soon as it completes — atomically, ``DIR/chunks/chunk-FIRST-LAST.csv`` (:mod:`naodyn.sweep.table`)
+says (:mod:`naodyn.sweeps.cluster`: in this process, on this machine's cores, or on a Dask cluster), and writes each
+chunk's rows as soon as it completes — atomically, ``DIR/chunks/chunk-FIRST-LAST.csv`` (:mod:`naodyn.sweeps.table`)
 — so an interrupted sweep, rerun with the same spec and folder, runs only the samples no complete chunk holds. Then
 it writes
 
 * ``DIR/sweep.csv``: one row per walk in sample order (the same bytes however the walks were chunked, on whichever
   machine);
-* ``DIR/sweep.png``: the metrics over the most influential parameters (:mod:`naodyn.sweep.figure`);
+* ``DIR/sweep.png``: the metrics over the most influential parameters (:mod:`naodyn.sweeps.figure`);
 * ``DIR/sweep.json``: the spec, its hash, the counts (walks, run now, reused, diverged, rejected, admissible), the
   best and worst walk by ``max_abs_error_rad``, the parameters' influence, the wall time and the files.
 
@@ -31,8 +31,8 @@ from naodyn import validation
 from naodyn.errors import SweepMismatch
 from naodyn.io.outputs import check_folder, write_text
 from naodyn.studies import balance
-from naodyn.sweep import cluster, evaluate, figure, table
-from naodyn.sweep.spec import FORMAT, MAX_WALKS, Case, Spec
+from naodyn.sweeps import cluster, evaluate, figure, table
+from naodyn.sweeps.spec import FORMAT, MAX_WALKS, Case, Spec
 
 #: The file that marks a folder as a sweep's (and holds its hash).
 MARKER = "sweep.json"
