@@ -9,8 +9,9 @@ import pinocchio as pin
 from _timing import paired_us, per_call_us, save
 
 from naodyn import gait
+from naodyn.dynamics import floating_base
 from naodyn.models import nao_h25
-from naodyn.sim import floating_base, wholebody
+from naodyn.sim import wholebody
 from naodyn.studies import balance
 
 

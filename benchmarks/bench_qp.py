@@ -12,7 +12,7 @@ from _timing import save, seconds
 
 from naodyn import gait
 from naodyn.control import whole_body
-from naodyn.sim import contact, wholebody
+from naodyn.sim import wholebody
 from naodyn.studies import balance
 
 STEP_GOAL_US, WALK_GOAL_RATIO = 300.0, 3.0
@@ -20,7 +20,7 @@ STEP_GOAL_US, WALK_GOAL_RATIO = 300.0, 3.0
 
 def main() -> None:
     refs = balance.pattern_references(gait.parameters("table6.1"), "preview", "nao-h25", 1e-3)
-    double = contact.double_support(refs)
+    double = gait.double_support(refs)
     pid_s = seconds(lambda: wholebody.simulate(refs, "pid"), repeat=3)
     qp = whole_body.WholeBodyQP()
     start = time.perf_counter()

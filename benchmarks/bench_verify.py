@@ -19,8 +19,8 @@ import mujoco
 from _timing import per_call_us, save, seconds
 
 from naodyn import gait, models, verification
-from naodyn.io.result import Result
 from naodyn.models.mjcfgen import DEFAULT_STIFFNESS
+from naodyn.sim.result import Result
 from naodyn.studies import balance
 from naodyn.verification import inputs, physics
 

@@ -16,7 +16,7 @@ from pathlib import Path
 from _timing import save, seconds
 
 from naodyn import gait, viz
-from naodyn.io.result import Result
+from naodyn.sim.result import Result
 
 
 def reference_walk(p: gait.GaitParameters, dt: float = 1e-3) -> Result:

@@ -9,11 +9,12 @@ import pinocchio as pin
 import pytest
 
 from naodyn import gait
+from naodyn.dynamics import contact, floating_base
 from naodyn.errors import InvalidChoice, NaodynError, OutOfRange
 from naodyn.gait import preview
 from naodyn.models import nao_h25
 from naodyn.sim import chain as sim
-from naodyn.sim import contact, floating_base, wholebody
+from naodyn.sim import wholebody
 from naodyn.studies import balance
 
 
@@ -73,7 +74,7 @@ def test_chain_zmp_agrees_with_whole_body(short_walk):
             ]
         ]
     )
-    rows = (since > 0.02) & ~contact.double_support(short_walk)
+    rows = (since > 0.02) & ~gait.double_support(short_walk)
     assert np.abs(chain.zmp[rows, :2] - body.zmp[rows, :2]).max() < 1e-3
 
 
@@ -95,9 +96,7 @@ def test_preview_lipm_tracks_zmp_reference_within_5_mm():
     assert np.abs(pat.zmp_lipm - pat.zmp_ref).max() < 5e-3
     refs = gait.joint_references(pat.pattern, "nao-h25-legs")
     zmp = np.c_[pat.zmp_ref, np.zeros(len(pat.pattern.t))]
-    margin = contact.support_polygon_margin(
-        zmp, refs.support, refs.support_ankle, refs.foot, contact.double_support(refs)
-    )
+    margin = contact.support_polygon_margin(zmp, refs.support, refs.support_ankle, refs.foot, gait.double_support(refs))
     assert margin.min() > 0.03  # the reference itself stays well inside the support polygon
 
 

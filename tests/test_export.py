@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 from naodyn import errors, gait
 from naodyn import io as export  # the export API (naodyn.io re-exports it)
 from naodyn.cli import export as export_command
-from naodyn.io.result import Result
+from naodyn.sim.result import Result
 
 TOL = export.DEFAULT_TOLERANCE
 

@@ -24,8 +24,9 @@ from hypothesis.extra import numpy as hnp
 from naodyn import cli, errors, gait
 from naodyn import io as export
 from naodyn.errors import NaodynError
-from naodyn.io.result import InvalidResultFile, Result
+from naodyn.fileio.files import read_arrays
 from naodyn.models import nao_h25
+from naodyn.sim.result import InvalidResultFile, Result
 
 #: Examples per fuzz test: 100 by default (the whole set runs in seconds); NAODYN_FUZZ_EXAMPLES=5000 for a long hunt.
 FUZZ = settings(
@@ -89,7 +90,7 @@ def refused(read, path: Path, *fields: str, error: type[Exception] = NaodynError
 
 def resaved(src: Path, dst: Path, **changes: object) -> Path:
     """``src`` (an .npz) written again to ``dst`` with some arrays replaced (None: removed)."""
-    arrays = dict(export.files.read_arrays(src, InvalidResultFile))
+    arrays = dict(read_arrays(src, InvalidResultFile))
     for key, value in changes.items():
         if value is None:
             arrays.pop(key)
@@ -495,7 +496,7 @@ arrays = st.one_of(
 @FUZZ
 @given(data=st.data())
 def test_fuzz_npz_fields(files, scratch, kind, data):
-    keys = list(export.files.read_arrays(files[kind], InvalidResultFile))
+    keys = list(read_arrays(files[kind], InvalidResultFile))
     changes = {
         key: data.draw(st.none() | arrays)
         for key in data.draw(st.lists(st.sampled_from([*keys, "extra"]), min_size=1, max_size=3, unique=True))

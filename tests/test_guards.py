@@ -15,7 +15,7 @@ import pytest
 
 from naodyn import cli, gait, validation, viz
 from naodyn.errors import OutOfRange, TooLarge
-from naodyn.io.result import Result
+from naodyn.sim.result import Result
 
 #: The default cap as the errors print it.
 CAP = f"valid: at most {validation.MAX_SAMPLES:,} samples (raise the cap with --max-samples N or NAODYN_MAX_SAMPLES=N"

@@ -1,4 +1,4 @@
-"""Outputs are written whole or not at all (:mod:`naodyn.io.outputs`); a bad output path is refused before any work;
+"""Outputs are written whole or not at all (:mod:`naodyn.fileio.outputs`); a bad output path is refused before any work;
 Ctrl-C and unexpected exceptions end the command with one line (exit 130 and 1)."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import pytest
 
 from naodyn import cli
 from naodyn.errors import OutputNotWritable
-from naodyn.io import outputs
+from naodyn.fileio import outputs
 
 
 def listing(folder: Path) -> dict[str, bytes]:
@@ -123,8 +123,7 @@ def test_bad_outputs_are_refused_with_the_path_and_why(tmp_path, monkeypatch):
 def no_work(monkeypatch):
     """Make every simulation, derivation and recording fail loudly: a bad output must be refused before them."""
     from naodyn.dynamics.symbolic import crosscheck
-    from naodyn.io import result
-    from naodyn.sim import chain, wholebody
+    from naodyn.sim import chain, result, wholebody
 
     def forbidden(*args, **kwargs):
         raise AssertionError("work started before the output was checked")

@@ -20,8 +20,10 @@ from test_files import refused, resaved
 
 from naodyn import cli, gait
 from naodyn import io as export
-from naodyn.io.result import BodyState, InvalidResultFile, Result
-from naodyn.sim import contact, wholebody
+from naodyn.dynamics import contact
+from naodyn.fileio.files import read_arrays
+from naodyn.sim import wholebody
+from naodyn.sim.result import BodyState, InvalidResultFile, Result
 from naodyn.studies import balance
 from naodyn.viz import robot
 
@@ -134,7 +136,7 @@ def test_every_body_field_is_checked(saved, tmp_path, field, value, says):
 
 
 def test_a_damaged_torso_pose_or_sole_placement_is_named(saved, tmp_path):
-    arrays = export.files.read_arrays(saved, InvalidResultFile)
+    arrays = read_arrays(saved, InvalidResultFile)
     q = arrays["body_q"].copy()
     q[5, 3:7] *= 1.01
     refused(Result.load, resaved(saved, tmp_path / "q.npz", body_q=q), "'body_q'", "row 5", "norm")
@@ -166,7 +168,7 @@ def test_export_of_a_gait_takes_its_pattern(tmp_path):
 def test_a_whole_body_file_whose_fields_disagree_is_refused(saved, tmp_path):
     """The chain angles must be the body's leg angles through the joint map, and a sole off the floor carries no
     wrench: an altered file is named by the field that disagrees."""
-    arrays = export.files.read_arrays(saved, InvalidResultFile)
+    arrays = read_arrays(saved, InvalidResultFile)
     q = arrays["q"].copy()
     q[11, 4] += 1e-3
     refused(Result.load, resaved(saved, tmp_path / "q.npz", q=q), "'q'", "[11, 4]", "body_q")

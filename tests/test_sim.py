@@ -1,4 +1,4 @@
-"""naodyn.sim.chain, naodyn.sim.contact and naodyn.control: the closed loop of fig. 5.1 on the Table 6.1 walk.
+"""naodyn.sim.chain, naodyn.dynamics.contact and naodyn.control: the closed loop of fig. 5.1 on the Table 6.1 walk.
 
 Tolerances are stated per test; "first step" runs use the walk's first single-support phase only (0 ≤ t < 1 s).
 """
@@ -15,10 +15,10 @@ from conftest import robot
 
 from naodyn import errors, gait
 from naodyn.control import joint_space as control
+from naodyn.dynamics import contact
 from naodyn.errors import InvalidChoice, OutOfRange, SimulationDiverged
 from naodyn.models import dh
 from naodyn.sim import chain as sim
-from naodyn.sim import contact
 
 
 @cache

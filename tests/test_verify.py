@@ -14,7 +14,7 @@ from naodyn import cli, gait
 from naodyn.errors import PhysicsCheckDiverged
 from naodyn.io import export_naoqi
 from naodyn.io.motion import NAMES, Motion
-from naodyn.io.result import Result
+from naodyn.sim.result import Result
 from naodyn.verification import inputs, physics
 
 

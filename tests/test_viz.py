@@ -41,8 +41,8 @@ from naodyn.errors import (
     OutOfRange,
     OutputNotWritable,
 )
-from naodyn.io.result import InvalidResultFile, Result
-from naodyn.models import urdfgen
+from naodyn.models import generation
+from naodyn.sim.result import InvalidResultFile, Result
 from naodyn.viz.server import check_host
 
 CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None)
@@ -144,7 +144,7 @@ def _pelvis_in_torso(side: str) -> pin.SE3:
     """The chain's pelvis point P in NAO's torso frame (both rigid on the torso), from the zero pose."""
     robot = _chain("thesis-legs", side)
     pin.framesForwardKinematics(robot.model, robot.data, np.zeros(12))
-    return urdfgen.nao_rest_poses()["torso"].inverse() * robot.data.oMf[robot.model.getFrameId("pelvis")]
+    return generation.nao_rest_poses()["torso"].inverse() * robot.data.oMf[robot.model.getFrameId("pelvis")]
 
 
 def _displayed(result: Result, rows: np.ndarray) -> list[dict[str, pin.SE3]]:

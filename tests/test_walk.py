@@ -17,7 +17,7 @@ import pytest
 from conftest import REPO
 
 from naodyn import cli
-from naodyn.io.result import Result
+from naodyn.sim.result import Result
 
 
 @pytest.fixture(scope="module")

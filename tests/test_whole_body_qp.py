@@ -12,10 +12,10 @@ import pytest
 
 from naodyn import gait
 from naodyn.control import whole_body
+from naodyn.dynamics.floating_base import WholeBody
 from naodyn.errors import InfeasibleControl, InvalidChoice, OutOfRange
 from naodyn.models import nao_h25, params
-from naodyn.sim import contact, wholebody
-from naodyn.sim.floating_base import WholeBody
+from naodyn.sim import wholebody
 from naodyn.studies import balance
 
 SOLE_BELOW_ANKLE = np.array([0.0, 0.0, nao_h25.FOOT_HEIGHT])
@@ -94,7 +94,7 @@ def test_standing_double_support_is_gravity_compensation_with_the_least_norm_spl
     jac = np.vstack([pin.computeFrameJacobian(m, d, q, body.sole_id[s], pin.LOCAL) for s in ("right", "left")])
     blocks = []
     for side in ("right", "left"):
-        x_lo, x_hi, y_lo, y_hi = contact.sole_rectangle(side)
+        x_lo, x_hi, y_lo, y_hi = nao_h25.sole_rectangle(side)
         c = np.array([(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, 0.0])
         w = np.eye(6)
         w[3:, :3] = -np.cross(np.eye(3), c)
@@ -194,7 +194,7 @@ def test_naodyn_walk_runs_the_qp_on_the_whole_robot_only(tmp_path, capsys):
     """``naodyn walk --model nao-h25 --controller qp`` writes a whole-body result that stays within the motor
     limits; the QP on a chain model, or with --saturate, is refused on one line (exit 2)."""
     from naodyn import cli
-    from naodyn.io.result import Result
+    from naodyn.sim.result import Result
 
     out = tmp_path / "qp"
     argv = ["walk", "--model", "nao-h25", "--pattern", "preview", "--controller", "qp", "--steps", "1"]

@@ -4,7 +4,7 @@
 Every subcommand prints what it did and where it wrote its files. Bad input (an unknown model or option value, an
 output that cannot be written) prints one line, ``naodyn: error: ...``, and exits with status 2 — never a
 traceback. Ctrl-C prints ``naodyn: interrupted`` and exits with status 130, leaving earlier outputs as they were
-(:mod:`naodyn.io.outputs`). Any other exception is a bug: it prints one line, ``naodyn: internal error: TYPE:
+(:mod:`naodyn.fileio.outputs`). Any other exception is a bug: it prints one line, ``naodyn: internal error: TYPE:
 MESSAGE; rerun with --debug for the traceback``, and exits with status 1; ``--debug`` prints the traceback instead.
 """
 

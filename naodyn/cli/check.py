@@ -9,7 +9,7 @@ from typing import Any
 
 from naodyn import validation
 from naodyn.cli import options
-from naodyn.io import outputs
+from naodyn.fileio import outputs
 from naodyn.models import CHAIN_MODELS
 
 #: The models the symbolic derivation covers.

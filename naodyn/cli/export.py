@@ -11,20 +11,20 @@ from typing import Any
 from naodyn import gait, validation
 from naodyn.cli import options
 from naodyn.errors import OutOfRange
+from naodyn.fileio import outputs
 from naodyn.io import (
     DEFAULT_TOLERANCE,
     FORMATS,
     MIN_LEAD_IN,
     Motion,
-    Result,
     check_time_scale,
     export_csv,
     export_naoqi,
     export_npz,
     export_webots,
-    outputs,
 )
 from naodyn.io.playback import grid_budget
+from naodyn.sim.result import Result
 from naodyn.validation import parse_number
 
 

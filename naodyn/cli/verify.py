@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from naodyn.cli import options
-from naodyn.io import outputs
+from naodyn.fileio import outputs
 from naodyn.models.mjcfgen import DEFAULT_STIFFNESS
 
 

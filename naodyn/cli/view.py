@@ -10,8 +10,8 @@ from pathlib import Path
 from typing import Any
 
 from naodyn.cli import options
-from naodyn.io import outputs
-from naodyn.io.result import Result
+from naodyn.fileio import outputs
+from naodyn.sim.result import Result
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:

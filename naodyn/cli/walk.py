@@ -9,7 +9,7 @@ from typing import Any
 from naodyn import models as model
 from naodyn import validation
 from naodyn.cli import options
-from naodyn.io import outputs
+from naodyn.fileio import outputs
 
 #: The pelvis patterns: the thesis' cycloidal one (chapter 4) or Kajita's ZMP preview control.
 PATTERNS = ("cycloidal", "preview")
@@ -66,7 +66,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Simulate (with a progress bar), write the files into ``--out`` and print the summary.
 
-    ``--out`` is checked first (:func:`naodyn.io.outputs.check_folder`); it then holds exactly this run's files,
+    ``--out`` is checked first (:func:`naodyn.fileio.outputs.check_folder`); it then holds exactly this run's files,
     or, after an error or Ctrl-C, the earlier run's as they were.
 
     The names and the numeric options (finite, in range) are checked here; the gait and the number of samples (the

@@ -1,5 +1,5 @@
 """Torque-limited whole-body inverse dynamics: one quadratic program per control step over the accelerations, the
-sole wrenches and the motor torques of the floating-base NAO H25 (:class:`naodyn.sim.floating_base.WholeBody`),
+sole wrenches and the motor torques of the floating-base NAO H25 (:class:`naodyn.dynamics.floating_base.WholeBody`),
 solved with ProxQP (proxsuite, dense).
 
 **Unknowns** (a, f_R, f_L, τ_m, λ_c): the accelerations a (18, Pinocchio order of the uncoupled ``nao-h25``:
@@ -25,7 +25,7 @@ variables and 12 equalities fewer (the free-flyer rows remain as equalities, the
 
 * the free-flyer rows of the dynamics, M_b a + h_b = J_bᵀ f;
 * rigid contact of each sole s in contact, J_s a + J̇_s v = −K_p log₆(M_s,ref⁻¹ M_s) − K_d v_s: the Baumgarte
-  target of the plant (:data:`naodyn.sim.floating_base.BAUMGARTE`), with J̇_s v the LOCAL *spatial* frame
+  target of the plant (:data:`naodyn.dynamics.floating_base.BAUMGARTE`), with J̇_s v the LOCAL *spatial* frame
   acceleration at a = 0 (``getFrameAcceleration``; it matches ``pin.constraintDynamics`` to 1e-11, the classical
   acceleration misses by 3e-2 m/s²); for a sole not in contact the six rows read f_s = 0;
 * the coupling, e·a = −e·v/dt − e·q/dt²: the plant's deadbeat correction, so the plant's λ_c and a are the QP's.
@@ -34,10 +34,10 @@ variables and 12 equalities fewer (the free-flyer rows remain as equalities, the
 **Inequalities** (11 + 2 + 16 rows): |τ_m,i| ≤ the motor's effort limit (docs/sources.md#S-1) through the affine
 map above; per sole in contact f_z ≥ 0 (unilateral), the friction pyramid |f_x|, |f_y| ≤ μ' f_z with
 μ' = (1 − ε) μ/√2, μ = 0.7 (S-11) — the pyramid *inscribed* in the friction cone ‖f_t‖ ≤ μ f_z —, and the CoP
-inside the sole rectangle (x_lo, x_hi, y_lo, y_hi) of :func:`naodyn.sim.contact.sole_rectangle` shrunk by
+inside the sole rectangle (x_lo, x_hi, y_lo, y_hi) of :func:`naodyn.models.nao_h25.sole_rectangle` shrunk by
 :data:`COP_MARGIN`, x_lo f_z ≤ −n_y ≤ x_hi f_z, y_lo f_z ≤ n_x ≤ y_hi f_z (the rectangle is not centred on the
 sole origin: 110 mm ahead, 47 mm behind). ε and the margin keep the solver's tolerance on the admissible side of
-:func:`naodyn.sim.contact.admissibility`.
+:func:`naodyn.dynamics.contact.admissibility`.
 
 **Cost** ½ Σ_i w_i ‖J_i a + J̇_i v − a*_i‖² + ½ w_τ ‖τ_m‖² (+ double support: ½ w_f fᵀ Q_int f), task-space PD targets
 a* = a_ref + K_p e + K_d ė (:class:`Gains`, :class:`Weights`):
@@ -77,11 +77,10 @@ from numpy.typing import NDArray
 from proxsuite import proxqp
 
 from naodyn import models, validation
+from naodyn.dynamics.floating_base import BAUMGARTE, WholeBody
 from naodyn.errors import InfeasibleControl
 from naodyn.gait import References
 from naodyn.models import nao_h25
-from naodyn.sim import contact
-from naodyn.sim.floating_base import BAUMGARTE, WholeBody
 
 #: The whole-body controller names (:func:`naodyn.sim.wholebody.simulate`).
 CONTROLLERS = ("qp",)
@@ -263,7 +262,7 @@ class WholeBodyQP:
     def _wrench_about_centre(side: str) -> NDArray[np.float64]:
         """W (6 × 6): the wrench (f, n) → (f, (n − c × f)/ℓ), c the centre of the sole rectangle, ℓ =
         :data:`WRENCH_LENGTH`."""
-        x_lo, x_hi, y_lo, y_hi = contact.sole_rectangle(side)
+        x_lo, x_hi, y_lo, y_hi = nao_h25.sole_rectangle(side)
         c = np.array([(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, 0.0])
         w = np.eye(6)
         w[3:, :3] = -pin.skew(c)
@@ -275,7 +274,7 @@ class WholeBodyQP:
         """The 8 rows C_s w ≤ 0 of one sole's wrench w = (f, n): friction pyramid (4), CoP in the shrunk
         rectangle (4)."""
         mu = (1.0 - FRICTION_MARGIN) * nao_h25.SOLE_FRICTION / np.sqrt(2.0)
-        x_lo, x_hi, y_lo, y_hi = contact.sole_rectangle(side)
+        x_lo, x_hi, y_lo, y_hi = nao_h25.sole_rectangle(side)
         x_lo, x_hi, y_lo, y_hi = x_lo + COP_MARGIN, x_hi - COP_MARGIN, y_lo + COP_MARGIN, y_hi - COP_MARGIN
         rows = np.zeros((8, 6))
         rows[0, [0, 2]] = 1.0, -mu  # f_x ≤ μ' f_z

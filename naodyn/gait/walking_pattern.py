@@ -117,6 +117,11 @@ class Pattern:
     foot_acceleration: np.ndarray
 
 
+def double_support(pat: Pattern) -> NDArray[np.bool_]:
+    """Rows where the free foot is on the ground and at rest (both soles in contact)."""
+    return (np.asarray(pat.foot)[:, 2] <= 1e-12) & (np.abs(np.asarray(pat.foot_velocity)).max(axis=1) <= 1e-12)
+
+
 def sample_grid(p: RawParameters, per_step: int) -> tuple[NDArray[np.float64], NDArray[np.int_], NDArray[np.float64]]:
     """``per_step`` equally spaced samples of every step, ends included: (t, step index k, local time tau).
 

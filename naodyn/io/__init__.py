@@ -1,4 +1,4 @@
-"""What leaves naodyn: walk results, and motions checked against NAO's limits for NAOqi, Webots, CSV and NPZ."""
+"""What leaves naodyn: walks as motions checked against NAO's limits for NAOqi, Webots, CSV and NPZ."""
 
 from naodyn.io.motion import (
     HYP_TOLERANCE,
@@ -27,7 +27,6 @@ from naodyn.io.playback import (
     required_time_scale,
 )
 from naodyn.io.report import FORMATS, ExportReport
-from naodyn.io.result import InvalidResultFile, Result
 from naodyn.io.tables import TABLE_FORMAT, export_csv, export_npz, read_csv, read_npz
 from naodyn.io.thinning import DEFAULT_TOLERANCE, check_tolerance, interpolation_error, thin
 from naodyn.io.webots import WEBOTS_HEADER, WebotsMotion, export_webots, read_webots
@@ -49,11 +48,9 @@ __all__ = [
     "VELOCITY",
     "WEBOTS_HEADER",
     "ExportReport",
-    "InvalidResultFile",
     "Motion",
     "NaoqiKeys",
     "Playback",
-    "Result",
     "WebotsMotion",
     "check_hip_yaw_pitch",
     "check_key_limits",

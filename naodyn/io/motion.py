@@ -25,8 +25,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
 from naodyn.errors import HipYawPitchConflict, InvalidShape, JointLimitViolation, OutOfRange
-from naodyn.io.result import Result
 from naodyn.models import nao_h25, to_naoqi_array
+from naodyn.sim.result import Result
 
 if TYPE_CHECKING:
     from naodyn.gait import References

@@ -17,9 +17,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from naodyn import __version__
 from naodyn.errors import InvalidExportFile, NaodynError
-from naodyn.io.files import read_text
+from naodyn.fileio.files import read_text
+from naodyn.fileio.outputs import write_text
 from naodyn.io.motion import HYP_TOLERANCE, NAMES, NAOQI_JOINTS, Motion
-from naodyn.io.outputs import write_text
 from naodyn.io.playback import GRID_PER_S, START_POSTURE, Playback, check_key_limits, check_keys, play
 from naodyn.io.report import ExportReport
 from naodyn.io.thinning import DEFAULT_TOLERANCE, thin

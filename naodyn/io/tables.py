@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from naodyn.errors import InvalidExportFile, NaodynError
-from naodyn.io.files import NpzFields, read_arrays, read_lines
+from naodyn.fileio.files import NpzFields, read_arrays, read_lines
+from naodyn.fileio.outputs import atomic_file
 from naodyn.io.motion import NAMES, Motion
-from naodyn.io.outputs import atomic_file
 from naodyn.io.report import ExportReport
 from naodyn.validation import SUPPORTS
 

@@ -10,9 +10,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn.errors import InvalidExportFile, NaodynError
-from naodyn.io.files import read_lines
+from naodyn.fileio.files import read_lines
+from naodyn.fileio.outputs import write_text
 from naodyn.io.motion import HYP_TOLERANCE, NAMES, Motion
-from naodyn.io.outputs import write_text
 from naodyn.io.playback import GRID_PER_S, START_POSTURE, check_key_limits, check_keys, play
 from naodyn.io.report import ExportReport
 from naodyn.io.thinning import DEFAULT_TOLERANCE, thin

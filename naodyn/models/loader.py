@@ -25,12 +25,12 @@ import pinocchio as pin
 from pinocchio.robot_wrapper import RobotWrapper
 
 from naodyn import validation
-from naodyn.models import dh
+from naodyn.models import dh, mjcfgen
 from naodyn.models.files import URDF_DIR
 from naodyn.models.params import GRAVITY
 
 if TYPE_CHECKING:
-    import mujoco
+    import mujoco  # MuJoCo loads only when its model is wanted: `import naodyn` and the CLI start fast
 
 #: The models :func:`load` knows.
 MODELS = ("thesis-legs", "nao-h25-legs", "nao-h25")
@@ -109,9 +109,7 @@ def mujoco_model(stiffness: float | None = None) -> mujoco.MjModel:
             ``actuator_biasprm[:, 1] = −k_p``) with the damping k_v rescaled by √(k_p / k_p0), which keeps the servos'
             damping ratio (:func:`set_stiffness`).
     """
-    import mujoco
-
-    from naodyn.models import mjcfgen  # it imports naodyn.io (through urdfgen), which imports this package
+    import mujoco  # MuJoCo loads only when its model is wanted: `import naodyn` and the CLI start fast
 
     model = mujoco.MjModel.from_xml_path(str(URDF_DIR / mjcfgen.MJCF_FILE))
     if stiffness is not None:

@@ -16,7 +16,7 @@ about the CoM (``fullinertia``; MuJoCo diagonalises it into ``body_inertia`` and
 joint damping or friction: the rigid-body model is naodyn's.
 
 **Contact.** A box per sole at the sole frame (``l_sole``/``r_sole`` sites, FootHeight = 45.19 mm below the ankle,
-docs/sources.md#S-3a): the sole rectangle of :func:`naodyn.sim.contact.sole_rectangle` (0.157 × 0.088 m,
+docs/sources.md#S-3a): the sole rectangle of :func:`naodyn.models.nao_h25.sole_rectangle` (0.157 × 0.088 m,
 docs/sources.md#S-1c), :data:`SOLE_THICKNESS` thick, its bottom face on the sole frame; friction
 :data:`~naodyn.models.nao_h25.SOLE_FRICTION` = 0.7 (docs/sources.md#S-11) on the soles and the floor plane (MuJoCo
 takes the larger of the two geoms' coefficients). Soles collide with the floor only (``contype``/``conaffinity``).
@@ -50,8 +50,8 @@ import numpy as np
 import pinocchio as pin
 
 from naodyn.models import nao_h25
+from naodyn.models.generation import _num, _nums, nao_rest_poses
 from naodyn.models.params import GRAVITY
-from naodyn.models.urdfgen import _num, _nums, nao_rest_poses
 
 #: File name of the MJCF model under ``urdf/``.
 MJCF_FILE = "nao_h25.mjcf.xml"
@@ -111,10 +111,8 @@ def _link_inertia(body: str) -> pin.Inertia:
 
 def _sole(body: ET.Element, foot: str) -> None:
     """The sole box, its site (the sole frame) and the touch-sensor site of a foot body."""
-    from naodyn.sim.contact import sole_rectangle  # the sole rectangle; sim imports the models, so not at the top
-
     side = "left" if foot == "l_ankle" else "right"
-    x_lo, x_hi, y_lo, y_hi = sole_rectangle(side)
+    x_lo, x_hi, y_lo, y_hi = nao_h25.sole_rectangle(side)
     z = -nao_h25.FOOT_HEIGHT
     centre = ((x_lo + x_hi) / 2, (y_lo + y_hi) / 2, z + SOLE_THICKNESS / 2)
     half = ((x_hi - x_lo) / 2, (y_hi - y_lo) / 2, SOLE_THICKNESS / 2)

@@ -25,6 +25,8 @@ from math import pi
 import numpy as np
 from numpy.typing import NDArray
 
+from naodyn import validation
+
 MM = 1e-3
 
 #: FootHeight, ankle (AnkleRoll) axis to sole (m): 45.19 mm (S-3a, S-4, S-7, S-8). S-1's URDF puts its sole frames at
@@ -40,6 +42,14 @@ PUBLISHED_TOTAL_MASS = 5.30535
 
 #: Coulomb friction coefficient of the sole used by B-Human (S-11 ``soleFriction 0.7``).
 SOLE_FRICTION = 0.7
+
+
+def sole_rectangle(side: str) -> tuple[float, float, float, float]:
+    """The sole rectangle (x_lo, x_hi, y_lo, y_hi) of the ``side`` foot in its sole frame (m): heel −SOLE_BACK to toe
+    SOLE_FRONT; the inner edge toward the other foot (+y for the right foot, −y for the left)."""
+    validation.support(side)
+    y_lo, y_hi = (-SOLE_OUTER, SOLE_INNER) if side == "right" else (-SOLE_INNER, SOLE_OUTER)
+    return -SOLE_BACK, SOLE_FRONT, y_lo, y_hi
 
 
 @dataclass(frozen=True, eq=False)

@@ -38,9 +38,10 @@ from numpy.typing import ArrayLike
 
 from naodyn import validation
 from naodyn.errors import GeneratedFileMismatch
-from naodyn.io.outputs import write_text
-from naodyn.models import dh, nao_h25
+from naodyn.fileio.outputs import write_text
+from naodyn.models import dh, mjcfgen, nao_h25
 from naodyn.models.files import URDF_DIR
+from naodyn.models.generation import _num, _nums, nao_rest_poses
 from naodyn.models.visuals import COLORS, Visual, at, nao_visuals
 
 #: Links that carry no mass: the world link and the operational frames (pelvis point, ankles, soles).
@@ -117,36 +118,9 @@ def chain_bodies(support: str) -> tuple[tuple[str, ...], ...]:
     return tuple(tuple(_swap_side(b) for b in bodies) for bodies in _CHAIN_BODIES_RIGHT)
 
 
-def nao_rest_poses() -> dict[str, pin.SE3]:
-    """World pose of every NAO link at the leg zero pose with head and arms at ARM_HEAD_POSTURE.
-
-    World = the chains' M frame: ankles at z = 0, y = ±d7; the torso frame 0.085 + 0.1 + 0.1029 m above the ankles.
-    """
-    leg = nao_h25.JOINT_BY_NAME
-    torso_height = -(leg["LHipYawPitch"].origin[2] + leg["LKneePitch"].origin[2] + leg["LAnklePitch"].origin[2])
-    poses = {"torso": at(0.0, 0.0, torso_height)}
-    for j in nao_h25.JOINTS:
-        angle = nao_h25.ARM_HEAD_POSTURE.get(j.name, 0.0)
-        local = pin.SE3(pin.AngleAxis(angle, np.array(j.axis, dtype=float)).matrix(), np.array(j.origin, dtype=float))
-        poses[j.child] = poses[j.parent] * local
-    return poses
-
-
 # ----------------------------------------------------------------------------------------------------------------
 # XML writing
 # ----------------------------------------------------------------------------------------------------------------
-
-
-def _num(x: float) -> str:
-    """A float as URDF text: 15 significant digits, tiny round-off snapped to 0 (stable across machines)."""
-    x = float(x)
-    if abs(x) < 1e-14:
-        x = 0.0
-    return f"{x:.15g}"
-
-
-def _nums(xs: ArrayLike) -> str:
-    return " ".join(_num(x) for x in np.ravel(xs))
 
 
 def _origin(parent: ET.Element, pose: pin.SE3) -> None:
@@ -361,8 +335,6 @@ def nao_h25_urdf() -> str:
 
 def generated_files() -> dict[str, str]:
     """File name → text of every model naodyn ships: the URDFs and the MJCF of :mod:`naodyn.models.mjcfgen`."""
-    from naodyn.models import mjcfgen  # it writes with this module's helpers, so not at the top
-
     files = {}
     for support in validation.SUPPORTS:
         files[f"nao_legs_thesis_{support}_support.urdf"] = leg_chain_urdf(support, "thesis")

@@ -1,3 +1,3 @@
-"""Closed-loop simulation with Pinocchio: the support-rooted chain (``chain``), the floating-base NAO on its soles
-(``floating_base``, walked by ``wholebody``), the sole contact model both use (``contact``) and their shared
-implicit-PD step (``integrators``)."""
+"""Closed-loop simulation with Pinocchio: the support-rooted chain (``chain``), K chain walks in lockstep (``batch``),
+the floating-base NAO on its soles (``wholebody``), their shared implicit-PD step (``integrators``) and the one walk
+result they return (``result``)."""

@@ -3,7 +3,7 @@ by Pinocchio's OpenMP ``pin.abaInParallel`` (and ``pin.rneaInParallel`` for the 
 
 Each :class:`Walk` has its own references (its gait, support-switch times and length), gain factors, initial state
 (the first reference sample) and plant perturbation (mass factor, CoM offset: :func:`naodyn.sim.chain.perturb`).
-:func:`simulate_batch` returns, per walk, the :class:`naodyn.io.result.Result` that
+:func:`simulate_batch` returns, per walk, the :class:`naodyn.sim.result.Result` that
 ``naodyn.sim.chain.simulate(model, walk.references, controller, integrator=…, gains=…, mass_factor=…,
 com_offset=…)`` returns — equal to round-off (the tests hold it to 1e-9 rad) — or the error that stopped that walk
 alone: :class:`~naodyn.errors.SimulationDiverged`, or the naodyn error of a support switch that cannot be made
@@ -56,10 +56,10 @@ from naodyn.control import joint_space as control
 from naodyn.control.base import Reference
 from naodyn.errors import NaodynError, NotBatched, OutOfRange, diverged
 from naodyn.gait import References
-from naodyn.io.result import Result
 from naodyn.models import CHAIN_MODELS, load
 from naodyn.sim import chain
 from naodyn.sim.integrators import ImplicitPD
+from naodyn.sim.result import Result
 
 BATCH_CONTROLLERS = ("pid", "pd-gravity")
 BATCH_INTEGRATORS = ("implicit-pd", "semi-implicit", "explicit-euler")

@@ -31,7 +31,7 @@ ankle (:func:`support_wrench`) are the spatial force the ground transmits to the
 foot's own weight included: ``nao-h25-legs``; the thesis model has no foot mass): the first six RNEA torques of the
 chain on a free-flyer base held at rest at the chain's world origin (:func:`floating_twin`), every sample of a
 support phase in one ``pin.rneaInParallel`` call;
-the contact model (:mod:`naodyn.sim.contact`) gives the zero-moment point on the sole plane (FootHeight below the
+the contact model (:mod:`naodyn.dynamics.contact`) gives the zero-moment point on the sole plane (FootHeight below the
 ankle, docs/sources.md#S-3a) and its signed margin to the sole rectangle (docs/sources.md#S-1c, > 0 inside).
 """
 
@@ -49,12 +49,12 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn import kinematics, validation
 from naodyn.control import joint_space as control
 from naodyn.control.base import Controller, ControllerFactory, Reference, torque_writer
+from naodyn.dynamics import contact
 from naodyn.errors import OutOfRange, diverged
 from naodyn.gait import References
-from naodyn.io.result import Result
 from naodyn.models import CHAIN_MODELS, load, nao_h25, params
-from naodyn.sim import contact
 from naodyn.sim.integrators import ImplicitPD
+from naodyn.sim.result import Result
 
 INTEGRATORS = ("implicit-pd", "semi-implicit", "explicit-euler", "rk4")
 
@@ -176,7 +176,7 @@ def simulate(
     or a factory model → :class:`naodyn.control.base.Controller`); see the module docstring. ``saturate`` clips τ at
     the NAO effort limits (off, as in the thesis). ``progress(done, total)`` is called at the end of each support
     phase. Returns a
-    :class:`naodyn.io.result.Result`. References of more samples than the cap of
+    :class:`naodyn.sim.result.Result`. References of more samples than the cap of
     :func:`naodyn.validation.sample_budget` are refused (:class:`~naodyn.errors.TooLarge`) before anything is
     allocated.
 
@@ -463,7 +463,7 @@ def _result(
     chains: dict[str, _Chain],
     threads: int = 1,
 ) -> Result:
-    """The :class:`~naodyn.io.result.Result` of a run: its rows ``out``, the chain-world placements ``worlds`` and,
+    """The :class:`~naodyn.sim.result.Result` of a run: its rows ``out``, the chain-world placements ``worlds`` and,
     per support phase, the support wrench (:func:`support_wrench` on ``threads`` threads), ZMP and sole margin."""
     n = worlds.shape[0]
     force, moment, zmp_local, margin = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n)

@@ -1,21 +1,21 @@
 """The whole NAO H25 walking on its soles: the closed loop, its contacts, and whether they are admissible.
 
-**Robot.** :class:`naodyn.sim.floating_base.WholeBody`: the floating-base ``nao-h25`` (nq = 19, nv = 18) on rigid
+**Robot.** :class:`naodyn.dynamics.floating_base.WholeBody`: the floating-base ``nao-h25`` (nq = 19, nv = 18) on rigid
 6D sole contacts (Pinocchio's ``constraintDynamics``) with the single hip yaw-pitch motor as a joint constraint.
 
 **Contacts.** Single support: the support sole is in a 6D contact. Double support (the reference free foot on the
 ground and at rest: the pattern's double-support phases and the instant of each support switch,
-:func:`naodyn.sim.contact.double_support`): both soles. A contact's reference placement is the sole's placement
+:func:`naodyn.gait.double_support`): both soles. A contact's reference placement is the sole's placement
 when the contact is made (the foot lands where it lands).
 
 **Admissibility** (each sample, each sole in contact; the contact itself is bilateral, so the robot never tips in
 the simulation — the check says where a real NAO would): the contact model's conditions
-(:func:`naodyn.sim.contact.admissibility`): normal force f_z > 0; centre of pressure (x, y) = (−n_y/f_z, n_x/f_z)
+(:func:`naodyn.dynamics.contact.admissibility`): normal force f_z > 0; centre of pressure (x, y) = (−n_y/f_z, n_x/f_z)
 in the sole frame inside the sole rectangle (docs/sources.md#S-1c); tangential force ‖(f_x, f_y)‖ ≤ μ·f_z with μ = 0.7
 (S-11, :data:`naodyn.models.nao_h25.SOLE_FRICTION`). The yaw moment (torsional friction) is not checked. In double
 support the load split between the rigid contacts is the controller's internal force, so the checks apply to the
 total reaction there (ZMP in the convex hull of both soles). The first failure names time, foot, condition and
-amount (:class:`naodyn.sim.contact.Failure`).
+amount (:class:`naodyn.dynamics.contact.Failure`).
 
 **Closed loop.** The joint torques come from naodyn's controllers (:func:`naodyn.control.controller_factory`)
 exactly as on the chain: each sample's state is mapped to the thesis vector θ of that sample's support chain
@@ -40,16 +40,16 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from naodyn import models, validation
+from naodyn import gait, models, validation
 from naodyn.control import joint_space as control
 from naodyn.control import whole_body
 from naodyn.control.base import Controller, ControllerFactory
+from naodyn.dynamics import contact
+from naodyn.dynamics.contact import Failure
+from naodyn.dynamics.floating_base import WholeBody
 from naodyn.errors import OutOfRange, diverged
 from naodyn.gait import References
 from naodyn.models import nao_h25
-from naodyn.sim import contact
-from naodyn.sim.contact import Failure
-from naodyn.sim.floating_base import WholeBody
 from naodyn.sim.integrators import ImplicitPD
 
 
@@ -285,7 +285,7 @@ class _Record:
         self.dt = float(self.t[1] - self.t[0])
         n, m = len(self.t), body.model
         self.support = np.asarray(references.support).astype(str)
-        self.double = contact.double_support(references)
+        self.double = gait.double_support(references)
         self.q, self.v, self.a = np.empty((n, m.nq)), np.empty((n, m.nv)), np.empty((n, m.nv))
         self.tau, self.lam = np.empty((n, 12)), np.empty(n)
         self.wrench, self.sole = np.zeros((n, 2, 6)), np.empty((n, 2, 4, 4))
@@ -369,7 +369,7 @@ def _result(
     wrench: NDArray[np.float64],
     sole: NDArray[np.float64],
 ) -> WholeBodyResult:
-    """The run's contact analysis (:mod:`naodyn.sim.contact`): CoP and its margin per sole, friction ratio, ZMP of
+    """The run's contact analysis (:mod:`naodyn.dynamics.contact`): CoP and its margin per sole, friction ratio, ZMP of
     the total reaction and its margin to the support polygon, admissibility."""
     support = np.asarray(refs.support).astype(str)
     cop = contact.centre_of_pressure(wrench)

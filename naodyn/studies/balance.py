@@ -6,7 +6,7 @@ the support polygon, friction μ = 0.7, S-11). ``nao-h25`` is the whole robot on
 the chains (``thesis-legs``: the thesis' 3.33 kg, ``nao-h25-legs``: the real 5.31 kg) report the ZMP of their
 fixed-base support wrench (:mod:`naodyn.sim.chain`), with the support polygon of the references (both soles in
 double support) and the same three admissibility conditions on that wrench (both from the contact model,
-:mod:`naodyn.sim.contact`). :func:`compare` makes the table.
+:mod:`naodyn.dynamics.contact`). :func:`compare` makes the table.
 
 :func:`search` is the thesis' "second study" (ch. 8): a grid sweep (:mod:`naodyn.sweeps`) over the lateral shift f_c
 and the step duration T1 of the cycloidal walk, scored by the minimum ZMP margin of a cheap model — the cart-table ZMP
@@ -27,14 +27,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from naodyn import gait, validation
+from naodyn.dynamics import contact
 from naodyn.errors import NaodynError, OutOfRange, TooLarge
 from naodyn.gait import preview, walking_pattern
 from naodyn.gait.gait_parameters import RawParameters
-from naodyn.io.result import Result
 from naodyn.models import MODELS, load, nao_h25
 from naodyn.models.params import GRAVITY
 from naodyn.sim import chain as sim
-from naodyn.sim import contact, wholebody
+from naodyn.sim import wholebody
+from naodyn.sim.result import Result
 
 if TYPE_CHECKING:
     from naodyn.sweeps.spec import Case
@@ -113,7 +114,7 @@ def pattern_references(params: gait.GaitParameters, pattern: str, model: str, dt
 def chain_row(gait_name: str, pattern: str, refs: gait.References, result: Result) -> Row:
     """The :class:`Row` of a chain run (:func:`naodyn.sim.chain.simulate` on ``refs``)."""
     model = result.model
-    double = contact.double_support(refs)
+    double = gait.double_support(refs)
     margin = contact.support_polygon_margin(result.zmp, refs.support, refs.support_ankle, refs.foot, double)
     limits = {side: load(model, side).model.upperEffortLimit for side in validation.SUPPORTS}
     limit = np.where((result.support == "right")[:, None], limits["right"], limits["left"])

@@ -7,17 +7,17 @@ model (:mod:`naodyn.sim.chain`), and writes into one folder:
   the hip yaw-pitch defect max |θ6 + θ7| (:func:`naodyn.kinematics.hip_yaw_pitch_defect`; one motor: θ7 = −θ6,
   erratum E-11); the ZMP margin; wall time and real-time factor; the settings;
 * ``tracking.png``, ``error.png``, ``torque.png`` (thesis figs. 6.9–6.44, one panel per joint) and ``zmp.png``;
-* ``result.npz`` (:class:`naodyn.io.result.Result`) and ``result.csv`` (the same rows as a table);
+* ``result.npz`` (:class:`naodyn.sim.result.Result`) and ``result.csv`` (the same rows as a table);
 * ``walk.html`` — a standalone, offline Meshcat recording (:mod:`naodyn.viz.recording`), unless ``html=False``.
 
 ``summary.json`` also has a ``balance`` section (:class:`naodyn.studies.balance.Row`: ZMP margin to the support polygon,
 peak τ/limit, tracking error, contact admissibility and its first failure). ``pattern="preview"`` walks the same
 footsteps with Kajita's preview control (:mod:`naodyn.gait.preview`). ``model="nao-h25"`` runs the whole robot on its
 soles (:mod:`naodyn.sim.wholebody`) and writes the same files (its ``result.npz`` also holds the floating-base state
-and both soles' contacts, :class:`naodyn.io.result.BodyState`), with a whole-body summary (:func:`wholebody_summary`).
+and both soles' contacts, :class:`naodyn.sim.result.BodyState`), with a whole-body summary (:func:`wholebody_summary`).
 
 The folder holds exactly one complete run: its ``summary.json`` lists every file of it under ``files``
-(:func:`naodyn.io.outputs.atomic_folder` swaps the new folder in only when every file is written).
+(:func:`naodyn.fileio.outputs.atomic_folder` swaps the new folder in only when every file is written).
 """
 
 from __future__ import annotations
@@ -32,11 +32,11 @@ import numpy as np
 
 from naodyn import gait, kinematics, validation
 from naodyn.errors import OutOfRange
-from naodyn.io.outputs import MARKER, atomic_folder, write_text
-from naodyn.io.result import Result
+from naodyn.fileio.outputs import MARKER, atomic_folder, write_text
 from naodyn.models import load
 from naodyn.sim import chain as sim
 from naodyn.sim import wholebody
+from naodyn.sim.result import Result
 from naodyn.studies import balance
 from naodyn.viz import plots
 
@@ -176,7 +176,7 @@ def run(
 ) -> tuple[dict, dict[str, Path]]:
     """Simulate the walk and write every output file into ``out``; return (summary, name → path written).
 
-    ``out`` ends up holding exactly this run's files (:func:`naodyn.io.outputs.atomic_folder`: they are written
+    ``out`` ends up holding exactly this run's files (:func:`naodyn.fileio.outputs.atomic_folder`: they are written
     into a temporary sibling folder, swapped in for ``out`` when every file is complete); on any exception, Ctrl-C
     included, ``out`` stays as it was. An existing ``out`` must be empty or an earlier walk folder (with a
     ``summary.json``): any other folder raises :class:`~naodyn.errors.OutputNotWritable` and is left alone.

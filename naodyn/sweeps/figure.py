@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from scipy.stats import rankdata
 
-from naodyn.io.outputs import atomic_file
+from naodyn.fileio.outputs import atomic_file
 
 #: How many parameters the figure shows.
 TOP = 3

@@ -14,7 +14,7 @@ it writes
 
 ``sweep.json`` is written first (``"status": "incomplete"``, with the spec's hash) and marks the folder as a sweep's:
 a folder that holds another spec's sweep is refused (:class:`~naodyn.errors.SweepMismatch`), and so is a non-empty
-folder that is not a sweep's (:func:`naodyn.io.outputs.check_folder`). Every walk's references are estimated against
+folder that is not a sweep's (:func:`naodyn.fileio.outputs.check_folder`). Every walk's references are estimated against
 the sample cap before anything runs (:func:`naodyn.studies.balance.reference_budget`).
 """
 
@@ -29,7 +29,7 @@ from typing import Any
 
 from naodyn import validation
 from naodyn.errors import SweepMismatch
-from naodyn.io.outputs import check_folder, write_text
+from naodyn.fileio.outputs import check_folder, write_text
 from naodyn.studies import balance
 from naodyn.sweeps import cluster, evaluate, figure, table
 from naodyn.sweeps.spec import FORMAT, MAX_WALKS, Case, Spec

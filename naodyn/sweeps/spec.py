@@ -42,8 +42,8 @@ import numpy as np
 
 from naodyn import gait, validation
 from naodyn.errors import InvalidChoice, InvalidSweepSpec, MissingParameter, NaodynError, OutOfRange
+from naodyn.fileio.files import read_text
 from naodyn.gait.gait_parameters import GaitParameters
-from naodyn.io.files import read_text
 from naodyn.models import CHAIN_MODELS
 from naodyn.sim.batch import BATCH_CONTROLLERS, BATCH_INTEGRATORS
 from naodyn.studies.balance import PATTERNS

@@ -19,7 +19,7 @@ import re
 from collections.abc import Sequence
 from pathlib import Path
 
-from naodyn.io.outputs import write_text
+from naodyn.fileio.outputs import write_text
 from naodyn.studies.walk import METRICS
 from naodyn.sweeps.evaluate import Row
 from naodyn.sweeps.spec import Spec

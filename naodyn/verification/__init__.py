@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 
 from naodyn import validation
 from naodyn.errors import OutOfRange
-from naodyn.io.outputs import atomic_folder
+from naodyn.fileio.outputs import atomic_folder
 from naodyn.models import mjcfgen, nao_h25
 from naodyn.verification import inputs, physics
 from naodyn.verification.inputs import CONTROL_PERIOD, KinematicWalk, Targets
@@ -79,7 +79,7 @@ def verify(
     settle: float = SETTLE,
 ) -> tuple[dict[str, Any], dict[str, Path]]:
     """Check the walk file ``path`` in MuJoCo at each servo stiffness (N·m/rad) after ``settle`` s of settling;
-    write ``verify.json`` and ``verify.png`` into ``out`` (replaced whole, :func:`naodyn.io.outputs.atomic_folder`;
+    write ``verify.json`` and ``verify.png`` into ``out`` (replaced whole, :func:`naodyn.fileio.outputs.atomic_folder`;
     an existing folder must be empty or an earlier verify output). Returns (report, name → path)."""
     kps = check_stiffnesses(stiffnesses)
     settle = validation.real("settling time", settle, low=0, high=MAX_SETTLE, unit="s")

@@ -3,7 +3,7 @@ joint trajectory makes with ideal feet.
 
 **Files** (:func:`read`, by suffix, :data:`KINDS`):
 
-* ``.npz`` — a naodyn walk result (:meth:`naodyn.io.result.Result.load`, :meth:`naodyn.io.motion.Motion.from_result`:
+* ``.npz`` — a naodyn walk result (:meth:`naodyn.sim.result.Result.load`, :meth:`naodyn.io.motion.Motion.from_result`:
   its simulated positions q), linear between samples; the support side of each sample is the result's;
 * ``.json`` — a NAOqi export (:func:`naodyn.io.naoqi.read_naoqi`), played as naodyn's playback model has NAOqi play
   it: piecewise-linear between keys from the standing zero at τ = 0 (:meth:`~naodyn.io.naoqi.NaoqiKeys.sample`);
@@ -14,7 +14,7 @@ commanded as the motors receive it: RHipYawPitch = LHipYawPitch (:func:`naodyn.i
 
 **Planned travel** (:func:`kinematic_walk`): the joint trajectory replayed with each support sole fixed flat on the
 floor during its phase. At sample k the torso is placed so that the support sole is at its fixed placement S:
-^W M_torso = S (^torso M_sole(q_k))⁻¹ (:meth:`naodyn.sim.floating_base.WholeBody.configuration`). At a support
+^W M_torso = S (^torso M_sole(q_k))⁻¹ (:meth:`naodyn.dynamics.floating_base.WholeBody.configuration`). At a support
 switch the new support sole is fixed where the kinematics puts it, projected flat on the floor (its x, y and yaw
 kept, z = 0, no roll or pitch). Without given phases (exports), the support switches to the other sole when that sole
 would go more than :data:`SWITCH_DEPTH` below the floor: the lower foot carries the robot.
@@ -31,11 +31,12 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from naodyn import validation
+from naodyn.dynamics.floating_base import SOLES, WholeBody
 from naodyn.errors import InvalidExportFile
 from naodyn.io.motion import NAMES, Motion, commanded
 from naodyn.io.naoqi import read_naoqi
-from naodyn.io.result import Result
 from naodyn.io.webots import read_webots
+from naodyn.sim.result import Result
 
 #: Control period (s): the servo targets change every 1 ms (1 kHz), the grid of naodyn's playback and of Webots
 #: ``.motion`` files (:data:`naodyn.io.playback.GRID`).
@@ -144,8 +145,6 @@ class KinematicWalk:
 def kinematic_walk(targets: Targets) -> KinematicWalk:
     """Replay ``targets`` with each support sole fixed flat on the floor (module docstring). The first support sole
     is at the world origin, x forward; a first posture whose other sole is below the floor is lifted onto it."""
-    from naodyn.sim.floating_base import SOLES, WholeBody
-
     wb = WholeBody(coupled=False)
     m, d = wb.model, wb.data
     n = len(targets.t)

@@ -19,10 +19,11 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from naodyn import validation
+from naodyn.dynamics import contact
+from naodyn.fileio.outputs import atomic_file
 from naodyn.gait import Pattern, References
-from naodyn.io.outputs import atomic_file
-from naodyn.io.result import Result
 from naodyn.models import joint_map, nao_h25, to_naoqi_array
+from naodyn.sim.result import Result
 
 #: Quantity name → (References attribute, axis label with unit).
 QUANTITIES = {
@@ -143,7 +144,7 @@ def result_figure(
 ) -> Figure:
     """One panel per joint θ1 … θ12 over time (s): ``tracking`` θ_d and θ (rad, figs. 6.9–6.20), ``error``
     θ_d − θ (mrad, figs. 6.21–6.32) or ``torque`` τ (N·m, figs. 6.33–6.44, with the motor ``limits`` as dashed
-    lines when given). ``result`` is a :class:`naodyn.io.result.Result`; step switches are grey lines."""
+    lines when given). ``result`` is a :class:`naodyn.sim.result.Result`; step switches are grey lines."""
     validation.choice("result figure", kind, RESULT_FIGURES)
     numbers, label = RESULT_FIGURES[kind]
     n = result.q.shape[1]
@@ -198,8 +199,6 @@ def zmp_figure(result: Result, path: str | Path | None = None) -> Figure:
     (docs/sources.md#S-1c), and its signed margin over time (mm, > 0 inside): the support sole of every phase for a
     chain run; every sole while in contact for a whole-body run (both soles in double support, where the margin is
     to their convex hull)."""
-    from naodyn.sim import contact
-
     fig = Figure(figsize=(11, 4.5), layout="constrained")
     top, bottom = fig.subplots(1, 2, width_ratios=[1.3, 1])
     colors = {"right": "tab:blue", "left": "tab:orange"}
@@ -208,7 +207,7 @@ def zmp_figure(result: Result, path: str | Path | None = None) -> Figure:
         side = str(result.support[i0])
         if result.body is None:
             ax, ay = result.support_ankle[i0, :2]
-            x_lo, x_hi, y_lo, y_hi = contact.sole_rectangle(side)
+            x_lo, x_hi, y_lo, y_hi = nao_h25.sole_rectangle(side)
             xs = ax + np.array([x_lo, x_hi, x_hi, x_lo, x_lo])
             ys = ay + np.array([y_lo, y_lo, y_hi, y_hi, y_lo])
             top.plot(xs, ys, color=colors[side], linewidth=1)

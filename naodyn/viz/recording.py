@@ -13,8 +13,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from naodyn.errors import OutputNotWritable
-from naodyn.io.outputs import check_file, write_text
-from naodyn.io.result import Result
+from naodyn.fileio.outputs import check_file, write_text
+from naodyn.sim.result import Result
 from naodyn.viz.scene import FPS, REPETITIONS, build_scene, check_recording
 from naodyn.viz.server import DEFAULT_HOST, MeshcatSession
 

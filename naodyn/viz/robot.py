@@ -17,8 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
 from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue
-from naodyn.io.result import Result
 from naodyn.models import joint_map, load, nao_h25
+from naodyn.sim.result import Result
 
 #: Opacity of the sole plates, so that the support polygon and the ZMP underneath stay visible.
 SOLE_OPACITY = 0.45
@@ -30,7 +30,7 @@ def check_result(result: Result) -> None:
     """Refuse what the viewer cannot draw: not a Result, no sample, an unknown support side, bad or non-finite
     arrays."""
     if not isinstance(result, Result):
-        raise InvalidChoice("result type", type(result).__name__, ("naodyn.io.result.Result",))
+        raise InvalidChoice("result type", type(result).__name__, ("naodyn.sim.result.Result",))
     n = validation.integer("number of samples", len(result), low=1)
     for side in np.unique(np.asarray(result.support, dtype=str)):
         validation.support(str(side))

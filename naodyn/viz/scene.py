@@ -1,6 +1,6 @@
 """The meshcat scene of a walk: the robot, overlays, floor and camera, and its looping animation (:func:`build_scene`).
 
-What is drawn (world frame M of the walk, x forward, y left, z up; see :mod:`naodyn.io.result`):
+What is drawn (world frame M of the walk, x forward, y left, z up; see :mod:`naodyn.sim.result`):
 
 * **the robot** — the ``nao-h25`` model placed from each row's support ankle (:mod:`naodyn.viz.robot`), shown by
   Pinocchio's ``MeshcatVisualizer``. NAO's own colours: right leg blue, left leg orange, body light grey, joints
@@ -30,9 +30,8 @@ from numpy.typing import ArrayLike, NDArray
 from pinocchio.visualize import MeshcatVisualizer
 
 from naodyn import validation
-from naodyn.io.result import Result
 from naodyn.models import nao_h25
-from naodyn.sim import contact
+from naodyn.sim.result import Result
 from naodyn.viz.robot import DisplayModel, check_result
 
 #: Default frame rate of recordings (frames per second); a 1 kHz result is sub-sampled to every 33rd-34th row.
@@ -229,7 +228,7 @@ def _draw_support_polygon(vis: meshcat.Visualizer) -> None:
     Its node is moved to the support ankle at each switch; a rotation by π about x mirrors it into the right sole
     (the plate is symmetric in z), see :func:`_support_pose`.
     """
-    x0, x1, y0, y1 = contact.sole_rectangle("left")
+    x0, x1, y0, y1 = nao_h25.sole_rectangle("left")
     corners = np.array([[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]], dtype=np.float32)
     color = _COLORS["support_polygon"]
     node = vis[f"{OVERLAY_NODE}/support_polygon"]

@@ -4,10 +4,10 @@ wrench, and whether a contact wrench is admissible.
 **Sole.** A rectangle around the sole frame (the ankle's projection, FootHeight = 45.19 mm below it,
 docs/sources.md#S-3a), foot axes (x forward, y left): :data:`naodyn.models.nao_h25.SOLE_FRONT` ahead, ``SOLE_BACK``
 behind, ``SOLE_INNER`` toward the other foot, ``SOLE_OUTER`` away from it (docs/sources.md#S-1c, S-1c) —
-:func:`sole_rectangle`, :func:`sole_corners`. Margins are signed distances, > 0 inside (to the nearest edge), < 0
-outside (minus the distance to the polygon): :func:`sole_margin` (one sole, its own axes), :func:`polygon_margin` (any
-convex hull), :func:`support_polygon_margin` (per sample: the support sole, or the convex hull of both soles in double
-support).
+:func:`naodyn.models.nao_h25.sole_rectangle`, :func:`sole_corners`. Margins are signed distances, > 0 inside (to
+the nearest edge), < 0 outside (minus the distance to the polygon): :func:`sole_margin` (one sole, its own axes),
+:func:`polygon_margin` (any convex hull), :func:`support_polygon_margin` (per sample: the support sole, or the convex
+hull of both soles in double support).
 
 **Wrench → CoP/ZMP.** :func:`zero_moment_point`: the point of a horizontal plane about which the ground reaction has
 no horizontal moment; :func:`centre_of_pressure` (in the sole plane, sole frame) and :func:`zmp_on_plane` (world
@@ -25,16 +25,13 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, cast
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
 from naodyn.models import nao_h25
-
-if TYPE_CHECKING:
-    from naodyn.gait import References
 
 #: Admissibility conditions, in the order they are checked.
 CONDITIONS = ("normal force", "centre of pressure", "friction")
@@ -44,19 +41,10 @@ CONDITIONS = ("normal force", "centre of pressure", "friction")
 # ----------------------------------------------------------------------------------------------------------------
 
 
-def sole_rectangle(side: str) -> tuple[float, float, float, float]:
-    """The sole rectangle (x_lo, x_hi, y_lo, y_hi) of the ``side`` foot in its sole frame (m): heel −SOLE_BACK to toe
-    SOLE_FRONT; the inner edge toward the other foot (+y for the right foot, −y for the left)."""
-    validation.support(side)
-    inner, outer = nao_h25.SOLE_INNER, nao_h25.SOLE_OUTER
-    y_lo, y_hi = (-outer, inner) if side == "right" else (-inner, outer)
-    return -nao_h25.SOLE_BACK, nao_h25.SOLE_FRONT, y_lo, y_hi
-
-
 def sole_corners(side: str, placement: ArrayLike) -> NDArray[np.float64]:
     """The four corners (4, 2) of the sole rectangle of a sole frame placed at ``placement`` (4 × 4), projected on the
     ground (m)."""
-    x_lo, x_hi, y_lo, y_hi = sole_rectangle(side)
+    x_lo, x_hi, y_lo, y_hi = nao_h25.sole_rectangle(side)
     local = np.array([[x_hi, y_lo], [x_hi, y_hi], [x_lo, y_hi], [x_lo, y_lo]])
     pts = np.c_[local, np.zeros(4), np.ones(4)] @ np.asarray(placement).T
     return pts[:, :2]
@@ -65,7 +53,7 @@ def sole_corners(side: str, placement: ArrayLike) -> NDArray[np.float64]:
 def sole_margin(side: str, x: float | NDArray[np.float64], y: float | NDArray[np.float64]) -> NDArray[np.float64]:
     """Signed distance (m) from points (x, y) — in the sole frame of the ``side`` foot — to the edge of its
     rectangle: > 0 inside (distance to the nearest edge), < 0 outside (minus the distance to it)."""
-    x_lo, x_hi, y_lo, y_hi = sole_rectangle(side)
+    x_lo, x_hi, y_lo, y_hi = nao_h25.sole_rectangle(side)
     dx = np.maximum(x_lo - x, x - x_hi)
     dy = np.maximum(y_lo - y, y - y_hi)
     inside = np.minimum(-dx, -dy)
@@ -124,11 +112,6 @@ def support_polygon_margin(
             soles.append((foot, placement))
         out[k] = polygon_margin(points[k : k + 1, :2], support_polygon(soles))[0]
     return out
-
-
-def double_support(refs: References) -> NDArray[np.bool_]:
-    """Rows where the reference free foot is on the ground and at rest (both soles in contact)."""
-    return (np.asarray(refs.foot)[:, 2] <= 1e-12) & (np.abs(np.asarray(refs.foot_velocity)).max(axis=1) <= 1e-12)
 
 
 # ----------------------------------------------------------------------------------------------------------------

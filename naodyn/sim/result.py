@@ -18,9 +18,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from naodyn.dynamics import contact
 from naodyn.errors import NaodynError
-from naodyn.io.files import NpzFields, read_arrays
-from naodyn.io.outputs import atomic_file
+from naodyn.fileio.files import NpzFields, read_arrays
+from naodyn.fileio.outputs import atomic_file
 from naodyn.models import CHAIN_MODELS, MODELS, dh, from_naoqi_array, leg_indices, load, nao_h25
 from naodyn.validation import SUPPORTS
 
@@ -123,8 +124,6 @@ class Result:
         simulating it: q, v, a = θ_d, θ̇_d, θ̈_d; no torque and no wrench (``controller = "reference"``); the ZMP at
         the support ankle's projection on the sole plane (FootHeight below the ankle) and its margin to the sole's
         edge. ``dt`` is the references' sampling step."""
-        from naodyn.sim import contact  # the sole rectangle; sim imports this module, so not at the top
-
         n = len(refs.t)
         ankle = np.array(refs.support_ankle, dtype=float)
         support = np.array(refs.support)
@@ -165,8 +164,6 @@ class Result:
         side = (support == "left").astype(int)  # column of the support sole in SUPPORTS order (right, left)
         support_sole = run.sole[np.arange(n), side]
         ankle = support_sole[:, :3, 3] + nao_h25.FOOT_HEIGHT * support_sole[:, :3, 2]
-        from naodyn.sim import contact  # sim imports this module, so not at the top
-
         total = contact.world_wrench(run.wrench, run.sole).sum(axis=1)  # moment about the world origin
         total[:, 3:] -= np.cross(ankle, total[:, :3])
         legs = leg_indices(load("nao-h25", coupled=False).model)[1]

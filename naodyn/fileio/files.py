@@ -1,7 +1,7 @@
 """Reading naodyn's files: the arrays of an ``.npz`` (:func:`read_arrays`) and their checks (:class:`NpzFields`),
 the lines of a text file (:func:`read_lines`). Whatever is wrong with a file — empty, truncated by an interrupted
 write, not a zip archive, a damaged member, pickled objects, a field of the wrong kind or shape — raises the
-caller's error type (:class:`~naodyn.io.result.InvalidResultFile`, ``InvalidExportFile``) on one line that names
+caller's error type (:class:`~naodyn.sim.result.InvalidResultFile`, ``InvalidExportFile``) on one line that names
 the file and the field.
 
 The ``.npz`` members are decoded here rather than by :func:`numpy.load`, so that no message of NumPy's leaks (a text
