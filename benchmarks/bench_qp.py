@@ -12,14 +12,14 @@ from _timing import save, seconds
 
 from naodyn import gait
 from naodyn.control import whole_body
-from naodyn.sim import wholebody
-from naodyn.studies import balance
+from naodyn.gait import patterns
+from naodyn.sim import metrics, wholebody
 
 STEP_GOAL_US, WALK_GOAL_RATIO = 300.0, 3.0
 
 
 def main() -> None:
-    refs = balance.pattern_references(gait.parameters("table6.1"), "preview", "nao-h25", 1e-3)
+    refs = patterns.pattern_references(gait.parameters("table6.1"), "preview", "nao-h25", 1e-3)
     double = gait.double_support(refs)
     pid_s = seconds(lambda: wholebody.simulate(refs, "pid"), repeat=3)
     qp = whole_body.WholeBodyQP()
@@ -27,7 +27,7 @@ def main() -> None:
     result = wholebody.simulate(refs, qp)
     qp_s = time.perf_counter() - start
     step, build, solve = (1e6 * np.array(x) for x in (qp.stats.step, qp.stats.build, qp.stats.solve))
-    tau, limit = balance.motor_torques(result)
+    tau, limit = metrics.motor_torques(result)
     n = len(refs.t)
     data = {
         "qp_step_median_us": float(np.median(step)),

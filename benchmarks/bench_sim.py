@@ -30,6 +30,7 @@ import naodyn
 from naodyn import gait
 from naodyn.control import joint_space as control
 from naodyn.sim import chain as sim
+from naodyn.sim.settings import WalkSettings
 from naodyn.studies import walk
 
 DT = 1e-3
@@ -177,7 +178,7 @@ def main() -> None:
         print(f"  {name:50s} {us:8.2f} {'':8s} {'':6s}  ({us / t_aba:.1f}x aba)")
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        report, _ = walk.run(walk.WalkSettings(), Path(tmp))
+        report, _ = walk.run(WalkSettings(), Path(tmp))
         wall = time.perf_counter() - t0
     print(
         f"whole default naodyn walk (simulation, figures, CSV/NPZ, HTML): {wall:.1f} s wall "

@@ -40,9 +40,9 @@ from bench_sim import Bare, naodyn_loop
 
 from naodyn import gait
 from naodyn.control import joint_space as control
-from naodyn.sim import batch
+from naodyn.sim import batch, metrics
 from naodyn.sim import chain as sim
-from naodyn.studies import walk
+from naodyn.sim.settings import WalkSettings, perturbed, references
 from naodyn.sweeps import run as sweep
 from naodyn.sweeps import spec
 
@@ -89,7 +89,7 @@ def two_core_loop(refs: gait.References, k: int) -> float:
     return max(loop for _, _, loop in done) / (2 * k * (len(refs.t) - 1)) * 1e6
 
 
-def sweep_spec(settings: walk.WalkSettings, count: int) -> spec.Spec:
+def sweep_spec(settings: WalkSettings, count: int) -> spec.Spec:
     vary = {"gains.kp": (0.8, 1.2), "model.mass": (0.9, 1.1), "start.perturb": (0.0, 0.01)}
     return spec.Spec(
         settings, gait.TABLE_6_1, spec.Samples("random", count, 11), tuple(spec.Vary(k, v) for k, v in vary.items())
@@ -105,17 +105,17 @@ def sweep_seconds(s: spec.Spec, scheduler: str) -> float:
     return wall
 
 
-def single_walk_seconds(settings: walk.WalkSettings, s: spec.Spec, n: int) -> tuple[float, float]:
+def single_walk_seconds(settings: WalkSettings, s: spec.Spec, n: int) -> tuple[float, float]:
     """(seconds of the references, seconds of simulate + metrics) per single walk, means over ``n`` walks."""
     refs_s, sim_s = [], []
     for case in s.cases()[:n]:
         kp, mass, perturb = case.values
         w = replace(settings, perturb=perturb, seed=case.seed)
         t0 = time.perf_counter()
-        refs = walk.perturbed(walk.references(w), w)
+        refs = perturbed(references(w), w)
         t1 = time.perf_counter()
         result = sim.simulate("thesis-legs", refs, "pid", gains=(kp, 1.0, 1.0), mass_factor=mass)
-        walk.metrics(walk.chain_report(result, w, refs, 0.0))
+        metrics.metrics(metrics.chain_report(result, w, refs, 0.0))
         refs_s.append(t1 - t0)
         sim_s.append(time.perf_counter() - t1)
     return statistics.mean(refs_s), statistics.mean(sim_s)
@@ -123,9 +123,9 @@ def single_walk_seconds(settings: walk.WalkSettings, s: spec.Spec, n: int) -> tu
 
 def main() -> None:
     quick = "--quick" in sys.argv
-    settings = walk.WalkSettings(steps=1) if quick else walk.WalkSettings()
-    refs = walk.references(settings)
-    short = walk.references(walk.WalkSettings(steps=1))
+    settings = WalkSettings(steps=1) if quick else WalkSettings()
+    refs = references(settings)
+    short = references(WalkSettings(steps=1))
     steps = len(refs.t) - 1
     sizes = (1, 16, 64, 128)
     load = [os.getloadavg()[0]]

@@ -19,14 +19,14 @@ import mujoco
 from _timing import per_call_us, save, seconds
 
 from naodyn import gait, models, verification
+from naodyn.gait import patterns
 from naodyn.models.mjcfgen import DEFAULT_STIFFNESS
 from naodyn.sim.result import Result
-from naodyn.studies import balance
 from naodyn.verification import inputs, physics
 
 
 def main() -> None:
-    refs = balance.pattern_references(gait.parameters("table6.1"), "preview", "nao-h25", 1e-3)
+    refs = patterns.pattern_references(gait.parameters("table6.1"), "preview", "nao-h25", 1e-3)
     with tempfile.TemporaryDirectory() as tmp:
         path = Result.from_references(refs).save(Path(tmp) / "walk.npz")
         t0 = time.perf_counter()

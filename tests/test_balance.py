@@ -11,7 +11,7 @@ import pytest
 from naodyn import gait
 from naodyn.dynamics import contact, floating_base
 from naodyn.errors import InvalidChoice, NaodynError, OutOfRange
-from naodyn.gait import preview
+from naodyn.gait import patterns, preview
 from naodyn.models import nao_h25
 from naodyn.sim import chain as sim
 from naodyn.sim import wholebody
@@ -133,9 +133,9 @@ def test_search_grid_and_start_margin():
 
 def test_bad_inputs_raise_naodyn_errors(short_walk):
     with pytest.raises(InvalidChoice):
-        balance.references("table6.1", "zigzag", "nao-h25")
+        patterns.references("table6.1", "zigzag", "nao-h25")
     with pytest.raises(InvalidChoice):
-        balance.references("table6.1", "preview", "nao-h26")
+        patterns.references("table6.1", "preview", "nao-h26")
     with pytest.raises(OutOfRange):
         preview.PreviewSettings(horizon=-1.0)
     with pytest.raises(OutOfRange):

@@ -22,9 +22,9 @@ from naodyn import cli, gait
 from naodyn import io as export
 from naodyn.dynamics import contact
 from naodyn.fileio.files import read_arrays
+from naodyn.gait import patterns
 from naodyn.sim import wholebody
 from naodyn.sim.result import BodyState, InvalidResultFile, Result
-from naodyn.studies import balance
 from naodyn.viz import robot
 
 #: Frame-origin distance (m) between the chain-placed robot and the simulated one while the first support sole,
@@ -37,7 +37,7 @@ LANDED_TOL = 5e-3
 
 @pytest.fixture(scope="module")
 def refs() -> gait.References:
-    return balance.pattern_references(replace(gait.TABLE_6_1, steps=1), "preview", "nao-h25", 1e-3)
+    return patterns.pattern_references(replace(gait.TABLE_6_1, steps=1), "preview", "nao-h25", 1e-3)
 
 
 @pytest.fixture(scope="module")
@@ -158,7 +158,7 @@ def test_export_of_a_gait_takes_its_pattern(tmp_path):
     out = tmp_path / "preview.npz"
     argv = ["export", "npz", "--gait", "table6.1", "--pattern", "preview", "--model", "nao-h25", "--dt", "0.01"]
     assert cli.main([*argv, "--out", str(out)]) == 0
-    refs = balance.pattern_references(gait.TABLE_6_1, "preview", "nao-h25", 0.01)
+    refs = patterns.pattern_references(gait.TABLE_6_1, "preview", "nao-h25", 0.01)
     back = export.read_npz(out)
     np.testing.assert_allclose(back.angles, export.Motion.from_references(refs).angles, rtol=0, atol=1e-12)
     cycloidal = export.Motion.from_references(gait.references(gait.TABLE_6_1, 0.01))

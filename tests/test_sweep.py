@@ -20,7 +20,8 @@ import pytest
 import naodyn
 from naodyn import cli
 from naodyn.errors import NaodynError, SchedulerUnreachable, SweepMismatch
-from naodyn.sim import batch
+from naodyn.sim import batch, metrics
+from naodyn.sim.settings import WalkSettings
 from naodyn.studies import walk
 from naodyn.sweeps import evaluate, spec
 from naodyn.sweeps import run as sweep
@@ -167,7 +168,7 @@ def test_spec_reads_the_walk_and_a_gait_file_next_to_it(tmp_path):
 
 def _sampled(method: str, count: int | None, vary: dict, seed: int = 11) -> spec.Spec:
     return spec.Spec(
-        walk.WalkSettings(),
+        WalkSettings(),
         naodyn.gait.TABLE_6_1,
         spec.Samples(method, count, seed),
         tuple(spec.Vary(k, tuple(v)) for k, v in vary.items()),
@@ -213,7 +214,7 @@ def test_integer_parameter_takes_every_integer_of_its_range():
 # ----------------------------------------------------------------------------------------------------------------
 
 
-def _walk_metrics(settings: walk.WalkSettings, out: Path) -> dict[str, float | bool]:
+def _walk_metrics(settings: WalkSettings, out: Path) -> dict[str, float | bool]:
     """The six numbers of a sweep row, read from ``naodyn walk``'s own summary (its joints and balance row)."""
     report, _ = walk.run(settings, out, html=False)
     joints, row = report["joints"], report["balance"]
@@ -242,7 +243,7 @@ def test_one_sample_sweep_of_the_default_walk_matches_naodyn_walk(tmp_path, engi
     assert "1 walks: 1 run now, 0 from earlier chunks; 0 diverged, 0 rejected" in printed
     assert f"wrote {tmp_path / 'sweep' / 'sweep.csv'}" in printed
     (row,) = _table(tmp_path / "sweep" / "sweep.csv")
-    _same(row, _walk_metrics(walk.WalkSettings(steps=1), tmp_path / "walk"))
+    _same(row, _walk_metrics(WalkSettings(steps=1), tmp_path / "walk"))
     assert row["sample"] == "0" and row["rejected"] == ""
     report = json.loads((tmp_path / "sweep" / "sweep.json").read_text())
     assert report["status"] == "complete" and report["walks"] == 1 and report["walks_run"] == 1
@@ -256,9 +257,7 @@ def test_a_perturbed_sample_is_naodyn_walk_with_its_perturb_and_seed(tmp_path, e
     rows = _table(tmp_path / "sweep" / "sweep.csv")
     assert rows[0]["start.seed"] != rows[1]["start.seed"]
     row = rows[1]
-    settings = walk.WalkSettings(
-        steps=1, dt=0.005, perturb=float(row["start.perturb [rad]"]), seed=int(row["start.seed"])
-    )
+    settings = WalkSettings(steps=1, dt=0.005, perturb=float(row["start.perturb [rad]"]), seed=int(row["start.seed"]))
     _same(row, _walk_metrics(settings, tmp_path / "walk"))
 
 
@@ -273,7 +272,7 @@ def test_rejected_and_diverged_walks_have_no_metrics(tmp_path, engine):
     assert rejected["rejected"].startswith("f_c = 0.005 is out of range; valid: [0.012, 0.1] m")
     assert rejected["diverged"] == rejected["max_abs_error_rad"] == rejected["admissible"] == ""
     assert diverged["diverged"] == "True" and diverged["rejected"] == ""
-    assert all(diverged[m] == "" for m in walk.METRICS)
+    assert all(diverged[m] == "" for m in metrics.METRICS)
     assert (report["rejected"], report["diverged"], report["best"]) == (1, 1, None)
     assert len(engine.calls) == 1 and len(engine.calls[0][1]) == 1  # the rejected walk is not simulated
 
@@ -282,7 +281,7 @@ def test_gains_mass_and_com_offset_reach_the_engine(engine):
     """Each sample's gain factors, mass factor and CoM offset are the engine's walk of that sample, and they change
     its metrics (a nominal walk next to them differs)."""
     vary = {"gains.kp": (0.5, 2.0), "gains.ki": (0.8, 0.9), "model.mass": (0.9, 1.1), "model.com_y": (-0.01, 0.01)}
-    s = replace(_sampled("random", 2, vary), walk=walk.WalkSettings(steps=1, dt=0.005))
+    s = replace(_sampled("random", 2, vary), walk=WalkSettings(steps=1, dt=0.005))
     cases = s.cases()
     rows = evaluate.evaluate_chunk(cases, s)
     (model, walks), *_ = engine.calls
@@ -300,7 +299,7 @@ def test_walks_of_one_gait_share_its_references_and_get_the_rows_of_their_own(en
     """A chunk of sixteen walks of two gaits computes each gait's references once and shares them (the initial
     perturbation copies them first); its rows equal those of each walk evaluated alone with references of its own."""
     vary = {"gait.f_c": (0.03, 0.04), "start.perturb": (0.0, 0.01), "gains.kp": (0.9, 1.1), "model.mass": (1.0, 1.1)}
-    s = replace(_sampled("grid", None, vary), walk=walk.WalkSettings(steps=1, dt=0.005))
+    s = replace(_sampled("grid", None, vary), walk=WalkSettings(steps=1, dt=0.005))
     cases = s.cases()
     evaluate._references.cache_clear()
     shared = evaluate.evaluate_chunk(cases, s)
@@ -375,7 +374,7 @@ def test_resume_runs_only_the_missing_chunks_and_gives_the_same_bytes(tmp_path, 
         "sample",
         "start.perturb [rad]",
         "start.seed",
-        *walk.METRICS,
+        *metrics.METRICS,
         "diverged",
         "rejected",
     ]

@@ -14,16 +14,16 @@ from naodyn import gait
 from naodyn.control import whole_body
 from naodyn.dynamics.floating_base import WholeBody
 from naodyn.errors import InfeasibleControl, InvalidChoice, OutOfRange
+from naodyn.gait import patterns
 from naodyn.models import nao_h25, params
-from naodyn.sim import wholebody
-from naodyn.studies import balance
+from naodyn.sim import metrics, wholebody
 
 SOLE_BELOW_ANKLE = np.array([0.0, 0.0, nao_h25.FOOT_HEIGHT])
 
 
 def _walk(name: str, pattern: str, dt: float, steps: int | None = None) -> gait.References:
     p = gait.parameters(name)
-    return balance.pattern_references(p if steps is None else replace(p, steps=steps), pattern, "nao-h25", dt)
+    return patterns.pattern_references(p if steps is None else replace(p, steps=steps), pattern, "nao-h25", dt)
 
 
 def _one_sample(com: np.ndarray, legs: np.ndarray, free: str = "left") -> whole_body.TaskReferences:
@@ -130,7 +130,7 @@ def test_preview_walk_within_motor_limits_admissible_and_tracked(preview_walks, 
     configuration's CoM, the swing sole within 0.2 mm and the legs within 3 mrad of their references (measured:
     0.04 mm, 0.03 mm, 0.6 mrad on Table 6.1)."""
     refs, _, result = preview_walks[name]
-    tau, limit = balance.motor_torques(result)
+    tau, limit = metrics.motor_torques(result)
     assert (np.abs(tau) / limit).max() <= 1.0
     assert result.admissible.all(), result.failure
     body = WholeBody()
@@ -172,8 +172,8 @@ def test_saturated_pid_whole_body_run_keeps_every_motor_within_its_limit():
     """The thesis PID on the whole robot asks for up to 2.4× the limits on the Table 6.1 preview walk; saturate=True
     clips every motor (the hip yaw-pitch sum included) at its limit."""
     refs = _walk("table6.1", "preview", 1e-3, steps=1)
-    free = balance.motor_torques(wholebody.simulate(refs, "pid"))
-    clipped = balance.motor_torques(wholebody.simulate(refs, "pid", saturate=True))
+    free = metrics.motor_torques(wholebody.simulate(refs, "pid"))
+    clipped = metrics.motor_torques(wholebody.simulate(refs, "pid", saturate=True))
     assert (np.abs(free[0]) / free[1]).max() > 1.5
     assert (np.abs(clipped[0]) / clipped[1]).max() <= 1.0 + 1e-12
 

@@ -42,10 +42,8 @@ def run(args: argparse.Namespace) -> int:
     tolerance = options.real("--tolerance", args.tolerance, default=1e-9, low=0, high=1, low_open=True)
     if args.json is not None:
         outputs.check_file(args.json, "--json")  # before the (long) derivation
-    from naodyn.dynamics.symbolic import (
-        crosscheck,  # the symbolic engine is only imported when asked for
-        lagrange,
-    )
+    from naodyn import gait  # the gait and the symbolic engine load only when asked for
+    from naodyn.dynamics.symbolic import crosscheck, lagrange
 
     crosscheck.state_budget(states)  # the sample cap, before any model is loaded
 
@@ -64,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
             seed=seed,
             tolerance=tolerance,
             errata=not args.no_errata,
-            walk=not args.no_walk,
+            along=None if args.no_walk else crosscheck.walk_states(gait.references(gait.TABLE_6_1, dt=1e-3), side),
             count=states,
         )
         reports.append(report)

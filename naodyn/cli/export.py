@@ -24,6 +24,7 @@ from naodyn.io import (
     export_webots,
 )
 from naodyn.io.playback import grid_budget
+from naodyn.models import MODELS
 from naodyn.sim.result import Result
 from naodyn.validation import parse_number
 
@@ -93,17 +94,17 @@ def _motion(args: argparse.Namespace, budget: Callable[[float], object] | None =
         return Motion.from_result(Result.load(args.result), signal, source=f"result {args.result}")
     if args.signal is not None:
         raise OutOfRange("--signal", args.signal, "omitted with --gait (it selects a --result signal)")
-    from naodyn.studies import balance  # the simulators load only for an export of a gait
+    from naodyn.gait import patterns  # the preview pattern (SciPy) loads only for an export of a gait
 
     spec = "table7.1" if args.gait is None else args.gait
-    pattern = "cycloidal" if args.pattern is None else validation.choice("--pattern", args.pattern, balance.PATTERNS)
-    model = "thesis-legs" if args.model is None else validation.choice("--model", args.model, balance.MODELS)
+    pattern = "cycloidal" if args.pattern is None else validation.choice("--pattern", args.pattern, patterns.PATTERNS)
+    model = "thesis-legs" if args.model is None else validation.choice("--model", args.model, MODELS)
     dt = options.real("--dt", args.dt, default=0.001, low=0, low_open=True, unit="s")
     params = gait.parameters(spec)
-    balance.reference_budget(params, pattern, dt, None)  # the sample cap, by arithmetic
+    patterns.reference_budget(params, pattern, dt, None)  # the sample cap, by arithmetic
     if budget is not None:
         budget(params.duration)
-    refs = balance.pattern_references(params, pattern, model, dt)
+    refs = patterns.pattern_references(params, pattern, model, dt)
     source = f"gait {spec} ({pattern} pattern), references every {dt:g} s ({refs.model})"
     return Motion.from_references(refs, source=source)
 

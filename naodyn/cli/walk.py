@@ -70,11 +70,12 @@ def run(args: argparse.Namespace) -> int:
     or, after an error or Ctrl-C, the earlier run's as they were.
 
     The names and the numeric options (finite, in range) are checked here; the gait and the number of samples (the
-    cap of ``--max-samples``) by :func:`naodyn.studies.walk.references` before anything is simulated."""
+    cap of ``--max-samples``) by :func:`naodyn.sim.settings.references` before anything is simulated."""
     outputs.check_folder(args.out, "--out")  # refused at once, not after the simulation
     from tqdm import tqdm
 
     from naodyn.sim import chain as sim
+    from naodyn.sim.settings import DT_RANGE, MAX_PERTURB, WalkSettings, references
     from naodyn.studies import walk
 
     validation.choice("model", args.model, model.MODELS)
@@ -83,12 +84,12 @@ def run(args: argparse.Namespace) -> int:
     validation.choice("controller", args.controller, wholebody.CONTROLLERS)
     validation.choice("integrator", args.integrator, ("auto",) + sim.INTEGRATORS)
     validation.choice("pattern", args.pattern, PATTERNS)
-    low, high = walk.DT_RANGE
+    low, high = DT_RANGE
     dt = options.real("--dt", args.dt, default=1e-3, low=low, high=high, unit="s")
     steps = None if args.steps is None else options.integer("--steps", args.steps, low=1)
-    perturb = options.real("--perturb", args.perturb, default=0.0, low=0.0, high=walk.MAX_PERTURB, unit="rad")
+    perturb = options.real("--perturb", args.perturb, default=0.0, low=0.0, high=MAX_PERTURB, unit="rad")
     seed = options.seed(args.seed)
-    settings = walk.WalkSettings(
+    settings = WalkSettings(
         args.gait,
         args.model,
         args.controller,
@@ -104,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         from naodyn.studies import balance
 
         balance.compare_budget(dt, steps)
-    refs = walk.references(settings)  # validates the gait and the sample count before anything is shown
+    refs = references(settings)  # validates the gait and the sample count before anything is shown
     print(
         f"naodyn walk: {settings.gait} gait ({settings.pattern} pattern), {settings.model}, "
         f"{settings.controller} controller, dt = {settings.dt:g} s"

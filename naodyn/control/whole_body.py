@@ -13,7 +13,7 @@ plant models it as two joints with the constraint e·q = q_LHYP − q_RHYP = 0 a
 on RHYP). The motor torque τ_hyp is split half/half onto the two joints, τ_joints = T τ_m (T: 12 × 11, T = 1 for
 the other joints). The split is exact, not a modelling choice: any split τ_L + τ_R = τ_hyp is the same physical
 motor with λ_c shifted by the difference, and only the sum τ_L + τ_R is the motor's torque
-(:func:`naodyn.studies.balance.motor_torques` sums them too).
+(:func:`naodyn.sim.metrics.motor_torques` sums them too).
 
 **Dynamics, and the QP's variables.** M(q) a + h(q, v) = Sᵀ(T τ_m + λ_c e_legs) + Σ_s J_sᵀ f_s (``pin.computeAllTerms``:
 M, h; J_s the LOCAL sole Jacobians of the soles in contact). Its 12 leg rows give the actuation exactly,

@@ -1,12 +1,12 @@
 """Is the walk dynamically balanced? The comparison of patterns and models, and a search over the cycloidal walk.
 
-:func:`evaluate` runs one (pattern, model) pair and returns a :class:`Row`: ZMP margin to the support polygon
-(min, mean), peak |τ| / motor limit, max tracking error, and contact admissibility (normal force > 0, ZMP/CoP in
+:func:`evaluate` runs one (pattern, model) pair and returns a :class:`naodyn.sim.metrics.Row`: ZMP margin to the support
+polygon (min, mean), peak |τ| / motor limit, max tracking error, and contact admissibility (normal force > 0, ZMP/CoP in
 the support polygon, friction μ = 0.7, S-11). ``nao-h25`` is the whole robot on its soles (:mod:`naodyn.sim.wholebody`);
-the chains (``thesis-legs``: the thesis' 3.33 kg, ``nao-h25-legs``: the real 5.31 kg) report the ZMP of their
-fixed-base support wrench (:mod:`naodyn.sim.chain`), with the support polygon of the references (both soles in
-double support) and the same three admissibility conditions on that wrench (both from the contact model,
-:mod:`naodyn.dynamics.contact`). :func:`compare` makes the table.
+the chains (``thesis-legs``: the thesis' 3.33 kg, ``nao-h25-legs``: the real 5.31 kg) report the ZMP of their fixed-base
+support wrench (:mod:`naodyn.sim.chain`), with the support polygon of the references (both soles in double support) and
+the same three admissibility conditions on that wrench (both from the contact model, :mod:`naodyn.dynamics.contact`).
+:func:`compare` makes the table.
 
 :func:`search` is the thesis' "second study" (ch. 8): a grid sweep (:mod:`naodyn.sweeps`) over the lateral shift f_c
 and the step duration T1 of the cycloidal walk, scored by the minimum ZMP margin of a cheap model — the cart-table ZMP
@@ -22,155 +22,26 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from naodyn import gait, validation
 from naodyn.dynamics import contact
-from naodyn.errors import NaodynError, OutOfRange, TooLarge
-from naodyn.gait import preview, walking_pattern
-from naodyn.gait.gait_parameters import RawParameters
-from naodyn.models import MODELS, load, nao_h25
+from naodyn.errors import NaodynError, OutOfRange
+from naodyn.gait import patterns, preview, walking_pattern
+from naodyn.models import MODELS, nao_h25
 from naodyn.models.params import GRAVITY
 from naodyn.sim import chain as sim
 from naodyn.sim import wholebody
-from naodyn.sim.result import Result
-
-if TYPE_CHECKING:
-    from naodyn.sweeps.spec import Case
-
-PATTERNS = ("cycloidal", "preview")
-
-
-@dataclass(frozen=True)
-class Row:
-    """One line of the comparison table (margins in m, torque ratio dimensionless, error in rad)."""
-
-    gait: str
-    pattern: str
-    model: str
-    zmp_min_margin: float
-    zmp_mean_margin: float
-    peak_tau_to_limit: float
-    max_tracking_error: float
-    admissible: bool
-    first_failure: str | None
-
-    def as_dict(self) -> dict:
-        return {
-            "gait": self.gait,
-            "pattern": self.pattern,
-            "model": self.model,
-            "zmp_min_margin_mm": 1e3 * self.zmp_min_margin,
-            "zmp_mean_margin_mm": 1e3 * self.zmp_mean_margin,
-            "peak_tau_to_limit": self.peak_tau_to_limit,
-            "max_tracking_error_rad": self.max_tracking_error,
-            "admissible": self.admissible,
-            "first_failure": self.first_failure,
-        }
-
-
-def references(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps: int | None = None) -> gait.References:
-    """The joint references of a gait (``table6.1``, ``table7.1``, FILE.toml) under a pattern (:data:`PATTERNS`) for a
-    model (:data:`MODELS`; ``nao-h25`` uses the ``nao-h25-legs`` references, the same masses)."""
-    params = gait.parameters(gait_name)
-    if steps is not None:
-        reference_budget(params, pattern, dt, steps)
-        params = replace(params, steps=steps)
-    return pattern_references(params, pattern, model, dt)
-
-
-def reference_budget(params: RawParameters, pattern: str, dt: float, steps: int | None = None) -> int:
-    """The samples of the references of ``params`` (a GaitParameters, or an unvalidated RawParameters such as a
-    sweep's varied values) (with ``steps`` steps when given) under ``pattern`` every ``dt``,
-    estimated by arithmetic — before the parameters are validated for another step count, whose reach check
-    allocates per step — and checked by :func:`naodyn.validation.sample_budget` (:class:`~naodyn.errors.TooLarge`
-    beyond the cap)."""
-    validation.choice("pattern", pattern, PATTERNS)
-    n = params.steps if steps is None else validation.integer("steps", steps, low=1)
-    if pattern == "preview":
-        s = preview.PreviewSettings()
-        duration = s.prologue + validation.product(n + 1, params.T1 + s.double_support) + s.epilogue
-    else:
-        duration = validation.product(n + 1, params.period)
-    return validation.sample_budget(
-        f"the {pattern} references of a {TooLarge.format_count(n)}-step walk ({duration:g} s every {dt:g} s)",
-        validation.sample_count(duration, dt),
-        gait.leg_references.BYTES_PER_SAMPLE,
-    )
-
-
-def pattern_references(params: gait.GaitParameters, pattern: str, model: str, dt: float = 1e-3) -> gait.References:
-    """:func:`references` for given gait parameters."""
-    validation.choice("pattern", pattern, PATTERNS)
-    validation.choice("model", model, MODELS)
-    chain = "nao-h25-legs" if model == "nao-h25" else model
-    if pattern == "cycloidal":
-        return gait.references(params, dt, chain)
-    return preview.references(params, dt, chain)[0]
-
-
-def chain_row(gait_name: str, pattern: str, refs: gait.References, result: Result) -> Row:
-    """The :class:`Row` of a chain run (:func:`naodyn.sim.chain.simulate` on ``refs``)."""
-    model = result.model
-    double = gait.double_support(refs)
-    margin = contact.support_polygon_margin(result.zmp, refs.support, refs.support_ankle, refs.foot, double)
-    limits = {side: load(model, side).model.upperEffortLimit for side in validation.SUPPORTS}
-    limit = np.where((result.support == "right")[:, None], limits["right"], limits["left"])
-    force = result.wrench[:, :3]
-    fz = force[:, 2]
-    bad = np.logical_or.reduce(list(contact.violations(fz, contact.tangential_force(force), margin).values()))
-    failure = None
-    if bad.any():
-        k = int(np.argmax(bad))
-        failure = (
-            f"t = {result.t[k]:.3f} s (step {result.step[k]}), {result.support[k]} foot: "
-            f"ZMP margin {1e3 * margin[k]:.2f} mm, f_z {fz[k]:.2f} N"
-        )
-    return Row(
-        gait_name,
-        pattern,
-        model,
-        float(np.nanmin(margin)),
-        float(np.nanmean(margin)),
-        float((np.abs(result.tau) / limit).max()),
-        float(np.abs(result.error).max()),
-        not bad.any(),
-        failure,
-    )
-
-
-def motor_torques(result: wholebody.WholeBodyResult) -> tuple[np.ndarray, np.ndarray]:
-    """Motor torques (N, 11) and limits (11,) of a whole-body run: the 12 leg joints with the two hip yaw-pitch
-    joints summed into their single motor (docs/sources.md#S-3f; S-1 effort limits)."""
-    names = list(result.joint_names)
-    i, j = names.index("LHipYawPitch"), names.index("RHipYawPitch")
-    keep = [c for c in range(len(names)) if c != j]
-    tau = result.tau[:, keep].copy()
-    tau[:, keep.index(i)] = result.tau[:, i] + result.tau[:, j]
-    return tau, np.array([nao_h25.JOINT_BY_NAME[names[c]].effort for c in keep])
-
-
-def wholebody_row(gait_name: str, pattern: str, result: wholebody.WholeBodyResult) -> Row:
-    """The :class:`Row` of a whole-body run (:func:`naodyn.sim.wholebody.simulate`)."""
-    tau, limit = motor_torques(result)
-    return Row(
-        gait_name,
-        pattern,
-        "nao-h25",
-        float(np.nanmin(result.zmp_margin)),
-        float(np.nanmean(result.zmp_margin)),
-        float((np.abs(tau) / limit).max()),
-        float(np.abs(result.error).max()),
-        bool(result.admissible.all()),
-        None if result.failure is None else str(result.failure),
-    )
+from naodyn.sim.metrics import Row, chain_row, wholebody_row
+from naodyn.sim.settings import WalkSettings
+from naodyn.sweeps import cluster
+from naodyn.sweeps.spec import PARAMETERS, Case, Samples, Spec, Vary
 
 
 def evaluate(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps: int | None = None) -> Row:
     """Simulate one (gait, pattern, model) with the thesis PID and summarise it as a :class:`Row`."""
-    refs = references(gait_name, pattern, model, dt, steps)
+    refs = patterns.references(gait_name, pattern, model, dt, steps)
     if model == "nao-h25":
         return wholebody_row(gait_name, pattern, wholebody.simulate(refs, "pid"))
     return chain_row(gait_name, pattern, refs, sim.simulate(model, refs, "pid"))
@@ -181,10 +52,10 @@ CASES = (("table6.1", "cycloidal"), ("table7.1", "cycloidal"), ("table6.1", "pre
 
 
 def compare_budget(dt: float = 1e-3, steps: int | None = None, cases: tuple[tuple[str, str], ...] = CASES) -> None:
-    """Refuse a comparison whose references of any case exceed the sample cap (:func:`reference_budget`), by
-    arithmetic, before anything is computed."""
+    """Refuse a comparison whose references of any case exceed the sample cap
+    (:func:`naodyn.gait.patterns.reference_budget`), by arithmetic, before anything is computed."""
     for g, p in cases:
-        reference_budget(gait.parameters(g), p, dt, steps)
+        patterns.reference_budget(gait.parameters(g), p, dt, steps)
 
 
 def compare(
@@ -195,8 +66,8 @@ def compare(
 ) -> list[Row]:
     """The comparison table: every (gait, pattern) of ``cases`` on every model (default: Table 6.1 and 7.1
     cycloidal, preview control on Table 6.1's footsteps; thesis masses, real masses as a chain, whole robot).
-    Every case's references are estimated first (:func:`reference_budget`): a case beyond the sample cap is
-    refused before anything is simulated."""
+    Every case's references are estimated first (:func:`naodyn.gait.patterns.reference_budget`): a case beyond the
+    sample cap is refused before anything is simulated."""
     compare_budget(dt, steps, cases)
     return [evaluate(g, p, m, dt, steps) for g, p in cases for m in models]
 
@@ -267,8 +138,6 @@ def _score(base: gait.GaitParameters, f_c: float, t1: float, offset: np.ndarray)
 
 def _in_range(field: str, value: float) -> bool:
     """Whether a sweep may vary the gait field to ``value`` (:data:`naodyn.sweeps.spec.PARAMETERS`)."""
-    from naodyn.sweeps.spec import PARAMETERS
-
     try:
         PARAMETERS[f"gait.{field}"].check(f"gait.{field}", value)
     except NaodynError:
@@ -294,10 +163,6 @@ def search(
     It is a sweep (:mod:`naodyn.sweeps`): the grid spec of ``gait.f_c`` × ``gait.T1`` on ``base``, its cases in chunks
     scored by :func:`score_chunk` — in this process for ``processes = 1``, else on a local Dask cluster of
     ``processes`` workers (:func:`naodyn.sweeps.cluster.map_chunks`)."""
-    from naodyn.studies.walk import WalkSettings
-    from naodyn.sweeps import cluster  # naodyn.sweeps builds on this module
-    from naodyn.sweeps.spec import Samples, Spec, Vary
-
     processes = validation.integer("processes", processes, low=1, high=1024)
     f_c = np.linspace(0.0121, 0.0821, 15) if f_c is None else np.asarray(f_c, dtype=float)
     T1 = np.linspace(0.4, 2.0, 8) if T1 is None else np.asarray(T1, dtype=float)

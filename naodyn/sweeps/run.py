@@ -15,7 +15,7 @@ it writes
 ``sweep.json`` is written first (``"status": "incomplete"``, with the spec's hash) and marks the folder as a sweep's:
 a folder that holds another spec's sweep is refused (:class:`~naodyn.errors.SweepMismatch`), and so is a non-empty
 folder that is not a sweep's (:func:`naodyn.fileio.outputs.check_folder`). Every walk's references are estimated against
-the sample cap before anything runs (:func:`naodyn.studies.balance.reference_budget`).
+the sample cap before anything runs (:func:`naodyn.gait.patterns.reference_budget`).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from typing import Any
 from naodyn import validation
 from naodyn.errors import SweepMismatch
 from naodyn.fileio.outputs import check_folder, write_text
-from naodyn.studies import balance
+from naodyn.gait import patterns
 from naodyn.sweeps import cluster, evaluate, figure, table
 from naodyn.sweeps.spec import FORMAT, MAX_WALKS, Case, Spec
 
@@ -55,7 +55,7 @@ def check_budget(spec: Spec, cases: Sequence[Case]) -> None:
         if key not in seen:
             seen.add(key)
             raw = evaluate.raw_parameters(spec, case)
-            balance.reference_budget(raw, spec.walk.pattern, spec.walk.dt, spec.walk.steps)
+            patterns.reference_budget(raw, spec.walk.pattern, spec.walk.dt, spec.walk.steps)
 
 
 def plan(cases: Sequence[Case], done: set[int], chunk: int) -> list[list[Case]]:

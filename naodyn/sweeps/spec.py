@@ -12,7 +12,7 @@ A spec is a TOML file (UTF-8) of three tables, every key optional except ``sampl
     "model.com_x" = [-0.005, 0.005] # m, added to every link's CoM (also model.com_y, model.com_z)
     "start.perturb" = [0.0, 0.01]   # initial joint error, rad (a seeded uniform offset, as naodyn walk --perturb)
 
-``walk`` takes the fields of :class:`naodyn.studies.walk.WalkSettings` (gait, model, controller, integrator, dt,
+``walk`` takes the fields of :class:`naodyn.sim.settings.WalkSettings` (gait, model, controller, integrator, dt,
 steps, saturate, perturb, seed, pattern) on a leg chain (:data:`naodyn.models.CHAIN_MODELS`); a gait file's relative
 path is relative to the spec. ``samples.seed`` seeds NumPy's Generator: ``random`` draws each parameter uniformly in
 [low, high]; ``latin`` is a Latin hypercube (each parameter's range cut into ``count`` equal strata, one sample in
@@ -44,10 +44,10 @@ from naodyn import gait, validation
 from naodyn.errors import InvalidChoice, InvalidSweepSpec, MissingParameter, NaodynError, OutOfRange
 from naodyn.fileio.files import read_text
 from naodyn.gait.gait_parameters import GaitParameters
+from naodyn.gait.patterns import PATTERNS
 from naodyn.models import CHAIN_MODELS
 from naodyn.sim.batch import BATCH_CONTROLLERS, BATCH_INTEGRATORS
-from naodyn.studies.balance import PATTERNS
-from naodyn.studies.walk import DT_RANGE, MAX_PERTURB, WalkSettings
+from naodyn.sim.settings import DT_RANGE, MAX_PERTURB, WalkSettings
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -2,7 +2,7 @@
 
 Columns: ``sample`` (the index), one per varied parameter with its unit (``gait.f_c [m]``; :attr:`Vary.column`),
 ``start.seed`` when ``start.perturb`` is varied (``naodyn walk --perturb X --seed S`` reruns the sample), the metrics
-(:data:`naodyn.studies.walk.METRICS`: ``max_abs_error_rad``, ``rms_error_rad``, ``peak_tau_to_limit``,
+(:data:`naodyn.sim.metrics.METRICS`: ``max_abs_error_rad``, ``rms_error_rad``, ``peak_tau_to_limit``,
 ``zmp_min_margin_mm``, ``admissible``), ``diverged`` and ``rejected`` (the gait's reason for refusing the sample's
 values, else empty). Reals are written with :func:`repr` (they read back exactly), booleans as ``True`` / ``False``;
 a metric a walk does not have (rejected, diverged) is empty.
@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from naodyn.fileio.outputs import write_text
-from naodyn.studies.walk import METRICS
+from naodyn.sim.metrics import METRICS
 from naodyn.sweeps.evaluate import Row
 from naodyn.sweeps.spec import Spec
 

@@ -16,6 +16,7 @@ reaches 1.4 rad/s and 12 rad/s², docs/thesis.md#values-step-rates), from ``nump
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import Protocol
 
 import numpy as np
 from pinocchio.robot_wrapper import RobotWrapper
@@ -64,11 +65,23 @@ def random_states(count: int, dof: int, seed: int = 0) -> States:
     )
 
 
-def walk_states(support: str, stride: int = 10) -> States:
-    """The default walk's reference states (Table 6.1, 1 kHz) of one support side, every ``stride``-th sample."""
-    from naodyn import gait
+class Trajectory(Protocol):
+    """What :func:`walk_states` reads of a walk's joint references (:class:`naodyn.gait.References` has it): per
+    sample the support side and θ, θ̇, θ̈ (rad, rad/s, rad/s²) in that side's chain."""
 
-    refs = gait.references(gait.TABLE_6_1, dt=1e-3)
+    @property
+    def support(self) -> np.ndarray: ...
+    @property
+    def q_ref(self) -> np.ndarray: ...
+    @property
+    def v_ref(self) -> np.ndarray: ...
+    @property
+    def a_ref(self) -> np.ndarray: ...
+
+
+def walk_states(refs: Trajectory, support: str, stride: int = 10) -> States:
+    """The reference states of a walk (``naodyn check``: Table 6.1 at 1 kHz) on one support side, every
+    ``stride``-th sample."""
     rows = np.flatnonzero(refs.support == support)[::stride]
     return States(refs.q_ref[rows], refs.v_ref[rows], refs.a_ref[rows])
 
@@ -175,20 +188,18 @@ def check(
     seed: int = 0,
     tolerance: float = TOLERANCE,
     errata: bool = True,
-    walk: bool = True,
+    along: States | None = None,
     count: int = 1000,
 ) -> CheckReport:
     """Compare the symbolic model of ``name`` with Pinocchio at ``states`` (default: ``count`` random states from
-    ``seed``) and, with ``walk``, along the default
-    walk's references (:func:`walk_states`); with ``errata``, also each printed-thesis erratum (thesis-legs only)
-    against the same Pinocchio model, which measures its effect."""
+    ``seed``) and, when given, at the states ``along`` a walk (:func:`walk_states`); with ``errata``, also each
+    printed-thesis erratum (thesis-legs only) against the same Pinocchio model, which measures its effect."""
     if states is None:
         state_budget(count)  # before the symbolic model is loaded (or derived)
     robot = model_mod.load(name, support)
     model, *printed = lagrange_cache.load_all(chains(name, support, robot, errata))  # one derivation per family
     batch = states if states is not None else random_states(count, model.dof, seed)
     effects = {switch: compare(m, robot, batch) for switch, m in zip(lagrange.ERRATA, printed)}
-    along = walk_states(support) if walk else None
     return CheckReport(
         name,
         support,
