@@ -27,14 +27,9 @@ def __getattr__(name: str) -> Any:
     when first used: ``import naodyn`` stays light, so the ``naodyn`` command is ready for a Ctrl-C (one line, exit
     130) within milliseconds of its start, before its slow (Pinocchio) imports."""
     if name == "__version__":
-        from importlib.metadata import PackageNotFoundError, version
+        from naodyn.version import __version__
 
-        try:
-            value = version("naodyn")
-        except PackageNotFoundError:  # a source tree that is not installed
-            value = "0.0.0+unknown"
-        globals()["__version__"] = value
-        return value
+        return __version__
     if name in ("CHAIN_MODELS", "MODELS", "joint_map", "load"):
         from naodyn import models
 

@@ -32,7 +32,6 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of every subcommand; the parsed arguments run their command (``args.run(args)``)."""
-    from naodyn import __version__
     from naodyn.cli import (
         check,
         export,
@@ -42,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
         view,
         walk,
     )  # in main's reach: a Ctrl-C while importing is handled
+    from naodyn.version import __version__
 
     parser = _Parser(prog="naodyn", description="Rigid-body dynamics of the NAO legs (Pinocchio).")
     parser.add_argument("--version", action="version", version=f"naodyn {__version__}")

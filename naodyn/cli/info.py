@@ -8,9 +8,10 @@ from typing import Any
 
 import pinocchio as pin
 
-from naodyn import __version__, validation
 from naodyn import models as model
+from naodyn import validation
 from naodyn.models.urdfgen import OPERATIONAL_LINKS
+from naodyn.version import __version__
 
 
 def body_masses(m: pin.Model) -> list[tuple[str, str, float]]:

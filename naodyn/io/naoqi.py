@@ -15,7 +15,6 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from naodyn import __version__
 from naodyn.errors import InvalidExportFile, NaodynError
 from naodyn.fileio.files import read_text
 from naodyn.fileio.outputs import write_text
@@ -23,6 +22,7 @@ from naodyn.io.motion import HYP_TOLERANCE, NAMES, NAOQI_JOINTS, Motion
 from naodyn.io.playback import GRID_PER_S, START_POSTURE, Playback, check_key_limits, check_keys, play
 from naodyn.io.report import ExportReport
 from naodyn.io.thinning import DEFAULT_TOLERANCE, thin
+from naodyn.version import __version__
 
 #: The ``format`` field of a NAOqi export.
 NAOQI_FORMAT = "naodyn-naoqi-angleInterpolation"

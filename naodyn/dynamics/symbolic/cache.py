@@ -60,10 +60,11 @@ from pathlib import Path
 
 import numpy as np
 
-from naodyn import __version__, validation
+from naodyn import validation
 from naodyn.dynamics.symbolic.lagrange import SerialChain, derive
 from naodyn.dynamics.symbolic.program import StraightLine
 from naodyn.errors import InvalidShape, UnusableCacheWarning
+from naodyn.version import __version__
 
 #: Bump when the format of a cache entry changes (2: straight-line data instead of Python source).
 ENGINE_VERSION = 2
