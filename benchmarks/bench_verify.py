@@ -30,7 +30,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Result.from_references(refs).save(Path(tmp) / "walk.npz")
         t0 = time.perf_counter()
-        report, _ = verification.verify(path, Path(tmp) / "verify")
+        found = verification.check(path)
+        verification.write(found, Path(tmp) / "verify")
+        report = found.as_dict()
         wall = time.perf_counter() - t0
         targets = inputs.read(path)
     walk = inputs.kinematic_walk(targets)

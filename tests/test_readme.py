@@ -1,9 +1,13 @@
-"""The README's promises: its two commands are what CI runs, and its Python example runs."""
+"""The README's promises: its two commands are what CI runs, and its Python sessions run and print what independent
+computations give."""
 
 from __future__ import annotations
 
+import ast
 import re
 
+import numpy as np
+import pytest
 from conftest import REPO
 
 
@@ -24,8 +28,74 @@ def test_ci_runs_the_readme_test_command():
     assert tests in ci.splitlines()
 
 
+def python_block(call: str) -> str:
+    """The one README Python block that contains ``call``."""
+    (block,) = [b for b in readme_blocks("python") if call in b]
+    return block
+
+
 def test_python_example_runs(capsys):
-    (example,) = readme_blocks("python")
-    exec(compile(example, "README.md", "exec"), {})
+    exec(compile(python_block("dynamics.gravity"), "README.md", "exec"), {})
     out = capsys.readouterr().out
     assert "1.746" in out and "RAnkleRoll" in out
+
+
+def half_digit(text: str) -> float:
+    """Half the last digit of a printed decimal ("3.44": 0.005): the most its printing rounded away."""
+    return 0.5 * 10.0 ** -len(text.split(".")[1])
+
+
+@pytest.fixture(scope="module")
+def sessions() -> dict[str, tuple[dict, str]]:
+    """The README's walk, sweep and verify sessions, run once (their namespaces and printed lines)."""
+    import contextlib
+    import io
+
+    found = {}
+    for call in ("result = naodyn.walk(", "rows = naodyn.sweep(", "report = naodyn.verify("):
+        namespace: dict = {}
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            exec(compile(python_block(call), "README.md", "exec"), namespace)
+        found[call] = (namespace, out.getvalue())
+    return found
+
+
+def test_the_walk_and_the_sweep_sessions_agree(sessions):
+    """naodyn.walk runs the chain loop, naodyn.sweep the batch engine (K walks in lockstep, vectorised PID): two
+    loops, one K_p x 1 walk. They agree to 1e-12 relative (tests/test_sweep.py), and the README prints what they
+    give, to half its last digit; a stiffer PID tracks closer (a sweep that ignored its gains fails)."""
+    walk, walk_out = sessions["result = naodyn.walk("]
+    sweep, sweep_out = sessions["rows = naodyn.sweep("]
+    result, rows = walk["result"], sweep["rows"]
+    error = float(np.abs(result.q_ref - result.q).max())
+    assert abs(rows[1]["max_abs_error_rad"] - error) <= 1e-12 * error
+    assert rows[0]["max_abs_error_rad"] > rows[1]["max_abs_error_rad"] > rows[2]["max_abs_error_rad"]
+    samples, printed = re.search(r"# (\d+) ([\d.]+) mrad", python_block("result = naodyn.walk(")).groups()
+    assert len(result) == int(samples) == int(walk_out.split()[0])
+    assert abs(1e3 * error - float(printed)) <= half_digit(printed)
+    documented = ast.literal_eval(re.search(r"# (\[.*?\]) mrad", python_block("rows = naodyn.sweep(")).group(1))
+    for text, row in zip(documented, rows, strict=True):
+        assert abs(1e3 * row["max_abs_error_rad"] - float(text)) <= half_digit(text)
+    assert len(ast.literal_eval(sweep_out.strip())) == len(rows) == 3
+
+
+def test_the_verify_session_replays_the_planned_pelvis(sessions):
+    """The planned travel is the replay of the walk's joint angles with ideal feet; the gait planned the pelvis to
+    advance pelvis_ref[-1] - pelvis_ref[0]. The angles are off the references by at most the tracking error e on each
+    of the support leg's 6 joints, each at most 0.3 m from the torso (ankle to hip 0.2029 m, hip to torso 0.085 m):
+    at most 6 x 0.3 m x e at either end. MuJoCo's travel is documented to 1 mm, twice the spread of the travel ratio
+    between MuJoCo 4.0.1 and 4.1.0 (0.01 of the planned travel, issue 18) on this 45 mm travel."""
+    namespace, out = sessions["report = naodyn.verify("]
+    report = namespace["report"]
+    walk = namespace["naodyn"].walk(steps=1)
+    pelvis = float(walk.pelvis_ref[-1, 0] - walk.pelvis_ref[0, 0])
+    bound = 2 * 6 * 0.3 * float(np.abs(walk.q_ref - walk.q).max())
+    documented = ast.literal_eval(re.search(r"\n# (\[.*?\])\n", python_block("report = naodyn.verify(")).group(1))
+    assert [r["stiffness_Nm_per_rad"] for r in report.runs] == [50.0, 150.0]
+    for (upright, text), run in zip(documented, report.runs, strict=True):
+        assert run["upright"] is upright is True
+        assert abs(run["planned_travel_m"] - pelvis) <= bound < pelvis / 2
+        travel, planned = (float(x) for x in re.findall(r"[\d.]+", text))
+        assert abs(run["travel_m"] - travel) <= 1e-3 and abs(run["planned_travel_m"] - planned) <= half_digit("0.045")
+    assert report.as_dict()["runs"] == report.runs and out.strip()

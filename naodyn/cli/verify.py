@@ -43,7 +43,9 @@ def run(args: argparse.Namespace) -> int:
     texts = [DEFAULT_STIFFNESS] if args.stiffness is None else str(args.stiffness).split(",")
     stiffnesses = [options.real("--stiffness", text, low=0, low_open=True, unit="N m/rad") for text in texts]
     settle = options.real("--settle", args.settle, default=SETTLE, low=0, high=verification.MAX_SETTLE, unit="s")
-    report, written = verification.verify(args.file, args.out, stiffnesses, settle)
+    found = verification.check(args.file, stiffnesses, settle)
+    written = verification.write(found, args.out)
+    report = found.as_dict()
     print(f"naodyn verify: {report['source']} ({report['kind']}, {report['duration_s']:.2f} s) in MuJoCo")
     print(
         f"{'k_p N m/rad':>11s} {'upright':>7s} {'torso deg':>9s} {'foot deg':>8s} {'slip mm':>7s} "

@@ -1,10 +1,14 @@
-"""``naodyn sweep``: a spec's walks in chunks, resumable, into one folder.
+"""``naodyn.sweep`` and ``naodyn sweep``: a spec's walks in chunks, in memory or resumable into one folder.
 
-:func:`run` splits the walks that are not done yet into chunks of consecutive samples, runs them where the scheduler
-says (:mod:`naodyn.sweeps.cluster`: in this process, on this machine's cores, or on a Dask cluster), and writes each
-chunk's rows as soon as it completes — atomically, ``DIR/chunks/chunk-FIRST-LAST.csv`` (:mod:`naodyn.sweeps.table`)
-— so an interrupted sweep, rerun with the same spec and folder, runs only the samples no complete chunk holds. Then
-it writes
+:func:`rows` (``naodyn.sweep``) runs every walk of a spec and returns their rows, in memory: one dict per walk in
+sample order, the columns of ``sweep.csv`` (:func:`naodyn.sweeps.table.header`) with their values (None where
+``sweep.csv`` has an empty cell). By default in this process (``scheduler="inline"``).
+
+:func:`run` (``naodyn sweep``) splits the walks that are not done yet into chunks of consecutive samples, runs them
+where the scheduler says (:mod:`naodyn.sweeps.cluster`: in this process, on this machine's cores, or on a Dask cluster),
+and writes each chunk's rows as soon as it completes — atomically, ``DIR/chunks/chunk-FIRST-LAST.csv``
+(:mod:`naodyn.sweeps.table`) — so an interrupted sweep, rerun with the same spec and folder, runs only the samples no
+complete chunk holds. Then it writes
 
 * ``DIR/sweep.csv``: one row per walk in sample order (the same bytes however the walks were chunked, on whichever
   machine);
@@ -23,7 +27,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -32,7 +36,8 @@ from naodyn.errors import SweepMismatch
 from naodyn.fileio.outputs import check_folder, write_text
 from naodyn.gait import patterns
 from naodyn.sweeps import cluster, evaluate, figure, table
-from naodyn.sweeps.spec import FORMAT, MAX_WALKS, Case, Spec
+from naodyn.sweeps.evaluate import Row
+from naodyn.sweeps.spec import FORMAT, MAX_WALKS, Case, Spec, load, parse
 
 #: The file that marks a folder as a sweep's (and holds its hash).
 MARKER = "sweep.json"
@@ -89,6 +94,58 @@ def _check_marker(out: Path, spec: Spec) -> None:
         )
 
 
+def _chunk_size(chunk: int | None, todo: int, scheduler: str, workers: int | None) -> int:
+    """The walks per chunk: ``chunk``, checked, or :func:`default_chunk` of the ``todo`` walks and the local workers
+    (one worker for ``inline`` or an address)."""
+    if chunk is None:
+        chunk = default_chunk(todo, cluster.workers_for(workers, todo) if scheduler == "local" else 1)
+    return validation.integer("chunk", chunk, low=1, high=MAX_WALKS)
+
+
+def _evaluated(spec: Spec, chunks: list[list[Case]], chunk: int, client: Any) -> Iterator[list[Row]]:
+    """The rows of each of ``chunks`` as it completes, on ``client`` (None: in this process, its batches on the
+    cores as OpenMP threads) — the one evaluation of :func:`rows` and :func:`run`."""
+    cap = validation.max_samples()  # the workers' cap: a context variable does not travel
+    threads = cluster.workers_for(None, chunk) if client is None else 1  # inline: the cores, as OpenMP threads
+    for _, chunk_rows in cluster.map_chunks(evaluate.evaluate_chunk, (spec, cap, threads), chunks, client):
+        yield chunk_rows
+
+
+def _spec(spec: Spec | dict[str, Any] | str | Path) -> Spec:
+    """A :class:`~naodyn.sweeps.spec.Spec`, the table of one (:func:`naodyn.sweeps.spec.parse`) or the path of its
+    TOML file (:func:`naodyn.sweeps.spec.load`)."""
+    if isinstance(spec, Spec):
+        return spec
+    if isinstance(spec, dict):
+        return parse(spec)
+    return load(spec)
+
+
+def rows(
+    spec: Spec | dict[str, Any] | str | Path,
+    scheduler: str = "inline",
+    workers: int | None = None,
+    chunk: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[dict[str, Any]]:
+    """``naodyn.sweep``: every walk of ``spec`` (a Spec, its table as a dict, or the path of a SPEC.toml), in
+    memory, no files; one dict per walk in sample order (module docstring). ``scheduler``, ``workers`` and
+    ``chunk`` as for :func:`run`, but in this process by default; ``progress(done, total)`` after each chunk."""
+    spec = _spec(spec)
+    cases = spec.cases()
+    check_budget(spec, cases)
+    chunk = _chunk_size(chunk, len(cases), scheduler, workers)
+    chunks = plan(cases, set(), chunk)
+    found: list[Row] = []
+    with cluster.connect(scheduler, workers, len(chunks)) as client:
+        for chunk_rows in _evaluated(spec, chunks, chunk, client):
+            found.extend(chunk_rows)
+            if progress is not None:
+                progress(len(found), len(cases))
+    head = table.header(spec)
+    return [dict(zip(head, table.values(spec, row))) for row in sorted(found, key=lambda row: row.index)]
+
+
 def run(
     spec: Spec,
     out: str | Path,
@@ -111,10 +168,7 @@ def run(
     start = time.perf_counter()
     folder = out / "chunks"
     done = {i for r in table.chunk_files(folder).values() for i in r if i < len(cases)}
-    if chunk is None:
-        todo = len(cases) - len(done)
-        chunk = default_chunk(todo, cluster.workers_for(workers, todo) if scheduler == "local" else 1)
-    chunk = validation.integer("chunk", chunk, low=1, high=MAX_WALKS)
+    chunk = _chunk_size(chunk, len(cases) - len(done), scheduler, workers)
     chunks = plan(cases, done, chunk)
     total = len(cases)
     finished = len(done)
@@ -125,9 +179,7 @@ def run(
         )
         if progress is not None:
             progress(finished, total)
-        cap = validation.max_samples()  # the workers' cap: a context variable does not travel
-        threads = cluster.workers_for(None, chunk) if client is None else 1  # inline: the cores, as OpenMP threads
-        for _, chunk_rows in cluster.map_chunks(evaluate.evaluate_chunk, (spec, cap, threads), chunks, client):
+        for chunk_rows in _evaluated(spec, chunks, chunk, client):
             table.write_chunk(folder, spec, chunk_rows)
             finished += len(chunk_rows)
             if progress is not None:

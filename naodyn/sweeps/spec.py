@@ -316,7 +316,7 @@ def load(path: str | Path) -> Spec:
     except (tomllib.TOMLDecodeError, ValueError, RecursionError) as exc:
         raise InvalidSweepSpec(f"{path}: not valid TOML ({exc})") from exc
     try:
-        return _spec_of(data, path.parent)
+        return parse(data, path.parent)
     except NaodynError as exc:
         exc.args = (f"{path}: {exc}",)  # the same error, naming the file
         raise
@@ -333,8 +333,11 @@ def _table(data: dict[str, Any], name: str, keys: tuple[str, ...]) -> dict[str, 
     return table
 
 
-def _spec_of(data: dict[str, Any], folder: Path) -> Spec:
-    """The spec of a parsed file whose relative gait path is relative to ``folder``."""
+def parse(data: dict[str, Any], folder: Path = Path(".")) -> Spec:
+    """The checked spec of a table — a spec file's contents, or the same as a dict — whose relative gait path is
+    relative to ``folder``; the errors of :func:`load`, without the file's name."""
+    if not isinstance(data, dict):
+        raise InvalidSweepSpec(f"a sweep spec is a table of walk, samples and vary, not {type(data).__name__}")
     for key in data:
         validation.choice("table", key, ("walk", "samples", "vary"))
     walk = _table(data, "walk", _WALK_KEYS)

@@ -47,11 +47,16 @@ def _cell(x: object) -> str:
     return str(x)
 
 
-def cells(spec: Spec, row: Row) -> list[str]:
-    """The CSV cells of ``row``, in :func:`header` order."""
+def values(spec: Spec, row: Row) -> list[object]:
+    """The values of ``row``, in :func:`header` order (None: a metric the walk does not have, no refusal)."""
     seed = [row.seed] if any(v.key == "start.perturb" for v in spec.vary) else []
     metrics = [None] * len(METRICS) if row.metrics is None else [row.metrics[m] for m in METRICS]
-    return [_cell(x) for x in (row.index, *row.values, *seed, *metrics, row.diverged, row.rejected)]
+    return [row.index, *row.values, *seed, *metrics, row.diverged, row.rejected]
+
+
+def cells(spec: Spec, row: Row) -> list[str]:
+    """The CSV cells of ``row``, in :func:`header` order."""
+    return [_cell(x) for x in values(spec, row)]
 
 
 def _lines(rows: Sequence[Sequence[str]]) -> str:

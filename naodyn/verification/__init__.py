@@ -1,16 +1,18 @@
-"""``naodyn verify``: an independent physics check of a walk with MuJoCo — soft sole contacts with friction and NAO's
-position servos limited to its motor torques — against naodyn's own rigid-contact model.
+"""``naodyn.verify`` and ``naodyn verify``: an independent physics check of a walk with MuJoCo — soft sole contacts with
+friction and NAO's position servos limited to its motor torques — against naodyn's own rigid-contact model.
 
-:func:`verify` reads a walk file (:mod:`naodyn.verification.inputs`: a walk result ``.npz``, a NAOqi ``.json`` or a
-Webots ``.motion`` export), replays it kinematically with ideal feet (the planned travel), runs MuJoCo on it once per
-servo stiffness (:mod:`naodyn.verification.physics`) and writes ``verify.json`` (the findings of each run) and
-``verify.png`` (torso tilt, loaded-foot tilt, servo torque / limit and travel over time) into the output folder.
+:func:`check` (``naodyn.verify``) reads a walk file (:mod:`naodyn.verification.inputs`: a walk result ``.npz``, a
+NAOqi ``.json`` or a Webots ``.motion`` export) or takes a walk result in memory, replays it kinematically with ideal
+feet (the planned travel), runs MuJoCo on it once per servo stiffness (:mod:`naodyn.verification.physics`) and returns
+the findings as a :class:`Report`; :func:`write` (``naodyn verify``) writes it as ``verify.json`` and ``verify.png``
+(torso tilt, loaded-foot tilt, servo torque / limit and travel over time) into the output folder.
 """
 
 from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +22,9 @@ from matplotlib.figure import Figure
 from naodyn import validation
 from naodyn.errors import OutOfRange
 from naodyn.fileio.outputs import atomic_folder
+from naodyn.io.motion import Motion
 from naodyn.models import mjcfgen, nao_h25
+from naodyn.sim.result import Result
 from naodyn.verification import inputs, physics
 from naodyn.verification.inputs import CONTROL_PERIOD, KinematicWalk, Targets
 from naodyn.verification.physics import SETTLE, Run
@@ -72,60 +76,97 @@ def figure(runs: Sequence[Run], kinematic: KinematicWalk, path: Path) -> None:
     fig.savefig(path, dpi=90)
 
 
-def verify(
-    path: str | Path,
-    out: str | Path,
+@dataclass(frozen=True)
+class Report:
+    """``naodyn.verify``'s findings, what ``verify.json`` holds (:meth:`as_dict`): the walk's source and kind, its
+    duration (s), where its support phases came from, whether it starts in double support, the settings of the
+    check, and one entry per servo stiffness (:func:`naodyn.verification.physics.measure`: upright, torso and
+    loaded-foot tilt, foot slip, travel against the planned travel, peak servo torque per motor); with the MuJoCo
+    runs and the kinematic walk they were measured against (for ``verify.png``)."""
+
+    source: str
+    kind: str
+    duration_s: float
+    support_phases: str
+    double_support_start: bool
+    settings: dict[str, Any]
+    runs: list[dict[str, Any]]
+    simulations: tuple[Run, ...] = field(repr=False, compare=False)
+    kinematic: KinematicWalk = field(repr=False, compare=False)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The contents of ``verify.json``."""
+        return {
+            "source": self.source,
+            "kind": self.kind,
+            "duration_s": self.duration_s,
+            "support_phases": self.support_phases,
+            "double_support_start": self.double_support_start,
+            "settings": self.settings,
+            "runs": self.runs,
+        }
+
+
+def targets_of(walk: str | Path | Result | Targets) -> Targets:
+    """The servo targets of a walk file (:func:`naodyn.verification.inputs.read`), of a walk result in memory
+    (:func:`naodyn.walk`'s) or the targets themselves."""
+    if isinstance(walk, Targets):
+        return walk
+    if isinstance(walk, Result):
+        source = f"{walk.model} walk result (in memory)"
+        return inputs.from_motion(Motion.from_result(walk, source=source), source)
+    return inputs.read(walk)
+
+
+def check(
+    walk: str | Path | Result | Targets,
     stiffnesses: Sequence[float] = (mjcfgen.DEFAULT_STIFFNESS,),
     settle: float = SETTLE,
-) -> tuple[dict[str, Any], dict[str, Path]]:
-    """Check the walk file ``path`` in MuJoCo at each servo stiffness (N·m/rad) after ``settle`` s of settling;
-    write ``verify.json`` and ``verify.png`` into ``out`` (replaced whole, :func:`naodyn.fileio.outputs.atomic_folder`;
-    an existing folder must be empty or an earlier verify output). Returns (report, name → path)."""
+) -> Report:
+    """``naodyn.verify``: check a walk (a walk file, a walk :class:`~naodyn.sim.result.Result` or servo targets) in
+    MuJoCo at each servo stiffness (N·m/rad) after ``settle`` s of settling; in memory, no files."""
     kps = check_stiffnesses(stiffnesses)
     settle = validation.real("settling time", settle, low=0, high=MAX_SETTLE, unit="s")
-    targets = inputs.read(path)
-    return verify_targets(targets, out, kps, settle)
-
-
-def verify_targets(
-    targets: Targets, out: str | Path, stiffnesses: Sequence[float], settle: float = SETTLE
-) -> tuple[dict[str, Any], dict[str, Path]]:
-    """:func:`verify` on servo targets already read."""
-    kps = check_stiffnesses(stiffnesses)
+    targets = targets_of(walk)
     kinematic = inputs.kinematic_walk(targets)
-    runs = [physics.simulate(targets, kinematic, kp, settle) for kp in kps]
-    report = {
-        "source": targets.source,
-        "kind": targets.kind,
-        "duration_s": float(targets.t[-1]),
-        "support_phases": "from the result" if targets.support is not None else "inferred: the lower sole supports",
-        "double_support_start": kinematic.double_start,
-        "settings": {
-            "engine": "MuJoCo, naodyn.models.mujoco_model (urdf/nao_h25.mjcf.xml)",
-            "timestep_s": mjcfgen.TIMESTEP,
-            "control_period_s": CONTROL_PERIOD,
-            "settle_s": runs[0].settle,  # rounded to whole 1 ms control ticks
-            "servo_damping_ratio": mjcfgen.DAMPING_RATIO,
-            "sole_friction": nao_h25.SOLE_FRICTION,
-            "upright": f"torso tilt < {physics.UPRIGHT_TILT_DEG:g} deg and torso height > "
-            f"{physics.UPRIGHT_HEIGHT_FRACTION:g} x its initial height throughout",
-            "loaded_foot": f"sole normal force >= {physics.LOAD_FRACTION:g} x the robot's weight",
-            "slip": "largest horizontal motion of a loaded sole from where its loaded interval began",
-            "travel": "torso world-x displacement from the end of the settling to the end",
-            "planned_travel": "the joint trajectory with each support sole fixed flat on the floor"
-            + (
-                ""
-                if targets.kind == "naodyn walk result"
-                else " (an export: its lead-in from the standing zero included)"
-            ),
-        },
-        "runs": [physics.measure(run, kinematic) for run in runs],
+    runs = tuple(physics.simulate(targets, kinematic, kp, settle) for kp in kps)
+    settings = {
+        "engine": "MuJoCo, naodyn.models.mujoco_model (urdf/nao_h25.mjcf.xml)",
+        "timestep_s": mjcfgen.TIMESTEP,
+        "control_period_s": CONTROL_PERIOD,
+        "settle_s": runs[0].settle,  # rounded to whole 1 ms control ticks
+        "servo_damping_ratio": mjcfgen.DAMPING_RATIO,
+        "sole_friction": nao_h25.SOLE_FRICTION,
+        "upright": f"torso tilt < {physics.UPRIGHT_TILT_DEG:g} deg and torso height > "
+        f"{physics.UPRIGHT_HEIGHT_FRACTION:g} x its initial height throughout",
+        "loaded_foot": f"sole normal force >= {physics.LOAD_FRACTION:g} x the robot's weight",
+        "slip": "largest horizontal motion of a loaded sole from where its loaded interval began",
+        "travel": "torso world-x displacement from the end of the settling to the end",
+        "planned_travel": "the joint trajectory with each support sole fixed flat on the floor"
+        + ("" if targets.kind == "naodyn walk result" else " (an export: its lead-in from the standing zero included)"),
     }
+    return Report(
+        source=targets.source,
+        kind=targets.kind,
+        duration_s=float(targets.t[-1]),
+        support_phases="from the result" if targets.support is not None else "inferred: the lower sole supports",
+        double_support_start=kinematic.double_start,
+        settings=settings,
+        runs=[physics.measure(run, kinematic) for run in runs],
+        simulations=runs,
+        kinematic=kinematic,
+    )
+
+
+def write(report: Report, out: str | Path) -> dict[str, Path]:
+    """``naodyn verify``'s folder: ``verify.json`` (:meth:`Report.as_dict`) and ``verify.png`` (:func:`figure`) into
+    ``out`` (replaced whole, :func:`naodyn.fileio.outputs.atomic_folder`; an existing folder must be empty or an
+    earlier verify output); return name → path."""
     with atomic_folder(out, "--out", marker=MARKER) as folder:
-        (folder / MARKER).write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
-        figure(runs, kinematic, folder / "verify.png")
+        (folder / MARKER).write_text(json.dumps(report.as_dict(), indent=2) + "\n", encoding="utf-8")
+        figure(report.simulations, report.kinematic, folder / "verify.png")
     out = Path(out)
-    return report, {"report": out / MARKER, "figure": out / "verify.png"}
+    return {"report": out / MARKER, "figure": out / "verify.png"}
 
 
-__all__ = ["MARKER", "check_stiffnesses", "verify", "verify_targets"]
+__all__ = ["MARKER", "Report", "check", "check_stiffnesses", "targets_of", "write"]
