@@ -116,9 +116,9 @@ def _spec(spec: Spec | dict[str, Any] | str | Path) -> Spec:
     TOML file (:func:`naodyn.sweeps.spec.load`)."""
     if isinstance(spec, Spec):
         return spec
-    if isinstance(spec, dict):
-        return parse(spec)
-    return load(spec)
+    if isinstance(spec, (str, Path)):
+        return load(spec)
+    return parse(spec)  # a table, or InvalidSweepSpec naming what it is instead
 
 
 def rows(
