@@ -41,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
     """Check the spec and ``--out``, run the sweep with a progress bar (on a terminal), print its summary."""
     from tqdm import tqdm
 
+    # Dask and the simulators load only for this command: the CLI starts fast
     from naodyn.fileio import outputs
     from naodyn.sweeps import cluster, spec
     from naodyn.sweeps import run as sweep

@@ -37,7 +37,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Check ``--out`` first, then the options, then verify and print one line per stiffness."""
     outputs.check_folder(args.out, "--out", marker="verify.json")
-    from naodyn import verification
+    from naodyn import verification  # MuJoCo loads only for this command: the CLI starts fast
     from naodyn.verification.physics import SETTLE
 
     texts = [DEFAULT_STIFFNESS] if args.stiffness is None else str(args.stiffness).split(",")

@@ -74,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     outputs.check_folder(args.out, "--out")  # refused at once, not after the simulation
     from tqdm import tqdm
 
+    # the simulators load only for this command, after --out is checked: the CLI starts fast
     from naodyn.sim import chain as sim
     from naodyn.sim.settings import DT_RANGE, MAX_PERTURB, WalkSettings, references
     from naodyn.studies import walk
@@ -102,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
         args.pattern,
     )
     if args.compare:  # the comparison's references too, by arithmetic, before anything is simulated
-        from naodyn.studies import balance
+        from naodyn.studies import balance  # only with --compare
 
         balance.compare_budget(dt, steps)
     refs = references(settings)  # validates the gait and the sample count before anything is shown
@@ -121,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
             settings, args.out, html=not args.no_html, progress=progress, refs=refs, compare=args.compare
         )
     if "comparison" in report:
-        from naodyn.studies.balance import table
+        from naodyn.studies.balance import table  # only with --compare
 
         print("balance comparison (cycloidal Tables 6.1 / 7.1 against preview control; three mass models):")
         print(table(report["comparison"]))
