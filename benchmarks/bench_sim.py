@@ -1,17 +1,17 @@
-"""Benchmark the closed loop (naodyn.sim.chain) against a bare Pinocchio loop doing the same work, and the whole
-default ``naodyn walk``.
+"""Benchmark the closed loop (naodyn.sim.simulate: the lockstep loop with one walk) against a bare Pinocchio loop doing
+the same work, and the whole default ``naodyn walk``.
 
     python benchmarks/bench_sim.py
 
-For each case it prints µs per simulated step of naodyn's stepping loop (the time inside the stepper of
-``sim.simulate``, every support phase; the support switches, the chain set-up and the wrench/ZMP post-processing
-excluded), the same for a bare Pinocchio Python loop written here without naodyn code (the same controller law,
-the same integrator, the same Pinocchio calls, the trajectory recorded row by row as a user would), their ratio
-measured in one run with the two alternated, and the ratio to one bare ``pin.aba`` call. The bare loop starts
-each phase from naodyn's state there and is checked to reproduce naodyn's first phase to 1e-12 rad (so it does the
-same work). Also the real-time factor and the wall time of the whole default walk with plots and HTML; writes
-benchmarks/results.json (section "sim"). Budgets: the loop <= 1.2x the bare loop (issue 13 §1) for the explicit loop
-(PD + gravity, semi-implicit Euler) and for the thesis PID with implicit PD; default walk <= 15 s.
+For each case it prints µs per simulated step of naodyn's stepping loop (the time inside
+``naodyn.sim.lockstep.Lockstep.run``, every support phase and switch; the chain set-up and the wrench/ZMP
+post-processing excluded), the same for a bare Pinocchio Python loop written here without naodyn code (the same
+controller law, the same integrator, the same Pinocchio calls, the trajectory recorded row by row as a user would),
+their ratio measured in one run with the two alternated, and the ratio to one bare ``pin.aba`` call. The bare loop
+starts each phase from naodyn's state there and is checked to reproduce naodyn's first phase to 1e-12 rad (so it
+does the same work). Also the real-time factor and the wall time of the whole default walk with plots and HTML;
+writes benchmarks/results.json (section "sim"). Budgets: the loop <= 1.2x the bare loop (issue 13 §1) for the
+explicit loop (PD + gravity, semi-implicit Euler) and for the thesis PID with implicit PD; default walk <= 15 s.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from _timing import per_call_us, save
 import naodyn
 from naodyn import gait
 from naodyn.control import joint_space as control
-from naodyn.sim import chain as sim
+from naodyn.sim import chain, lockstep, simulate
 from naodyn.sim.settings import WalkSettings
 from naodyn.studies import walk
 
@@ -42,21 +42,20 @@ def soft_pd_gravity(model: pin.Model) -> control.PDGravity:
 
 
 def naodyn_loop(refs: gait.References, controller: object, integrator: str) -> tuple[float, naodyn.Result]:
-    """Seconds spent inside the stepper of one ``sim.simulate`` run (all phases), and the result."""
-    inner = sim._STEPPERS[integrator]
+    """Seconds spent inside the stepping loop of one ``naodyn.sim.simulate`` run (all phases), and the result."""
+    inner = lockstep.Lockstep.run
     spent = [0.0]
 
-    def timed(*args, **kwargs):
+    def timed(self, progress=None):
         t0 = time.perf_counter()
-        state = inner(*args, **kwargs)
+        inner(self, progress)
         spent[0] += time.perf_counter() - t0
-        return state
 
-    sim._STEPPERS[integrator] = timed
+    lockstep.Lockstep.run = timed  # type: ignore[method-assign]
     try:
-        result = sim.simulate("thesis-legs", refs, controller, integrator=integrator)
+        result = simulate(refs, controller, integrator=integrator)
     finally:
-        sim._STEPPERS[integrator] = inner
+        lockstep.Lockstep.run = inner  # type: ignore[method-assign]
     return spent[0], result
 
 
@@ -80,7 +79,7 @@ class Bare:
             end = (
                 (refs.q_ref[k1], refs.v_ref[k1])
                 if k1 == n - 1
-                else sim._end_of_step_reference(refs, int(k1), "thesis-legs")[:2]
+                else chain.end_of_step_reference(refs, int(k1), "thesis-legs")[:2]
             )
             self.next_q.append(np.vstack([refs.q_ref[k0 + 1 : k1], end[0]]))
             self.next_v.append(np.vstack([refs.v_ref[k0 + 1 : k1], end[1]]))

@@ -1,13 +1,14 @@
-"""Benchmark batched simulation (naodyn.sim.batch) and the sweep (naodyn.sweeps) against single walks.
+"""Benchmark batched simulation (naodyn.sim.simulate_batch) and the sweep (naodyn.sweeps) against single walks.
 
     python benchmarks/bench_sweep.py [--quick]
 
 On thesis-legs, the Table 6.1 walk (5 s at 1 kHz), thesis PID with implicit PD, every walk with its own gain
 factors (uniform in [0.8, 1.2], seeded) so every walk has its own models. Prints, measured in one run:
 
-* µs per walk-step of the batch's stepping loop (``_Batch.run``: support switches included) and of the whole
-  ``simulate_batch`` call (set-up and every walk's Result with its support wrench and ZMP included) at K = 1, 16, 64,
-  128 on 1 thread, the minimum and median of two runs, next to the single-walk loop (naodyn.sim.chain's stepper)
+* µs per walk-step of the batch's stepping loop (``naodyn.sim.lockstep.Lockstep.run``: support switches included)
+  and of the whole ``simulate_batch`` call (set-up and every walk's Result with its support wrench and ZMP
+  included) at K = 1, 16, 64, 128 on 1 thread, the minimum and median of two runs, next to the single-walk loop
+  (the same loop with K = 1, in ``naodyn.sim.simulate``)
   and the bare Pinocchio loop of bench_sim.py; 2 threads at K = 64 and 128 on the one-step walk (2000 steps: they
   are slow where another process holds a core); and the stepping loop on both cores: two processes, each a K = 64
   batch on 1 thread, at the same time (the walk-steps of both over the wall time of the slower);
@@ -15,7 +16,7 @@ factors (uniform in [0.8, 1.2], seeded) so every walk has its own models. Prints
   ``start.perturb`` in [0, 0.01] rad), measured end to end by ``naodyn.sweeps.run.run`` on a local cluster of two
   worker processes (references, simulation, each walk's metrics, the CSV, figure and JSON; cluster start included);
 * the 64-walk sweep of the same spec, local cluster and inline, against 64 single walks — each its references,
-  ``naodyn.sim.chain.simulate`` and the metrics of ``naodyn walk`` (the single walk's time measured on 4 walks, times
+  ``naodyn.sim.simulate`` and the metrics of ``naodyn walk`` (the single walk's time measured on 4 walks, times
   16), and also without the references (a caller who computed them once).
 
 Goals (issue 13): <= 3 µs per walk-step at K >= 64 on 2 cores; the 1000-walk sweep <= 60 s on 2 cores; the 64-walk
@@ -40,36 +41,35 @@ from bench_sim import Bare, naodyn_loop
 
 from naodyn import gait
 from naodyn.control import joint_space as control
-from naodyn.sim import batch, metrics
-from naodyn.sim import chain as sim
+from naodyn.sim import Walk, lockstep, metrics, simulate, simulate_batch
 from naodyn.sim.settings import WalkSettings, perturbed, references
 from naodyn.sweeps import run as sweep
 from naodyn.sweeps import spec
 
 
-def walks(refs: gait.References, k: int, seed: int = 11) -> list[batch.Walk]:
+def walks(refs: gait.References, k: int, seed: int = 11) -> list[Walk]:
     rng = np.random.default_rng(seed)
-    return [batch.Walk(refs, gains=tuple(rng.uniform(0.8, 1.2, 3))) for _ in range(k)]  # type: ignore[arg-type]
+    return [Walk(refs, gains=tuple(rng.uniform(0.8, 1.2, 3))) for _ in range(k)]  # type: ignore[arg-type]
 
 
 def batch_run(refs: gait.References, k: int, threads: int) -> tuple[float, float]:
     """(seconds in the stepping loop, seconds of the whole simulate_batch call) for K walks."""
-    inner = batch._Batch.run
+    inner = lockstep.Lockstep.run
     spent = [0.0]
 
-    def timed(self, progress):
+    def timed(self, progress=None):
         t0 = time.perf_counter()
         inner(self, progress)
         spent[0] += time.perf_counter() - t0
 
-    batch._Batch.run = timed  # type: ignore[method-assign]
+    lockstep.Lockstep.run = timed  # type: ignore[method-assign]
     try:
         t0 = time.perf_counter()
-        results = batch.simulate_batch("thesis-legs", walks(refs, k), threads=threads)
+        batch = simulate_batch(walks(refs, k), threads=threads)
         wall = time.perf_counter() - t0
     finally:
-        batch._Batch.run = inner  # type: ignore[method-assign]
-    assert not any(isinstance(r, Exception) for r in results)
+        lockstep.Lockstep.run = inner  # type: ignore[method-assign]
+    assert not batch.errors, batch.errors
     return spent[0], wall
 
 
@@ -114,7 +114,7 @@ def single_walk_seconds(settings: WalkSettings, s: spec.Spec, n: int) -> tuple[f
         t0 = time.perf_counter()
         refs = perturbed(references(w), w)
         t1 = time.perf_counter()
-        result = sim.simulate("thesis-legs", refs, "pid", gains=(kp, 1.0, 1.0), mass_factor=mass)
+        result = simulate(refs, "pid", gains=(kp, 1.0, 1.0), mass_factor=mass)
         metrics.metrics(metrics.chain_report(result, w, refs, 0.0))
         refs_s.append(t1 - t0)
         sim_s.append(time.perf_counter() - t1)

@@ -349,14 +349,12 @@ class InfeasibleControl(NaodynError, RuntimeError):
 
 
 class NotBatched(NaodynError, ValueError):
-    """An option the batched simulation (:func:`naodyn.sim.batch.simulate_batch`) does not run, with the reason and
+    """An option the batched simulation (:func:`naodyn.sim.simulate_batch`) does not run, with the reason and
     the way to run it (one walk at a time)."""
 
     def __init__(self, what: str, value: object, reason: str):
         self.what, self.value, self.reason = what, value, reason
-        super().__init__(
-            f"{what} {value!r} is not batched: {reason}; run it walk by walk with naodyn.sim.chain.simulate"
-        )
+        super().__init__(f"{what} {value!r} is not batched: {reason}; run it walk by walk with naodyn.sim.simulate")
 
 
 class InvalidSweepSpec(NaodynError, ValueError):

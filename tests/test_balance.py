@@ -13,8 +13,7 @@ from naodyn.dynamics import contact, floating_base
 from naodyn.errors import InvalidChoice, NaodynError, OutOfRange
 from naodyn.gait import patterns, preview
 from naodyn.models import nao_h25
-from naodyn.sim import chain as sim
-from naodyn.sim import wholebody
+from naodyn.sim import simulate, wholebody
 from naodyn.studies import balance
 
 
@@ -64,7 +63,7 @@ def test_chain_zmp_agrees_with_whole_body(short_walk):
     # same mechanism in single support. They differ just after each switch (the chain changes support by IK, the
     # robot lands its foot with a small velocity that the Baumgarte term absorbs) and by the hip yaw-pitch
     # coupling (the chain keeps θ6, θ7 independent): outside 20 ms after a switch they agree within 1 mm.
-    chain = sim.simulate("nao-h25-legs", short_walk, "pid")
+    chain = simulate(short_walk, "pid")
     body = wholebody.simulate(short_walk)
     since = (
         np.asarray(short_walk.t)

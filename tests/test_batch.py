@@ -1,4 +1,4 @@
-"""naodyn.sim.batch: K walks in lockstep equal K single runs of naodyn.sim.chain.simulate (to 1e-9 rad), with
+"""naodyn.sim.simulate_batch: K walks in lockstep equal K single runs of naodyn.sim.simulate bit for bit, with
 their own gaits, switch times, gains, initial errors and plant perturbations; a diverging walk stops alone; the
 mass and CoM perturbation is checked against Pinocchio's own totals and a finite-difference gravity.
 
@@ -19,8 +19,7 @@ import pytest
 from naodyn import gait, validation
 from naodyn.errors import InvalidShape, NearSingular, NotBatched, OutOfRange, SimulationDiverged, TooLarge
 from naodyn.models import load
-from naodyn.sim import batch
-from naodyn.sim import chain as sim
+from naodyn.sim import Walk, chain, simulate, simulate_batch
 
 
 @cache
@@ -36,16 +35,15 @@ def walk_refs(t1: float = 0.5, f_c: float = 0.04, first: str = "right", error: f
 
 
 WALKS = [
-    batch.Walk(walk_refs()),
-    batch.Walk(walk_refs(0.6, 0.02, error=0.01), (1.5, 0.8, 1.2), 1.1, (0.01, -0.005, 0.002)),
-    batch.Walk(walk_refs(0.8, first="left"), mass_factor=0.9, com_offset=(-0.01, 0.01, 0.0)),
-    batch.Walk(walk_refs(0.5, 0.03, error=-0.005), gains=(0.7, 1.3, 1.0)),
+    Walk(walk_refs()),
+    Walk(walk_refs(0.6, 0.02, error=0.01), (1.5, 0.8, 1.2), 1.1, (0.01, -0.005, 0.002)),
+    Walk(walk_refs(0.8, first="left"), mass_factor=0.9, com_offset=(-0.01, 0.01, 0.0)),
+    Walk(walk_refs(0.5, 0.03, error=-0.005), gains=(0.7, 1.3, 1.0)),
 ]
 
 
-def single(w: batch.Walk, controller: str, integrator: str):
-    return sim.simulate(
-        "thesis-legs",
+def single(w: Walk, controller: str, integrator: str):
+    return simulate(
         w.references,
         controller,
         integrator=integrator,
@@ -61,15 +59,14 @@ def single(w: batch.Walk, controller: str, integrator: str):
 def test_batch_equals_single_runs(controller: str, integrator: str, threads: int):
     """Measured: 4e-16 rad in q, 2e-14 N·m in τ."""
     walks = WALKS if controller == "pid" else [replace(w, gains=(w.gains[0], w.gains[1], 1.0)) for w in WALKS]
-    results = batch.simulate_batch("thesis-legs", walks, controller, integrator, threads=threads)
+    batch = simulate_batch(walks, controller, integrator=integrator, threads=threads)
     assert len({tuple(w.references.switches) for w in walks}) == 3  # switches at three different times
-    for w, r in zip(walks, results):
-        assert not isinstance(r, SimulationDiverged)
-        s = single(w, controller, "implicit-pd")
+    assert not batch.errors and sorted(batch.results) == list(range(len(walks)))
+    for i, w in enumerate(walks):
+        r, s = batch.results[i], single(w, controller, "implicit-pd")
         assert r.q.shape == s.q.shape
-        assert np.abs(r.q - s.q).max() <= 1e-9
-        assert np.abs(r.v - s.v).max() <= 1e-7
-        assert np.abs(r.tau - s.tau).max() <= 1e-6
+        for name in ("q", "v", "a", "tau", "wrench"):  # the same law, step and ABA on each row: the same bits
+            assert np.array_equal(getattr(r, name), getattr(s, name)), name
         assert np.allclose(r.zmp, s.zmp, atol=1e-9, equal_nan=True)
         assert r.controller == s.controller
 
@@ -79,19 +76,19 @@ def test_a_diverging_walk_stops_alone():
     do not; the diverged walk gets the single run's error, the others their single results."""
     soft = (2e-4, 2e-4, 1.0)
     walks = [
-        batch.Walk(walk_refs(), soft),
-        batch.Walk(walk_refs(0.6), (1.0, 1.0, 1.0)),
-        batch.Walk(walk_refs(0.8, first="left"), (3e-4, 2e-4, 1.0), mass_factor=1.05),
+        Walk(walk_refs(), soft),
+        Walk(walk_refs(0.6), (1.0, 1.0, 1.0)),
+        Walk(walk_refs(0.8, first="left"), (3e-4, 2e-4, 1.0), mass_factor=1.05),
     ]
-    results = batch.simulate_batch("thesis-legs", walks, "pd-gravity", "explicit-euler", threads=2)
-    assert isinstance(results[1], SimulationDiverged)
+    batch = simulate_batch(walks, "pd-gravity", integrator="explicit-euler", threads=2)
+    assert sorted(batch.errors) == [1] and sorted(batch.results) == [0, 2]  # every walk in exactly one of the two
+    error = batch.errors[1]
+    assert isinstance(error, SimulationDiverged)
     with pytest.raises(SimulationDiverged) as alone:
         single(walks[1], "pd-gravity", "explicit-euler")
-    assert (results[1].time, results[1].joint) == (alone.value.time, alone.value.joint)
+    assert str(error) == str(alone.value)
     for i in (0, 2):
-        r, s = results[i], single(walks[i], "pd-gravity", "explicit-euler")
-        assert not isinstance(r, SimulationDiverged)
-        assert np.abs(r.q - s.q).max() <= 1e-9
+        assert np.array_equal(batch.results[i].q, single(walks[i], "pd-gravity", "explicit-euler").q)
 
 
 def test_mass_and_com_perturbation_of_the_model():
@@ -100,8 +97,8 @@ def test_mass_and_com_perturbation_of_the_model():
     V = −Σ f·m_i g·p_i(q), p_i the shifted CoMs placed by forward kinematics alone."""
     nominal = load("thesis-legs", "right").model
     f, delta = 1.3, np.array([0.01, -0.02, 0.005])
-    model = sim.perturb(nominal, f, tuple(delta))
-    assert sim.perturb(nominal, 1.0, (0.0, 0.0, 0.0)) is nominal
+    model = chain.perturb(nominal, f, tuple(delta))
+    assert chain.perturb(nominal, 1.0, (0.0, 0.0, 0.0)) is nominal
     assert pin.computeTotalMass(model) == pytest.approx(f * pin.computeTotalMass(nominal), rel=1e-14)
     q = walk_refs().q_ref[300]
     data, nominal_data = model.createData(), nominal.createData()
@@ -109,7 +106,7 @@ def test_mass_and_com_perturbation_of_the_model():
     masses = np.array([i.mass for i in nominal.inertias])
     shift = sum(m * nominal_data.oMi[i].rotation @ delta for i, m in enumerate(masses)) / masses.sum()
     assert np.allclose(com - com_nominal, shift, atol=1e-14)
-    scaled = sim.perturb(nominal, f, (0.0, 0.0, 0.0))
+    scaled = chain.perturb(nominal, f, (0.0, 0.0, 0.0))
     g_nominal = pin.computeGeneralizedGravity(nominal, nominal.createData(), q)
     assert np.allclose(pin.computeGeneralizedGravity(scaled, scaled.createData(), q), f * g_nominal, atol=1e-12)
 
@@ -128,12 +125,12 @@ def test_mass_and_com_perturbation_of_the_model():
 
 def test_perturbations_change_the_walk_and_defaults_do_not():
     refs = walk_refs()
-    base = sim.simulate("thesis-legs", refs)
-    same = sim.simulate("thesis-legs", refs, gains=(1, 1, 1), mass_factor=1.0, com_offset=(0, 0, 0))
+    base = simulate(refs)
+    same = simulate(refs, gains=(1, 1, 1), mass_factor=1.0, com_offset=(0, 0, 0))
     assert np.array_equal(base.q, same.q)
-    heavy = sim.simulate("thesis-legs", refs, mass_factor=1.2)
-    shifted = sim.simulate("thesis-legs", refs, com_offset=(0.01, 0.0, 0.0))
-    stiff = sim.simulate("thesis-legs", refs, gains=(2.0, 1.0, 1.0))
+    heavy = simulate(refs, mass_factor=1.2)
+    shifted = simulate(refs, com_offset=(0.01, 0.0, 0.0))
+    stiff = simulate(refs, gains=(2.0, 1.0, 1.0))
     for other in (heavy, shifted, stiff):
         assert np.abs(other.q - base.q).max() > 1e-6
 
@@ -150,77 +147,77 @@ def test_perturbations_change_the_walk_and_defaults_do_not():
 )
 def test_bad_perturbations_are_refused_by_both_loops(kwargs: dict, message: str):
     with pytest.raises(OutOfRange, match=re.escape(message)):
-        sim.simulate("thesis-legs", walk_refs(), **kwargs)
+        simulate(walk_refs(), **kwargs)
     with pytest.raises(OutOfRange, match=re.escape(message)):
-        batch.simulate_batch("thesis-legs", [batch.Walk(walk_refs(), **kwargs)])
+        simulate_batch([Walk(walk_refs(), **kwargs)])
 
 
 def test_bad_batches_are_refused():
-    w = batch.Walk(walk_refs())
+    w = Walk(walk_refs())
     with pytest.raises(InvalidShape, match="gains"):
-        batch.simulate_batch("thesis-legs", [batch.Walk(walk_refs(), gains=(1.0, 1.0))])  # type: ignore[arg-type]
+        simulate_batch([Walk(walk_refs(), gains=(1.0, 1.0))])  # type: ignore[arg-type]
     with pytest.raises(NotBatched, match="computed-torque"):
-        batch.simulate_batch("thesis-legs", [w], "computed-torque")
+        simulate_batch([w], "computed-torque")
     with pytest.raises(NotBatched, match="rk4"):
-        batch.simulate_batch("thesis-legs", [w], integrator="rk4")
+        simulate_batch([w], integrator="rk4")
     with pytest.raises(OutOfRange, match="number of walks"):
-        batch.simulate_batch("thesis-legs", [])
+        simulate_batch([])
     with pytest.raises(OutOfRange, match=r"walks\[1\]"):
-        batch.simulate_batch("thesis-legs", [w, walk_refs()])  # type: ignore[list-item]
+        simulate_batch([w, walk_refs()])  # type: ignore[list-item]
     coarse = gait.references(replace(gait.TABLE_6_1, steps=1), dt=2e-3)
     with pytest.raises(OutOfRange, match="one time grid"):
-        batch.simulate_batch("thesis-legs", [w, batch.Walk(coarse)])
+        simulate_batch([w, Walk(coarse)])
     with pytest.raises(OutOfRange, match="threads"):
-        batch.simulate_batch("thesis-legs", [w], threads=0)
+        simulate_batch([w], threads=0)
     with pytest.raises(OutOfRange, match="no gain ki"):
-        batch.simulate_batch("thesis-legs", [batch.Walk(walk_refs(), gains=(1.0, 1.0, 2.0))], "pd-gravity")
+        simulate_batch([Walk(walk_refs(), gains=(1.0, 1.0, 2.0))], "pd-gravity")
 
 
 @pytest.mark.parametrize("controller", ["pid", "pd-gravity"])
 def test_saturated_walks_equal_their_single_runs(controller: str):
     """Saturated thesis gains chatter at the torque limits, a chaotic run that amplifies a last-bit difference to
     O(1): the batch and the single loop use the same ABA (WORLD convention), so they still agree (measured: 0)."""
-    walks = [batch.Walk(walk_refs(), mass_factor=0.95), batch.Walk(walk_refs(0.6, 0.02, first="left"))]
-    results = batch.simulate_batch("thesis-legs", walks, controller, "implicit-pd", saturate=True)
-    for w, r in zip(walks, results):
-        s = sim.simulate(
-            "thesis-legs", w.references, controller, integrator="implicit-pd", saturate=True, mass_factor=w.mass_factor
-        )
-        assert not isinstance(r, SimulationDiverged)
-        assert np.abs(r.q - s.q).max() <= 1e-9
+    walks = [Walk(walk_refs(), mass_factor=0.95), Walk(walk_refs(0.6, 0.02, first="left"))]
+    batch = simulate_batch(walks, controller, integrator="implicit-pd", saturate=True)
+    assert not batch.errors
+    for i, w in enumerate(walks):
+        r = batch.results[i]
+        s = simulate(w.references, controller, integrator="implicit-pd", saturate=True, mass_factor=w.mass_factor)
+        assert np.array_equal(r.q, s.q) and np.array_equal(r.tau, s.tau)
 
 
 def test_a_walk_that_cannot_switch_support_stops_alone():
-    """A soft walk whose knee stretches at its switch (NearSingular, as its single run raises) stops with that
-    error; the other walk of the batch ends with its single result."""
+    """A soft, heavy, saturated walk whose free knee stretches at its switch (NearSingular, as its single run raises)
+    stops with that error; the other walk of the batch ends with its single result. (Found by a grid over T1, gain
+    and mass factors: the one of 48 walks at 2 ms that cannot switch.)"""
 
     def refs(t1: float) -> gait.References:
         params = replace(gait.TABLE_6_1, steps=2, T1=t1, f_c=0.04, first_support="left")
         return gait.references(params, 2e-3, "thesis-legs")
 
-    walks = [batch.Walk(refs(0.5)), batch.Walk(refs(0.7), mass_factor=0.8, com_offset=(-0.01, 0.01, 0.0))]
-    results = batch.simulate_batch("thesis-legs", walks, "pd-gravity", "implicit-pd", saturate=True)
-    with pytest.raises(NearSingular) as alone:
-        sim.simulate(
-            "thesis-legs",
+    walks = [Walk(refs(0.7)), Walk(refs(0.5), gains=(0.3, 0.5, 1.0), mass_factor=1.25)]
+    batch = simulate_batch(walks, "pd-gravity", integrator="implicit-pd", saturate=True)
+    with pytest.raises(NearSingular, match="knee angle") as alone:
+        simulate(
             walks[1].references,
             "pd-gravity",
             integrator="implicit-pd",
             saturate=True,
-            mass_factor=0.8,
-            com_offset=(-0.01, 0.01, 0.0),
+            gains=walks[1].gains,
+            mass_factor=walks[1].mass_factor,
         )
-    assert isinstance(results[1], NearSingular) and str(results[1]) == str(alone.value)
-    good = sim.simulate("thesis-legs", walks[0].references, "pd-gravity", integrator="implicit-pd", saturate=True)
-    assert np.abs(results[0].q - good.q).max() <= 1e-9
+    assert sorted(batch.errors) == [1] and sorted(batch.results) == [0]
+    assert isinstance(batch.errors[1], NearSingular) and str(batch.errors[1]) == str(alone.value)
+    good = simulate(walks[0].references, "pd-gravity", integrator="implicit-pd", saturate=True)
+    assert np.array_equal(batch.results[0].q, good.q)
 
 
 def test_the_sample_cap_applies_to_each_walk_as_to_a_single_run():
     """Each walk's arrays are allocated apart, so the cap bounds each walk (as one run), not the batch's sum: a sweep's
     success does not depend on its chunk size."""
-    walks = [batch.Walk(walk_refs()), batch.Walk(walk_refs(0.6))]
+    walks = [Walk(walk_refs()), Walk(walk_refs(0.6))]
     n = max(len(w.references.t) for w in walks)
     with validation.sample_cap(n):
-        assert len(batch.simulate_batch("thesis-legs", walks, "pid")) == 2  # the sum, 2n, is beyond the cap
+        assert len(simulate_batch(walks, "pid").results) == 2  # the sum, 2n, is beyond the cap
     with validation.sample_cap(n - 1), pytest.raises(TooLarge, match="walk 1 of the batch"):
-        batch.simulate_batch("thesis-legs", [batch.Walk(walk_refs(0.5, 0.03)), walks[1]], "pid")
+        simulate_batch([Walk(walk_refs(0.5, 0.03)), walks[1]], "pid")

@@ -239,13 +239,13 @@ def one_step() -> gait.References:
 
 
 def test_simulators_refuse_beyond_the_cap(one_step):
-    from naodyn.sim import chain, wholebody
+    from naodyn.sim import simulate
 
     with validation.sample_cap(2000):
         with pytest.raises(TooLarge, match="the thesis-legs simulation would need 2,001 samples"):
-            chain.simulate("thesis-legs", one_step)
+            simulate(one_step)
         with pytest.raises(TooLarge, match="the whole-body simulation would need 2,001 samples"):
-            wholebody.simulate(one_step)
+            simulate(replace(one_step, model="nao-h25-legs"), model="nao-h25")
 
 
 def test_library_paths_refuse_beyond_the_cap():

@@ -123,12 +123,12 @@ def test_bad_outputs_are_refused_with_the_path_and_why(tmp_path, monkeypatch):
 def no_work(monkeypatch):
     """Make every simulation, derivation and recording fail loudly: a bad output must be refused before them."""
     from naodyn.dynamics.symbolic import crosscheck
-    from naodyn.sim import chain, result, wholebody
+    from naodyn.sim import result, run, wholebody
 
     def forbidden(*args, **kwargs):
         raise AssertionError("work started before the output was checked")
 
-    for module, name in ((chain, "simulate"), (wholebody, "simulate"), (crosscheck, "check")):
+    for module, name in ((run, "simulate"), (wholebody, "simulate"), (crosscheck, "check")):
         monkeypatch.setattr(module, name, forbidden)
     monkeypatch.setattr(result.Result, "load", forbidden)
 

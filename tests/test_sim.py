@@ -1,10 +1,12 @@
-"""naodyn.sim.chain, naodyn.dynamics.contact and naodyn.control: the closed loop of fig. 5.1 on the Table 6.1 walk.
+"""naodyn.sim.simulate on the chains (naodyn.sim.chain, naodyn.sim.lockstep), naodyn.dynamics.contact and
+naodyn.control: the closed loop of fig. 5.1 on the Table 6.1 walk.
 
 Tolerances are stated per test; "first step" runs use the walk's first single-support phase only (0 ≤ t < 1 s).
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import fields, replace
 from functools import cache
 
@@ -17,8 +19,10 @@ from naodyn import errors, gait
 from naodyn.control import joint_space as control
 from naodyn.dynamics import contact
 from naodyn.errors import InvalidChoice, OutOfRange, SimulationDiverged
+from naodyn.gait import preview
 from naodyn.models import dh
-from naodyn.sim import chain as sim
+from naodyn.sim import Walk, chain, simulate, simulate_batch
+from naodyn.sim.integrators import ImplicitPD
 
 
 @cache
@@ -43,7 +47,7 @@ def first_step(dt: float) -> gait.References:
 
 @cache
 def run(controller: str = "pid", dt: float = 1e-3, integrator: str = "auto", saturate: bool = False):
-    return sim.simulate("thesis-legs", refs(dt), controller, integrator=integrator, saturate=saturate)
+    return simulate(refs(dt), controller, integrator=integrator, saturate=saturate)
 
 
 def test_computed_torque_on_the_exact_model_tracks_to_1e_6():
@@ -64,7 +68,7 @@ def test_thesis_pid_tracks_the_table_6_1_walk():
 def test_implicit_pd_converges_first_order_in_dt():
     """Halving dt from 1 ms changes the first-step PID response by < 0.5 mrad (measured 0.37), and the next halving
     by about half of that (first order: ratio 2 +- 0.5)."""
-    runs = {dt: sim.simulate("thesis-legs", first_step(dt), "pid") for dt in (1e-3, 5e-4, 2.5e-4)}
+    runs = {dt: simulate(first_step(dt), "pid") for dt in (1e-3, 5e-4, 2.5e-4)}
     on_grid = {dt: r.q[:: int(round(1e-3 / dt))] for dt, r in runs.items()}
     n = min(len(x) for x in on_grid.values())
     d1 = np.abs(on_grid[1e-3][:n] - on_grid[5e-4][:n]).max()
@@ -84,10 +88,10 @@ def test_implicit_pd_agrees_with_small_step_rk4_where_both_are_stable():
             ki=np.array(control.THESIS_KI) / 100,
         )
 
-    reference = sim.simulate("thesis-legs", first_step(1e-4), soft, integrator="rk4")
+    reference = simulate(first_step(1e-4), soft, integrator="rk4")
     gaps = []
     for dt in (1e-3, 5e-4):
-        r = sim.simulate("thesis-legs", first_step(dt), soft)
+        r = simulate(first_step(dt), soft)
         stride = int(round(dt / 1e-4))
         n = len(r)
         gaps.append(np.abs(r.q - reference.q[::stride][:n]).max())
@@ -98,7 +102,7 @@ def test_explicit_euler_with_the_thesis_gains_stops_with_a_clear_error():
     for integrator in ("explicit-euler", "semi-implicit"):
         match = r"diverged at t = 0\.00\d+ s: speed \|\|velocity \(rad/s\)\|\| = \S+ over all joints \(limit 1000\)"
         with pytest.raises(SimulationDiverged, match=match) as info:
-            sim.simulate("thesis-legs", first_step(1e-3), "pid", integrator=integrator)
+            simulate(first_step(1e-3), "pid", integrator=integrator)
         e = info.value
         assert e.time < 0.01 and 1 <= e.joint <= 12 and e.norm > 1000 and abs(e.value) >= e.norm / 12**0.5
 
@@ -168,7 +172,7 @@ def test_static_ground_reaction_is_the_weight_at_the_com():
             for _ in range(10):
                 q = rng.uniform(-0.4, 0.4, 12)
                 ankle = np.array([0.0, -0.05 if side == "right" else 0.05, 0.0])
-                force, moment = sim.support_wrench(sim.floating_twin(m), q, np.zeros(12), np.zeros(12), ankle)
+                force, moment = chain.support_wrench(chain.floating_twin(m), q, np.zeros(12), np.zeros(12), ankle)
                 total = sum(i.mass for i in m.inertias)
                 np.testing.assert_allclose(force[0], [0, 0, total * 9.81], rtol=0, atol=1e-12 * total * 9.81)
                 pin.centerOfMass(m, d, q)
@@ -186,13 +190,13 @@ def test_support_wrench_is_the_force_the_base_transmits_to_link_1_minus_the_foot
     tilt = pin.rpy.rpyToMatrix(0.01, -0.02, 0.3)
     for name in ("thesis-legs", "nao-h25-legs"):
         for side in ("right", "left"):
-            m = sim.perturb(robot(name, side).model, 1.1, (0.01, -0.005, 0.002))
+            m = chain.perturb(robot(name, side).model, 1.1, (0.01, -0.005, 0.002))
             m.gravity = pin.Motion(tilt.T @ np.array([0.0, 0.0, -9.81]), np.zeros(3))
             d = m.createData()
             q, v, a = rng.normal(size=(3, 40, 12))
             ankle = np.array([0.0, -0.05 if side == "right" else 0.05, 0.0])
-            twin = sim.floating_twin(m)
-            force, moment = sim.support_wrench(twin, q, v, a, ankle)
+            twin = chain.floating_twin(m)
+            force, moment = chain.support_wrench(twin, q, v, a, ankle)
             foot = m.inertias[0]
             weight = foot.mass * m.gravity.linear
             for k in range(len(q)):
@@ -203,7 +207,7 @@ def test_support_wrench_is_the_force_the_base_transmits_to_link_1_minus_the_foot
                 scale = np.abs(f1).max()
                 np.testing.assert_allclose(force[k], expected_force, rtol=0, atol=1e-12 * scale)
                 np.testing.assert_allclose(moment[k], expected_moment, rtol=0, atol=1e-12 * scale)
-            assert all((x == y).all() for x, y in zip(sim.support_wrench(twin, q, v, a, ankle, 2), (force, moment)))
+            assert all((x == y).all() for x, y in zip(chain.support_wrench(twin, q, v, a, ankle, 2), (force, moment)))
 
 
 def test_sole_margin():
@@ -238,13 +242,123 @@ def test_result_round_trip(tmp_path):
 
 def test_bad_input():
     with pytest.raises(InvalidChoice, match="controller"):
-        sim.simulate("thesis-legs", first_step(1e-3), "lqr")
+        simulate(first_step(1e-3), "lqr")
     with pytest.raises(InvalidChoice, match="integrator"):
-        sim.simulate("thesis-legs", first_step(1e-3), "pid", integrator="leapfrog")
+        simulate(first_step(1e-3), "pid", integrator="leapfrog")
     with pytest.raises(InvalidChoice, match="model"):
-        sim.simulate("nao-h25", first_step(1e-3), "pid")
+        simulate(first_step(1e-3), "pid", model="nao-h24")
     with pytest.raises(OutOfRange, match=r"dt = 0.002 is out of range; valid: the references' sampling step, 0.001 s"):
-        sim.simulate("thesis-legs", first_step(1e-3), "pid", dt=2e-3)
+        simulate(first_step(1e-3), "pid", dt=2e-3)
     with pytest.raises(OutOfRange, match="Kp"):
         control.PID(kp=-np.ones(12))
     assert dh.N_JOINTS == 12
+
+
+def first_phase_rows(r) -> np.ndarray:
+    """The samples of a result's first support phase but its last (whose a and τ are copies of the previous row):
+    the phase whose chain world is the reference frame itself, so the plant's gravity is the standard one."""
+    rows = np.flatnonzero(r.step == r.step[0])
+    return rows[:-1]
+
+
+@pytest.mark.parametrize("saturate", [False, True])
+def test_implicit_pd_applied_torque_satisfies_the_equations_of_motion(saturate: bool):
+    """The recorded applied torque is the plant's inverse dynamics at the recorded state: τ_applied = M(q)a + n(q, v)
+    (eq. 3.54) by pin.rnea on the plant without armature, every sample of the first support phase, single walk and
+    batched walks (perturbed plants), saturated or not. A dropped −D·a leaves D·a ≈ 3·a N·m (thesis D ≈ 3
+    N·m·s²/rad) in the residual.
+
+    Tolerance: ABA solves (M + D)a = τ − n in O(n) Cholesky-like sweeps, so the residual of its a in M a + n − τ is a
+    few ulps of the largest term summed, |τ| + |D·a| + |M a| + |n| (≤ ~1e3 N·m here); 1e-12 relative to that sum is
+    ~5e3 ulps of headroom for 12 joints' accumulations and still 1e-9 of the D·a a dropped term leaves."""
+    walks = [Walk(first_step(1e-3)), Walk(first_step(1e-3), gains=(1.3, 0.8, 1.0), mass_factor=1.1)]
+    runs = [simulate(first_step(1e-3), "pid", saturate=saturate)]
+    runs += list(simulate_batch(walks, "pid", saturate=saturate).results.values())
+    for w, r in zip([walks[0], *walks], runs):
+        m = chain.perturb(robot("thesis-legs", str(r.support[0])).model, w.mass_factor, w.com_offset)
+        d = m.createData()
+        for k in first_phase_rows(r)[::50]:
+            expected = pin.rnea(m, d, r.q[k], r.v[k], r.a[k])
+            damping = 1e-3 * np.array(control.THESIS_KV) * w.gains[1] + 1e-6 * np.array(control.THESIS_KP) * w.gains[0]
+            scale = np.abs(r.tau[k]).sum() + np.abs(damping * r.a[k]).sum() + np.abs(expected).sum()
+            assert np.abs(r.tau[k] - expected).max() <= 1e-12 * scale, k
+            assert np.abs(damping * r.a[k]).max() > 1e-6 * scale  # the term a dropped −D·a would leave is visible
+        if saturate:
+            limit = m.upperEffortLimit
+            assert (np.abs(r.tau) <= limit + 1e-12).all() and (np.abs(r.tau) >= limit - 1e-12).any()
+
+
+def test_references_made_for_another_model_are_refused():
+    """The preview walk's references of thesis-legs and nao-h25-legs differ by tens of mrad (their CoM offsets use
+    their own masses), so a simulation refuses the other model's, single or batched, chain or whole body."""
+    params = replace(gait.TABLE_6_1, steps=1)
+    thesis, _ = preview.references(params, 1e-3, "thesis-legs")
+    real, _ = preview.references(params, 1e-3, "nao-h25-legs")
+    assert np.abs(thesis.q_ref - real.q_ref).max() > 0.03  # rad
+    message = "the references' model (for a nao-h25-legs simulation) = 'thesis-legs' is out of range"
+    with pytest.raises(OutOfRange, match=re.escape(message)):
+        simulate(thesis, model="nao-h25-legs")
+    with pytest.raises(OutOfRange, match=re.escape(message)):
+        simulate_batch([Walk(real), Walk(thesis)], model="nao-h25-legs")
+    with pytest.raises(OutOfRange, match=r"for a nao-h25 simulation\) = 'thesis-legs'.*'nao-h25-legs'"):
+        simulate(thesis, model="nao-h25")
+    with pytest.raises(OutOfRange, match=r"for a thesis-legs simulation\) = 'nao-h25-legs'"):
+        simulate(real, model="thesis-legs")
+
+
+def test_one_law_over_walks_is_each_walk_s_law_row_by_row():
+    """control.stack: K walks' PIDs (and PD + gravity) as one law give, row by row, exactly each walk's own τ and
+    error integral (the same element-wise operations); assign gives a row another controller's gains and restarts
+    its integral (the support switch); mixed controllers are not stacked."""
+    rng = np.random.default_rng(5)
+    pids = [control.PID(kp=rng.uniform(1, 9, 12), kv=rng.uniform(1, 9, 12), ki=rng.uniform(1, 9, 12)) for _ in range(3)]
+    law = control.stack(pids)
+    assert isinstance(law, control.PID) and law.kp.shape == (3, 12)
+    q, v, qd, vd, q_next = rng.normal(size=(5, 3, 12))
+    for _ in range(2):
+        law.advance(1e-3, q_next, (qd, vd, vd))
+        for w, c in enumerate(pids):
+            c.advance(1e-3, q_next[w], (qd[w], vd[w], vd[w]))
+    tau = law.torque(0.0, q, v, (qd, vd, vd))
+    for w, c in enumerate(pids):
+        assert np.array_equal(tau[w], c.torque(0.0, q[w], v[w], (qd[w], vd[w], vd[w])))
+    law.assign(1, control.PID())
+    assert np.array_equal(law.kp[1], control.THESIS_KP) and not law.integral[1].any() and law.integral[0].any()
+    models = [
+        chain.perturb(robot("thesis-legs", side).model, f, (0.0, 0.0, 0.0))
+        for side, f in (("right", 1.0), ("left", 1.2))
+    ]
+    pds = [control.PDGravity(m) for m in models]
+    stacked = control.stack(pds)
+    assert isinstance(stacked, control.PDGravity)
+    tau = stacked.torque(0.0, q[:2], v[:2], (qd[:2], vd[:2], vd[:2]))
+    for w, c in enumerate(pds):  # each row's G on its own walk's model
+        assert np.array_equal(tau[w], c.torque(0.0, q[w], v[w], (qd[w], vd[w], vd[w])))
+    assert control.stack([pids[0], pds[0]]) is None
+    assert control.stack([pids[0], control.PID(integral_sign=-1.0)]) is None
+
+
+def test_the_implicit_pd_step_over_walks_folds_each_walk_s_damping_into_its_model():
+    """ImplicitPD on K models: D = dt·K_v + dt²·K_p per walk into that walk's armature; clip drops D on the clipped
+    joints of that walk only and clips τ; τ − D·a and the semi-implicit update row by row."""
+    models = [robot("thesis-legs", "right").model.copy() for _ in range(2)]
+    step = ImplicitPD(models, 1e-3)
+    soft = control.PID(kp=np.full(12, 100.0), kv=np.full(12, 10.0), ki=np.zeros(12))
+    step.engage(control.PID(), row=0)
+    step.engage(soft, row=1)
+    thesis_d = 1e-3 * np.array(control.THESIS_KV, float) + 1e-6 * np.array(control.THESIS_KP, float)
+    assert np.array_equal(models[0].armature, thesis_d) and np.array_equal(models[1].armature, np.full(12, 0.0101))
+    limit = np.full((2, 12), 1.0)
+    tau = np.zeros((2, 12))
+    tau[1, 3] = 2.0
+    step.clip(tau, limit)
+    assert tau[1, 3] == 1.0 and models[1].armature[3] == 0.0 and models[1].armature[2] == 0.0101
+    assert np.array_equal(models[0].armature, thesis_d)  # the other walk keeps its damping
+    a = np.ones((2, 12))
+    step.torque_into(tau, a, np.empty((2, 12)))
+    assert tau[1, 3] == 1.0 and tau[1, 2] == -0.0101 and tau[0, 0] == -thesis_d[0]
+    q, v = np.zeros((2, 12)), np.ones((2, 12))
+    step.advance_into(q, v, a, np.empty((2, 12)))
+    assert np.array_equal(v, np.full((2, 12), 1.001)) and np.array_equal(q, np.full((2, 12), 1e-3 * 1.001))
+    step.release(1)
+    assert not models[1].armature.any()

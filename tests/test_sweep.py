@@ -1,6 +1,6 @@
 """naodyn sweep (issue 13, §3–4): the spec, its sampling, the rows against naodyn walk, resume, Dask.
 
-Every test that simulates runs on the batch engine (:func:`naodyn.sim.batch.simulate_batch`); the ``engine``
+Every test that simulates runs on the batch engine (:func:`naodyn.sim.simulate_batch`); the ``engine``
 fixture records its calls in this process (the Dask tests check that none was made here: the workers ran them).
 """
 
@@ -20,7 +20,7 @@ import pytest
 import naodyn
 from naodyn import cli
 from naodyn.errors import NaodynError, SchedulerUnreachable, SweepMismatch
-from naodyn.sim import batch, metrics
+from naodyn.sim import Walk, metrics, run
 from naodyn.sim.settings import WalkSettings
 from naodyn.studies import walk
 from naodyn.sweeps import evaluate, spec
@@ -37,14 +37,14 @@ class Engine:
     """The batch engine as the sweep calls it in this process, with a record of the calls (model, walks)."""
 
     def __init__(self, monkeypatch: pytest.MonkeyPatch):
-        self.calls: list[tuple[str, list[batch.Walk]]] = []
-        real = batch.simulate_batch
+        self.calls: list[tuple[str, list[Walk]]] = []
+        real = run.simulate_batch
 
-        def recorded(model, walks, *args, **kwargs):
-            self.calls.append((model, list(walks)))
-            return real(model, walks, *args, **kwargs)
+        def recorded(walks, *args, **kwargs):
+            self.calls.append((kwargs["model"], list(walks)))
+            return real(walks, *args, **kwargs)
 
-        monkeypatch.setattr(batch, "simulate_batch", recorded)
+        monkeypatch.setattr(run, "simulate_batch", recorded)
 
 
 @pytest.fixture

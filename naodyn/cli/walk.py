@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     # the simulators load only for this command, after --out is checked: the CLI starts fast
-    from naodyn.sim import chain as sim
+    from naodyn.sim import lockstep
     from naodyn.sim.settings import DT_RANGE, MAX_PERTURB, WalkSettings, references
     from naodyn.studies import walk
 
@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
     from naodyn.sim import wholebody
 
     validation.choice("controller", args.controller, wholebody.CONTROLLERS)
-    validation.choice("integrator", args.integrator, ("auto",) + sim.INTEGRATORS)
+    validation.choice("integrator", args.integrator, ("auto",) + lockstep.INTEGRATORS)
     validation.choice("pattern", args.pattern, PATTERNS)
     low, high = DT_RANGE
     dt = options.real("--dt", args.dt, default=1e-3, low=low, high=high, unit="s")

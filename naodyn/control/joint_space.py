@@ -8,6 +8,11 @@ loop must integrate explicitly — the PID's integral term stays explicit: its t
 thousand steps long), ``advance(dt, q, ref)`` (the PID's integral of the error) and ``reset()`` (at each support
 switch). :func:`controller_factory` builds them by name (:data:`CONTROLLERS`).
 
+**Vectorised over walks.** :class:`PID` and :class:`PDGravity` take gains of shape (n,) (one chain) or (K, n) (K
+walks, row w = walk w) and then states, references and torques of the same shape: :func:`stack` makes one such law
+of K walks' controllers, and the simulation loop (:mod:`naodyn.sim.lockstep`) runs every walk through it — the single
+walk as K = 1 —, so each law is written once, evaluated element-wise in the order its docstring gives.
+
 Gains are diagonal, one entry per joint of the chain (thesis order θ1 … θ12); tracking errors are
 θ̃ = θ_d − θ and θ̃̇ = θ̇_d − θ̇ (eq. 5.1).
 """
@@ -15,6 +20,7 @@ Gains are diagonal, one entry per joint of the chain (thesis order θ1 … θ12)
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import cast
 
@@ -37,12 +43,21 @@ THESIS_KI = (3000, 1700, 750, 300, 600, 500, 200, 40, 200, 30, 30, 10)
 
 
 def _gains(what: str, values: ArrayLike, n: int) -> NDArray[np.float64]:
-    """``values`` as n finite gains ≥ 0 (the first negative one is named: ``Kp[3] = -1.0 is out of range``)."""
+    """``values`` as n finite gains ≥ 0 — or K rows of n, one per walk — (the first negative one is named:
+    ``Kp[3] = -1.0 is out of range``)."""
+    arr = np.asarray(values, dtype=float)
+    if arr.ndim == 2 and arr.shape != (n, 1):
+        return np.array([_gains(f"{what} of walk {w}", row, n) for w, row in enumerate(arr)])
     g = validation.vector(what, values, n)
     bad = np.flatnonzero(g < 0)
     if bad.size:
         validation.real(f"{what}[{bad[0]}]", float(g[bad[0]]), low=0.0)
     return g
+
+
+def _columns(gains: NDArray[np.float64]) -> int:
+    """The number of joints of gains of shape (n,) or (K, n)."""
+    return int(gains.shape[-1])
 
 
 @dataclass(eq=False)
@@ -60,16 +75,16 @@ class PID:
     name: str = "pid"
 
     def __post_init__(self) -> None:
-        n = len(np.atleast_1d(self.kp))
+        n = _columns(np.atleast_1d(np.asarray(self.kp, dtype=float)))
         self.kp, self.kv, self.ki = _gains("Kp", self.kp, n), _gains("Kv", self.kv, n), _gains("Ki", self.ki, n)
         validation.choice("integral sign", self.integral_sign, (1.0, -1.0))
         self._ki_signed = self.integral_sign * self.ki
-        self.integral = np.zeros(n)
-        self._work = np.empty(n)
+        self.integral = np.zeros(self.kp.shape)
+        self._work = np.empty(self.kp.shape)
 
     def torque(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference) -> NDArray[np.float64]:
         """τ of eq. 5.1 at state (q, v), with the error integral accumulated so far (see :meth:`advance`)."""
-        tau = np.empty(len(self.kp))
+        tau = np.empty(self.kp.shape)
         self.torque_into(tau, t, q, v, ref)
         return tau
 
@@ -98,12 +113,22 @@ class PID:
         self.integral += work
 
     def reset(self) -> None:
-        self.integral[:] = 0.0
+        self.integral[...] = 0.0
+
+    def assign(self, row: int, other: PID) -> None:
+        """Row ``row`` of this law over walks becomes ``other``'s gains (a walk's controller of its new support
+        chain), with its error integral reset (reading R-4: it restarts at every switch)."""
+        if other.integral_sign != self.integral_sign:
+            raise OutOfRange("integral sign", other.integral_sign, f"{self.integral_sign:g}, as the other walks")
+        self.kp[row], self.kv[row], self.ki[row] = other.kp, other.kv, other.ki
+        self._ki_signed[row] = other._ki_signed
+        self.integral[row] = 0.0
 
 
 @dataclass(eq=False)
 class PDGravity:
-    """PD with gravity compensation: τ = G(q) + K_p θ̃ + K_v θ̃̇, G from Pinocchio on ``model``."""
+    """PD with gravity compensation: τ = G(q) + K_p θ̃ + K_v θ̃̇ (eq. 3.54's G), G from Pinocchio on ``model`` — for K
+    walks (gains (K, n)) on each walk's model (:attr:`walks`, set by :func:`stack` and :meth:`assign`)."""
 
     model: pin.Model
     kp: NDArray[np.float64] = field(default_factory=lambda: np.array(THESIS_KP, dtype=float))
@@ -113,11 +138,15 @@ class PDGravity:
     def __post_init__(self) -> None:
         n = self.model.nv
         self.kp, self.kv = _gains("Kp", self.kp, n), _gains("Kv", self.kv, n)
+        if self.kp.shape != self.kv.shape:
+            raise OutOfRange("Kv shape", self.kv.shape, f"{self.kp.shape}, the shape of Kp")
         self.data = self.model.createData()
-        self._work = np.empty(n)
+        self._work = np.empty(self.kp.shape)
+        #: The walks' (model, data) whose G the rows take (K walks); ``model`` for all until assigned.
+        self.walks = [(self.model, self.data)] * (len(self.kp) if self.kp.ndim == 2 else 0)
 
     def torque(self, t: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference) -> NDArray[np.float64]:
-        tau = np.empty(self.model.nv)
+        tau = np.empty(self.kp.shape)
         self.torque_into(tau, t, q, v, ref)
         return tau
 
@@ -128,7 +157,11 @@ class PDGravity:
         work = self._work
         np.subtract(ref[0], q, out)
         out *= self.kp
-        out += _gravity(self.model, self.data, q)
+        if q.ndim == 1:
+            out += _gravity(self.model, self.data, q)
+        else:  # K walks: each row's G (eq. 3.54) on its walk's model
+            for w, (model, data) in enumerate(self.walks):
+                out[w] += _gravity(model, data, q[w])
         np.subtract(ref[1], v, work)
         work *= self.kv
         out += work
@@ -141,6 +174,12 @@ class PDGravity:
 
     def reset(self) -> None:
         return None
+
+    def assign(self, row: int, other: PDGravity) -> None:
+        """Row ``row`` of this law over walks becomes ``other``'s gains and G of ``other``'s model (a walk's
+        controller of its new support chain, with that world's gravity)."""
+        self.kp[row], self.kv[row] = other.kp, other.kv
+        self.walks[row] = (other.model, other.data)
 
 
 #: Computed-torque default gains: a critically damped error dynamics with a 10 rad/s bandwidth.
@@ -191,6 +230,23 @@ class ComputedTorque:
 
 
 CONTROLLERS = ("pid", "pd-gravity", "computed-torque")
+
+
+def stack(controllers: Sequence[Controller]) -> PID | PDGravity | None:
+    """K walks' controllers as one law over walks (row w = walk w, gains (K, n)) when they are all :class:`PID` (of
+    one integral sign) or all :class:`PDGravity` (each row's G on its walk's model); None otherwise (the loop then
+    calls each walk's controller on its row)."""
+    if all(type(c) is PID for c in controllers):
+        pids = cast("list[PID]", list(controllers))
+        if len({c.integral_sign for c in pids}) == 1:
+            kp, kv, ki = (np.array([getattr(c, x) for c in pids]) for x in GAIN_FIELDS)
+            return PID(kp, kv, ki, integral_sign=pids[0].integral_sign, name=pids[0].name)
+    if all(type(c) is PDGravity for c in controllers):
+        pds = cast("list[PDGravity]", list(controllers))
+        law = PDGravity(pds[0].model, np.array([c.kp for c in pds]), np.array([c.kv for c in pds]), name=pds[0].name)
+        law.walks = [(c.model, c.data) for c in pds]
+        return law
+    return None
 
 
 def controller_factory(name: str) -> ControllerFactory:

@@ -1,30 +1,18 @@
-"""The closed loop of fig. 5.1: references → controller → dynamic model (Pinocchio ABA) → integrate twice.
+"""The support-rooted leg chains of a walk (fig. 5.1's dynamic model): for each support side the simulated plant,
+its controller, its free-flyer twin; the switch between them; and the walk's support wrench, ZMP and Result.
 
-:func:`simulate` runs a whole walk on the support-rooted leg chain of each step, switching chains at every step.
-
-**Integrators** (fixed step ``dt``):
-
-* ``implicit-pd`` (default for the PID and PD + gravity): semi-implicit Euler with the controller's PD terms taken
-  at the new state, D = dt·K_v + dt²·K_p folded into the joint armature of a simulation copy of the model, so
-  ``pin.aba`` solves (M(q) + D)·a = τ(q + dt·v, v) − n(q, v) — :class:`naodyn.sim.integrators.ImplicitPD`, the step
-  the whole-body loop uses too. Stable at 1 ms for the thesis gains; first-order accurate.
-* ``semi-implicit``: the same step with the torque at the current state, D = 0 — the cheapest loop.
-* ``explicit-euler``: q⁺ = q + dt·v, v⁺ = v + dt·a.
-* ``rk4`` (default for computed torque): classical Runge–Kutta on (q, v); the reference at the half step is the
-  quintic Hermite interpolation of the two samples (:func:`_hermite_midpoint`).
+The loop itself — references → controller → ABA (eq. 3.54) → integrate twice, one walk or K in lockstep — is
+:mod:`naodyn.sim.lockstep`; :func:`naodyn.sim.simulate` runs it.
 
 **Support switching.** At the first sample of each step the free foot has landed: the state (θ, θ̇) of the old
-chain is mapped to the new chain by :func:`naodyn.kinematics.change_support` — positions by FK/IK, velocities by the leg
-Jacobians — so the world poses of the pelvis and both feet are continuous. The new chain's world is placed where the
-foot actually landed (the product of the switches' transforms), and its gravity vector is expressed in that frame, so a
-landing error of a few mrad of tilt is carried exactly, not rounded away. The thesis does not say how it switched
-(reading R-4, docs/errata.md#R-4: each step a separate single-support episode); naodyn follows that reading for the PID:
-its integral of the error restarts at zero at every switch, because joint i of the new chain is another physical joint
-with other gains.
-
-**Divergence.** A non-finite or runaway velocity (the speed ‖θ̇‖, the 2-norm over the joints, above ``max_velocity``,
-default 1000 rad/s) stops the run with :class:`naodyn.errors.SimulationDiverged`, naming the time, the speed and the
-fastest joint.
+chain is mapped to the new chain by :func:`naodyn.kinematics.change_support` — positions by FK/IK, velocities by the
+leg Jacobians — so the world poses of the pelvis and both feet are continuous. The new chain's world is placed where
+the foot actually landed (the product of the switches' transforms), and its gravity vector is expressed in that
+frame (:meth:`Chain.set_gravity`), so a landing error of a few mrad of tilt is carried exactly, not rounded away. The
+thesis does not say how it switched (reading R-4, docs/errata.md#R-4: each step a separate single-support episode);
+naodyn follows that reading for the PID: its integral of the error restarts at zero at every switch, because joint i
+of the new chain is another physical joint with other gains. The reference at the switch time in the old chain is
+:func:`end_of_step_reference`.
 
 **Support wrench and ZMP.** After the run, the ground reaction on the support foot and its moment about the support
 ankle (:func:`support_wrench`) are the spatial force the ground transmits to the chain with its foot (the support
@@ -37,9 +25,7 @@ ankle, docs/sources.md#S-3a) and its signed margin to the sole rectangle (docs/s
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
 from typing import cast
 
 import numpy as np
@@ -48,22 +34,18 @@ from numpy.typing import ArrayLike, NDArray
 
 from naodyn import kinematics, validation
 from naodyn.control import joint_space as control
-from naodyn.control.base import Controller, ControllerFactory, Reference, torque_writer
+from naodyn.control.base import Controller, ControllerFactory, Reference
 from naodyn.dynamics import contact
-from naodyn.errors import OutOfRange, diverged
 from naodyn.gait import References
-from naodyn.models import CHAIN_MODELS, load, nao_h25, params
-from naodyn.sim.integrators import ImplicitPD
+from naodyn.models import nao_h25, params
 from naodyn.sim.result import Result
-
-INTEGRATORS = ("implicit-pd", "semi-implicit", "explicit-euler", "rk4")
 
 
 @dataclass(eq=False)
-class _Chain:
-    """The models of one support side: a simulation copy (with the implicit armature of ``step``), one for the
-    controller and the free-flyer twin of the plant for the wrench analysis (:func:`floating_twin`), all with the
-    gravity of the current step's world."""
+class Chain:
+    """The models of one support side: the simulated plant (``sim``; the loop copies it into its pools, with the
+    implicit-PD armature), the controller (on its own, nominal model) and the free-flyer twin of the plant for the
+    wrench analysis (:func:`floating_twin`), all with the gravity of the current step's world."""
 
     side: str
     sim: pin.Model
@@ -71,7 +53,6 @@ class _Chain:
     floating: pin.Model
     controller: Controller
     ankle: NDArray[np.float64]  # the support ankle in the chain's own world (0, ∓d7, 0)
-    step: ImplicitPD  # the implicit-pd step on ``sim`` (armature zero for the other integrators)
 
     def set_gravity(self, world_rotation: NDArray[np.float64]) -> None:
         g = world_rotation.T @ np.array([0.0, 0.0, -params.GRAVITY])
@@ -80,7 +61,7 @@ class _Chain:
                 m.gravity = pin.Motion(g, np.zeros(3))
 
 
-#: Valid ranges of the perturbations of :func:`simulate` (and of :class:`naodyn.sim.batch.Walk`).
+#: Valid ranges of the perturbations of a walk (:func:`naodyn.sim.simulate`, :class:`naodyn.sim.Walk`).
 GAIN_FACTOR_RANGE = (0.0, 100.0)  # (0, 100]
 MASS_FACTOR_RANGE = (0.0, 10.0)  # (0, 10]
 MAX_COM_OFFSET = 0.1  # m, per component
@@ -122,124 +103,37 @@ def perturb(model: pin.Model, mass_factor: float, com_offset: tuple[float, float
     return out
 
 
-def _chain(
-    model: str,
-    side: str,
+def build(
+    nominal: dict[str, pin.Model],
     factory: ControllerFactory,
-    dt: float,
-    gains: tuple[float, float, float] = (1.0, 1.0, 1.0),
-    mass_factor: float = 1.0,
-    com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
-) -> _Chain:
-    """The chain of one side: the plant (``sim``, and its free-flyer twin ``floating`` for the wrenches) with the
-    walk's mass and CoM perturbation, the controller (gains times ``gains``) on the nominal model — a model error is
-    the plant's, not the controller's."""
-    sim, ctrl_model = (load(model, side).model for _ in range(2))
-    sim = perturb(sim, mass_factor, com_offset)
-    controller = control.scale_gains(factory(ctrl_model), gains)
-    data = sim.createData()
-    pin.framesForwardKinematics(sim, data, np.zeros(sim.nq))
-    ankle = data.oMf[sim.getFrameId("support_ankle")].translation.copy()
-    return _Chain(side, sim, data, floating_twin(sim), controller, ankle, ImplicitPD(sim, dt))
+    perturbation: tuple[tuple[float, float, float], float, tuple[float, float, float]],
+) -> dict[str, Chain]:
+    """A walk's chains of both sides from the ``nominal`` models (copied): the plant (``sim``, and its free-flyer
+    twin ``floating`` for the wrenches) with the walk's mass and CoM perturbation (:func:`perturbation`'s
+    (gains, mass factor, CoM offset)), the controller (gains times the factors) on the nominal model — a model error
+    is the plant's, not the controller's."""
+    gains, mass, offset = perturbation
+    chains = {}
+    for side, nom in nominal.items():
+        sim = perturb(nom.copy(), mass, offset)
+        controller = control.scale_gains(factory(nom.copy()), gains)
+        chains[side] = Chain(side, sim, sim.createData(), floating_twin(sim), controller, ankle(nom))
+    return chains
 
 
-def _default_integrator(controller: Controller) -> str:
-    """implicit-pd where the controller has stiff PD terms, else rk4."""
-    return "rk4" if np.all(controller.implicit_gain(1e-3) == 0) else "implicit-pd"
+def ankle(model: pin.Model) -> NDArray[np.float64]:
+    """The support ankle (frame ``support_ankle``) in the chain's own world, at the zero posture."""
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, np.zeros(model.nq))
+    return data.oMf[model.getFrameId("support_ankle")].translation.copy()
 
 
 #: Memory of a chain simulation per step (bytes: q, v, a, τ, the world placements, the contact wrench and ZMP; the
 #: peak measured at 1 kHz, rounded up), for the estimate of :func:`naodyn.validation.sample_budget`.
-#: The convention of every ABA call (``pin.aba(..., WORLD)``): the one ``pin.abaInParallel`` uses, so a batched walk
-#: (:mod:`naodyn.sim.batch`) gets the single run's floating-point operations, even where a chaotic (saturated) run
-#: would amplify a last-bit difference; it is also the faster of the two here.
-WORLD = pin.Convention.WORLD
-
 BYTES_PER_SAMPLE = 1_200
 
 
-def simulate(
-    model: str,
-    references: References,
-    controller: str | ControllerFactory = "pid",
-    dt: float | None = None,
-    integrator: str = "auto",
-    saturate: bool = False,
-    max_velocity: float = 1000.0,
-    progress: Callable[[int, int], None] | None = None,
-    gains: tuple[float, float, float] = (1.0, 1.0, 1.0),
-    mass_factor: float = 1.0,
-    com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
-) -> Result:
-    """Track ``references`` (sampled every ``dt``, from :func:`naodyn.gait.references`) on ``model``
-    ("thesis-legs" or "nao-h25-legs") with ``controller`` (a name of :data:`naodyn.control.joint_space.CONTROLLERS`
-    or a factory model → :class:`naodyn.control.base.Controller`); see the module docstring. ``saturate`` clips τ at
-    the NAO effort limits (off, as in the thesis). ``progress(done, total)`` is called at the end of each support
-    phase. Returns a
-    :class:`naodyn.sim.result.Result`. References of more samples than the cap of
-    :func:`naodyn.validation.sample_budget` are refused (:class:`~naodyn.errors.TooLarge`) before anything is
-    allocated.
-
-    Perturbations (:func:`perturbation` for the ranges; the defaults change nothing): ``gains`` multiply the
-    controller's (K_p, K_v, K_i) — a factor ≠ 1 on a gain the controller does not have is refused —, ``mass_factor``
-    every link's mass and rotational inertia, and ``com_offset`` (m) is added to every link's CoM (:func:`perturb`).
-    The mass factor and the CoM offset act on the simulated plant only — the controller's model (PD + gravity,
-    computed torque) stays nominal, so they are model errors —; the gain factors act on the controller (and on the
-    implicit-PD damping D that follows from its gains)."""
-    validation.choice("model", model, CHAIN_MODELS)
-    t = np.asarray(references.t)
-    n = validation.integer("number of reference samples", t.shape[0], low=2)
-    validation.sample_budget(f"the {model} simulation", n, BYTES_PER_SAMPLE)
-    step_dt = float(t[1] - t[0])
-    if dt is not None and abs(validation.real("dt", dt, unit="s") - step_dt) > 1e-12:
-        raise OutOfRange("dt", dt, f"the references' sampling step, {step_dt:g} s")
-    validation.real("max_velocity", max_velocity, low=0.0, low_open=True, unit="rad/s")
-    factors, mass, offset = perturbation(gains, mass_factor, com_offset)
-    factory = control.controller_factory(controller) if isinstance(controller, str) else controller
-    chains = {side: _chain(model, side, factory, step_dt, factors, mass, offset) for side in validation.SUPPORTS}
-    first = chains[str(references.support[0])]
-    if integrator == "auto":
-        integrator = _default_integrator(first.controller)
-    validation.choice("integrator", integrator, INTEGRATORS)
-    validation.choice("saturate", saturate, (True, False))
-
-    nj = references.q_ref.shape[1]
-    out = {k: np.zeros((n, nj)) for k in ("q", "v", "a", "tau")}
-    world = np.eye(4)
-    worlds = np.empty((n, 4, 4))
-    q, v = np.array(references.q_ref[0]), np.array(references.v_ref[0])
-    bounds = np.flatnonzero(np.diff(references.step)) + 1
-    starts, ends = np.r_[0, bounds], np.r_[bounds, n - 1]
-    stepper = _STEPPERS[integrator]
-    for k0, k1 in zip(starts, ends):
-        chain = chains[str(references.support[k0])]
-        chain.set_gravity(world[:3, :3])
-        chain.controller.reset()
-        if integrator == "implicit-pd":
-            chain.step.engage(chain.controller)
-        else:
-            chain.step.release()
-        last = int(k1) == n - 1
-        end = (
-            tuple(x[k1] for x in (references.q_ref, references.v_ref, references.a_ref))
-            if last
-            else _end_of_step_reference(references, int(k1), model)
-        )
-        q, v = stepper(chain, references, int(k0), int(k1), end, q, v, step_dt, out, saturate, max_velocity)
-        worlds[k0:k1] = world
-        if k1 < n - 1:
-            change = kinematics.change_support(q, v, chain.side, model=model)
-            world = world @ change.world
-            q, v = change.theta, change.theta_dot
-        if progress is not None:
-            progress(int(k1), n - 1)
-    out["q"][n - 1], out["v"][n - 1] = q, v
-    out["a"][n - 1], out["tau"][n - 1] = out["a"][n - 2], out["tau"][n - 2]
-    worlds[n - 1] = world
-    return _result(model, factory, integrator, step_dt, references, out, worlds, chains)
-
-
-def _end_of_step_reference(references: References, k1: int, model: str) -> Reference:
+def end_of_step_reference(references: References, k1: int, model: str) -> Reference:
     """The reference at the switch time t_{k1} in the chain of the step that ends there (sample k1 already belongs
     to the next step's chain): the next chain's first reference mapped back by :func:`naodyn.kinematics.change_support`
     (exact θ_d, θ̇_d); θ̈_d extrapolated linearly from the last two samples (O(dt²), used by one step only)."""
@@ -250,156 +144,11 @@ def _end_of_step_reference(references: References, k1: int, model: str) -> Refer
     return back.theta, back.theta_dot, a
 
 
-def _reference_after(references: References, k: int, k1: int, end: Reference) -> Reference:
-    """The reference at t_{k+1} in the chain of sample k: the next sample, or ``end`` at the step's last step."""
-    if k + 1 < k1:
-        return references.q_ref[k + 1], references.v_ref[k + 1], references.a_ref[k + 1]
-    return end
-
-
-def _references_after(references: References, k0: int, k1: int, end: Reference) -> Reference:
-    """:func:`_reference_after` for k = k0 … k1−1 at once: rows k0+1 … k1−1 of the references, then ``end``."""
+def after(references: References, k0: int, k1: int, end: Reference) -> Reference:
+    """The reference at t_{k+1} in the chain of sample k, for k = k0 … k1−1 of one support phase: rows k0+1 … k1−1 of
+    the references, then ``end`` (:func:`end_of_step_reference`, or the last sample)."""
     rows = (references.q_ref, references.v_ref, references.a_ref)
     return cast(Reference, tuple(np.concatenate([x[k0 + 1 : k1], np.asarray(e)[None]]) for x, e in zip(rows, end)))
-
-
-def _euler_steps(
-    chain: _Chain,
-    refs: References,
-    k0: int,
-    k1: int,
-    end: Reference,
-    q: NDArray[np.float64],
-    v: NDArray[np.float64],
-    dt: float,
-    out: dict[str, NDArray[np.float64]],
-    saturate: bool,
-    max_velocity: float,
-    mode: str,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Steps k0 … k1−1 of one support phase with an Euler-type integrator; fills ``out`` rows k0 … k1 (row k1 with
-    the state reached, which the caller maps to the next chain) and returns that state (views of row k1).
-
-    Per step, with θ_d(t_{k+1}) from :func:`_references_after` and D the engaged armature:
-
-    * ``implicit-pd``: τ = τ_ctrl(q + dt·v, v; θ_d(t_{k+1})), a = ABA(q, v, τ) on M + D, applied τ − D·a, then
-      v⁺ = v + dt·a, q⁺ = q + dt·v⁺ (:class:`ImplicitPD`'s predict, torque and advance, inlined);
-    * ``semi-implicit``: τ = τ_ctrl(q, v; θ_d(t_k)), D = 0, the same v⁺, q⁺;
-    * ``explicit-euler``: τ = τ_ctrl(q, v; θ_d(t_k)), q⁺ = q + dt·v, v⁺ = v + dt·a;
-
-    then the controller's ``advance(dt, q⁺, θ_d(t_{k+1}))`` and the divergence check |v⁺|² < ``max_velocity``².
-    The arithmetic is element-wise in the order written, into preallocated rows of ``out`` (no allocation per step
-    but ABA's result)."""
-    m, d, ctrl, step = chain.sim, chain.sim_data, chain.controller, chain.step
-    implicit, explicit = mode == "implicit-pd", mode == "explicit-euler"
-    limit, limit2 = m.upperEffortLimit, max_velocity**2
-    aba, world, clip, advance_ctrl = pin.aba, WORLD, step.clip, ctrl.advance
-    torque_into = torque_writer(ctrl)
-    oq, ov, oa, otau = out["q"], out["v"], out["a"], out["tau"]
-    oq[k0], ov[k0] = q, v
-    after = _references_after(refs, k0, k1, end)
-    if implicit:
-        times, targets = refs.t[k0:k1] + dt, after
-    else:
-        times, targets = refs.t[k0:k1], (refs.q_ref[k0:k1], refs.v_ref[k0:k1], refs.a_ref[k0:k1])
-    damping = step.damping
-    work, predicted = np.empty(m.nv), np.empty(m.nq)
-    rows = zip(range(k0, k1), times, zip(*targets), zip(*after), oq[k0 + 1 : k1 + 1], ov[k0 + 1 : k1 + 1])
-    for k, tk, ref, nxt, q_new, v_new in rows:
-        tau = otau[k]
-        if implicit:
-            np.multiply(v, dt, predicted)
-            predicted += q
-            torque_into(tau, tk, predicted, v, ref)
-        else:
-            torque_into(tau, tk, q, v, ref)
-        if saturate:
-            tau[:] = clip(tau, limit)
-            damping = step.damping
-        a = aba(m, d, q, v, tau, world)
-        oa[k] = a
-        if implicit:
-            np.multiply(damping, a, work)
-            tau -= work
-            if saturate:
-                np.clip(tau, -limit, limit, tau)
-        if explicit:
-            np.multiply(v, dt, work)
-            np.add(q, work, q_new)
-            np.multiply(a, dt, work)
-            np.add(v, work, v_new)
-        else:
-            np.multiply(a, dt, work)
-            np.add(v, work, v_new)
-            np.multiply(v_new, dt, work)
-            np.add(q, work, q_new)
-        q, v = q_new, v_new
-        advance_ctrl(dt, q, nxt)
-        if not v.dot(v) < limit2:
-            raise diverged(float(refs.t[k] + dt), "velocity (rad/s)", v, max_velocity)
-    return q, v
-
-
-def _rk4_steps(
-    chain: _Chain,
-    refs: References,
-    k0: int,
-    k1: int,
-    end: Reference,
-    q: NDArray[np.float64],
-    v: NDArray[np.float64],
-    dt: float,
-    out: dict[str, NDArray[np.float64]],
-    saturate: bool,
-    max_velocity: float,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Classical RK4 on (q, v) for steps k0 … k1−1 (half-step reference: see the module docstring)."""
-    m, d, ctrl = chain.sim, chain.sim_data, chain.controller
-    t, qr, vr, ar = refs.t, refs.q_ref, refs.v_ref, refs.a_ref
-    limit = m.upperEffortLimit
-
-    def accel(
-        time: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: Reference
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        tau = ctrl.torque(time, q, v, ref)
-        if saturate:
-            tau = np.clip(tau, -limit, limit)
-        return pin.aba(m, d, q, v, tau, WORLD), tau
-
-    for k in range(k0, k1):
-        out["q"][k], out["v"][k] = q, v
-        here = (qr[k], vr[k], ar[k])
-        nxt = _reference_after(refs, k, k1, end)
-        mid = _hermite_midpoint(here, nxt, dt)
-        a1, tau = accel(t[k], q, v, here)
-        a2, _ = accel(t[k] + dt / 2, q + dt / 2 * v, v + dt / 2 * a1, mid)
-        a3, _ = accel(t[k] + dt / 2, q + dt / 2 * (v + dt / 2 * a1), v + dt / 2 * a2, mid)
-        a4, _ = accel(t[k] + dt, q + dt * (v + dt / 2 * a2), v + dt * a3, nxt)
-        q = q + dt * v + dt**2 / 6 * (a1 + a2 + a3)
-        v = v + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-        ctrl.advance(dt, q, nxt)
-        if not v.dot(v) < max_velocity**2:
-            raise diverged(float(t[k] + dt), "velocity (rad/s)", v, max_velocity)
-        out["a"][k], out["tau"][k] = a1, tau
-    return q, v
-
-
-def _hermite_midpoint(here: Reference, nxt: Reference, dt: float) -> Reference:
-    """The reference at the half step by quintic Hermite interpolation of (θ_d, θ̇_d, θ̈_d) between the two samples:
-    errors O(dt⁶), O(dt⁵), O(dt⁴) in θ_d, θ̇_d, θ̈_d, so RK4 keeps its fourth order on sampled references."""
-    (q0, v0, a0), (q1, v1, a1) = here, nxt
-    q = 0.5 * (q0 + q1) + 5 * dt / 32 * (v0 - v1) + dt**2 / 64 * (a0 + a1)
-    v = 15 / 8 * (q1 - q0) / dt - 7 / 16 * (v0 + v1) + dt / 32 * (a1 - a0)
-    a = 1.5 * (v1 - v0) / dt - 0.25 * (a0 + a1)
-    return q, v, a
-
-
-_STEPPERS: dict[str, Callable[..., tuple[NDArray[np.float64], NDArray[np.float64]]]] = {
-    "implicit-pd": partial(_euler_steps, mode="implicit-pd"),
-    "semi-implicit": partial(_euler_steps, mode="semi-implicit"),
-    "explicit-euler": partial(_euler_steps, mode="explicit-euler"),
-    "rk4": _rk4_steps,
-}
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -452,15 +201,14 @@ def support_wrench(
     return force, tau[3:6].T - np.cross(ankle, force)
 
 
-def _result(
+def result(
     model: str,
-    factory: ControllerFactory,
     integrator: str,
     dt: float,
     refs: References,
     out: dict[str, NDArray[np.float64]],
     worlds: NDArray[np.float64],
-    chains: dict[str, _Chain],
+    chains: dict[str, Chain],
     threads: int = 1,
 ) -> Result:
     """The :class:`~naodyn.sim.result.Result` of a run: its rows ``out``, the chain-world placements ``worlds`` and,

@@ -46,7 +46,7 @@ class Row:
 
 
 def chain_row(gait_name: str, pattern: str, refs: gait.References, result: Result) -> Row:
-    """The :class:`Row` of a chain run (:func:`naodyn.sim.chain.simulate` on ``refs``)."""
+    """The :class:`Row` of a chain run (:func:`naodyn.sim.simulate` on ``refs``)."""
     model = result.model
     double = gait.double_support(refs)
     margin = contact.support_polygon_margin(result.zmp, refs.support, refs.support_ankle, refs.foot, double)

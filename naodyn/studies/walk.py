@@ -29,12 +29,12 @@ import json
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from naodyn import gait, validation
 from naodyn.fileio.outputs import MARKER, atomic_folder, write_text
 from naodyn.models import MODELS, load
-from naodyn.sim import chain as sim
+from naodyn.sim import run as sim
 from naodyn.sim import wholebody
 from naodyn.sim.metrics import chain_report, wholebody_controller, wholebody_summary
 from naodyn.sim.result import Result
@@ -76,20 +76,23 @@ def simulate(
     settings: WalkSettings, refs: gait.References, progress: Callable[[int, int], None] | None = None
 ) -> tuple[Result, wholebody.WholeBodyResult | None]:
     """The closed-loop walk of ``settings`` on ``refs`` (:func:`naodyn.sim.settings.references`, perturbed): a leg
-    chain (:func:`naodyn.sim.chain.simulate`), or the whole robot on its soles (``nao-h25``,
-    :func:`naodyn.sim.wholebody.simulate`, returned too: its summary reads the floating-base run)."""
+    chain, or the whole robot on its soles (``nao-h25``, returned too: its summary reads the floating-base run), by
+    :func:`naodyn.sim.simulate`."""
     if settings.model == "nao-h25":
-        run = wholebody.simulate(refs, settings.controller, progress=progress, saturate=settings.saturate)
+        run = cast(
+            wholebody.WholeBodyResult,
+            sim.simulate(refs, settings.controller, model="nao-h25", progress=progress, saturate=settings.saturate),
+        )
         return Result.from_wholebody(run, refs, wholebody_controller(settings)), run
     result = sim.simulate(
-        settings.model,
         refs,
         settings.controller,
+        model=settings.model,
         integrator=settings.integrator,
         saturate=settings.saturate,
         progress=progress,
     )
-    return result, None
+    return cast(Result, result), None
 
 
 def run(

@@ -3,8 +3,8 @@
 :func:`evaluate_chunk` is the task a Dask worker runs (:mod:`naodyn.sweeps.run`). For each
 :class:`~naodyn.sweeps.spec.Case` it builds the walk's gait parameters (the spec's gait with the varied ``gait.*``
 values), its references exactly as ``naodyn walk`` does (:func:`naodyn.sim.settings.references`, then the seeded
-initial offset of :func:`naodyn.sim.settings.perturbed`), and a :class:`naodyn.sim.batch.Walk` with the varied gain
-factors, mass factor and CoM offset; the chunk's walks run in one :func:`naodyn.sim.batch.simulate_batch` call, and
+initial offset of :func:`naodyn.sim.settings.perturbed`), and a :class:`naodyn.sim.Walk` with the varied gain
+factors, mass factor and CoM offset; the chunk's walks run in one :func:`naodyn.sim.simulate_batch` call, and
 each result is reduced by the same code as ``naodyn walk``'s summary (:func:`naodyn.sim.metrics.chain_report`,
 :func:`naodyn.sim.metrics.metrics`).
 
@@ -31,7 +31,7 @@ from typing import Any
 from naodyn import gait, validation
 from naodyn.errors import NaodynError
 from naodyn.gait.gait_parameters import GaitParameters, RawParameters
-from naodyn.sim import batch, metrics
+from naodyn.sim import metrics, run
 from naodyn.sim.settings import WalkSettings, perturbed, references
 from naodyn.sweeps.spec import Case, Spec
 
@@ -110,7 +110,7 @@ def evaluate_chunk(cases: Sequence[Case], spec: Spec, max_samples: int | None = 
                 continue
             v = values(spec, case)
             walks.append(
-                batch.Walk(
+                run.Walk(
                     references=p[1],
                     gains=(v.get("gains.kp", 1.0), v.get("gains.kv", 1.0), v.get("gains.ki", 1.0)),
                     mass_factor=v.get("model.mass", 1.0),
@@ -118,22 +118,23 @@ def evaluate_chunk(cases: Sequence[Case], spec: Spec, max_samples: int | None = 
                 )
             )
         w = spec.walk
-        results = iter(
-            batch.simulate_batch(
-                w.model, walks, w.controller, integrator=w.integrator, saturate=w.saturate, threads=threads
+        batch = (
+            run.simulate_batch(
+                walks, w.controller, model=w.model, integrator=w.integrator, saturate=w.saturate, threads=threads
             )
             if walks
-            else []
+            else run.Batch()
         )
     rows = []
+    simulated = 0  # the index of the case's walk in the batch
     for case, p in zip(cases, prepared):
         if isinstance(p, str):
             rows.append(Row(case.index, case.values, case.seed, None, None, p))
             continue
-        result = next(results)
-        if isinstance(result, NaodynError):  # it stopped before its end: a divergence or an impossible switch
+        simulated += 1
+        if simulated - 1 in batch.errors:  # it stopped before its end: a divergence or an impossible switch
             rows.append(Row(case.index, case.values, case.seed, None, True, None))
         else:
-            report = metrics.chain_report(result, p[0], p[1], 0.0)
+            report = metrics.chain_report(batch.results[simulated - 1], p[0], p[1], 0.0)
             rows.append(Row(case.index, case.values, case.seed, metrics.metrics(report), False, None))
     return rows

@@ -46,7 +46,7 @@ from naodyn.fileio.files import read_text
 from naodyn.gait.gait_parameters import GaitParameters
 from naodyn.gait.patterns import PATTERNS
 from naodyn.models import CHAIN_MODELS
-from naodyn.sim.batch import BATCH_CONTROLLERS, BATCH_INTEGRATORS
+from naodyn.sim.run import BATCH_CONTROLLERS, BATCH_INTEGRATORS
 from naodyn.sim.settings import DT_RANGE, MAX_PERTURB, WalkSettings
 
 if sys.version_info >= (3, 11):
