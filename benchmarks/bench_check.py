@@ -20,13 +20,13 @@ from _timing import save
 
 import naodyn
 from naodyn.dynamics.symbolic import cache as lagrange_cache
-from naodyn.dynamics.symbolic import crosscheck, lagrange
+from naodyn.dynamics.symbolic import crosscheck, serial_chain
 
 #: Issue 13 §5: every chain of a cold ``naodyn check``, derived in at most this many seconds.
 GOAL_SECONDS = 30.0
 
 
-def chains(side: str) -> list[lagrange.SerialChain]:
+def chains(side: str) -> list[serial_chain.SerialChain]:
     """The chains ``naodyn check`` loads for one support side, in its order."""
     return crosscheck.chains("thesis-legs", side, naodyn.load("thesis-legs", side))
 

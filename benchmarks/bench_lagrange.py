@@ -20,11 +20,11 @@ from _timing import paired_us, per_call_us, save
 
 import naodyn
 from naodyn.dynamics.symbolic import cache as lagrange_cache
-from naodyn.dynamics.symbolic import lagrange
+from naodyn.dynamics.symbolic import thesis
 
 
 def main() -> None:
-    chain = lagrange.thesis_chain("right")
+    chain = thesis.thesis_chain("right")
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["NAODYN_CACHE_DIR"] = tmp
         t0 = time.perf_counter()

@@ -22,8 +22,9 @@ from conftest import robot
 
 from naodyn import dynamics
 from naodyn.dynamics.symbolic import cache as lagrange_cache
-from naodyn.dynamics.symbolic import lagrange
+from naodyn.dynamics.symbolic import entry_files, generated, lagrange, serial_chain, thesis
 from naodyn.dynamics.symbolic.program import MAX_DEPTH, StraightLine
+from naodyn.dynamics.symbolic.reference import reference_errors
 from naodyn.errors import InvalidStraightLine, UnusableCacheWarning
 from naodyn.models import dh
 
@@ -31,13 +32,13 @@ ROOT = os.geteuid() == 0
 STATE = ([0.3, -0.2], [1.0, 0.5], [0.1, 2.0])
 
 
-def two_link(name: str = "cache-test") -> lagrange.SerialChain:
+def two_link(name: str = "cache-test") -> serial_chain.SerialChain:
     rows = [dh.DHJoint(0.0, 0.0, 0.0, 0.0), dh.DHJoint(np.pi / 2, 0.3, 0.0, 0.0)]
     bodies = [
-        lagrange.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01),
-        lagrange.Body(2, 0.5, np.array([0.1, 0.02, 0]), np.eye(3) * 0.005),
+        serial_chain.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01),
+        serial_chain.Body(2, 0.5, np.array([0.1, 0.02, 0]), np.eye(3) * 0.005),
     ]
-    return lagrange.dh_chain(name, rows, bodies)
+    return serial_chain.dh_chain(name, rows, bodies)
 
 
 @pytest.fixture
@@ -49,7 +50,7 @@ def folder(tmp_path, monkeypatch) -> Path:
 
 
 @pytest.fixture(scope="module")
-def reference() -> lagrange_cache.LagrangianModel:
+def reference() -> generated.LagrangianModel:
     """The two-link model derived in memory, never cached: what every load must reproduce."""
     return lagrange_cache.load(two_link(), cache=False)
 
@@ -119,7 +120,7 @@ def test_an_entry_is_data_written_privately_and_loads_the_same_model(folder, ref
     assert stat.S_IMODE(os.stat(first.path).st_mode) == 0o600
     entry = json.loads(first.path.read_text())
     assert entry["format"] == lagrange_cache.FORMAT and "source" not in entry
-    assert set(entry["functions"]) == set(lagrange_cache.SIGNATURES)
+    assert set(entry["functions"]) == set(generated.SIGNATURES)
     assert second.source == first.source == reference.source
     same_model(first, reference)
     same_model(second, reference)
@@ -140,8 +141,8 @@ def test_generated_code_is_only_arithmetic(corrected_right):
             assert isinstance(node.func, ast.Name) and node.func.id in ("sin", "cos", "sqrt")
         if isinstance(node, ast.Constant):
             assert type(node.value) is float
-    assert {f.name for f in tree.body if isinstance(f, ast.FunctionDef)} == set(lagrange_cache.SIGNATURES)
-    for name in lagrange_cache.SIGNATURES:  # the batch functions: the same code, NumPy's sin, cos and sqrt
+    assert {f.name for f in tree.body if isinstance(f, ast.FunctionDef)} == set(generated.SIGNATURES)
+    for name in generated.SIGNATURES:  # the batch functions: the same code, NumPy's sin, cos and sqrt
         batch = corrected_right._ns[f"{name}_batch"]
         assert batch.__code__ is corrected_right._ns[name].__code__
         assert batch.__globals__ == {"__builtins__": {}, "sin": np.sin, "cos": np.cos, "sqrt": np.sqrt}
@@ -151,28 +152,28 @@ def test_generated_code_is_only_arithmetic(corrected_right):
 def test_reference_check_accepts_every_chain_kind(corrected_right):
     """The numeric check (FK + Jacobians, finite differences) agrees with the derivation on the thesis chain and on
     an erratum variant that pairs a mass with another joint's omega and measures heights along z0."""
-    for error in lagrange_cache.reference_errors(corrected_right, lagrange.thesis_chain("right")).values():
+    for error in reference_errors(corrected_right, thesis.thesis_chain("right")).values():
         assert error < 1e-7
-    prismatic = lagrange.SerialChain(
+    prismatic = serial_chain.SerialChain(
         "prismatic-revolute",
         np.eye(4),
         (np.eye(4), dh.DHJoint(np.pi / 3, 0.2, 0.0, 0.1).placement()),
         (np.array([0.0, 1.0, 1.0]), np.array([0.0, 0.0, 1.0])),
         ("prismatic", "revolute"),
         (
-            lagrange.Body(1, 2.0, np.array([0.0, 0.1, 0.0]), np.diag([0.01, 0.02, 0.03])),
-            lagrange.Body(2, 0.7, np.array([0.1, 0.0, 0.05]), np.diag([0.003, 0.002, 0.001]), omega_joint=1),
+            serial_chain.Body(1, 2.0, np.array([0.0, 0.1, 0.0]), np.diag([0.01, 0.02, 0.03])),
+            serial_chain.Body(2, 0.7, np.array([0.1, 0.0, 0.05]), np.diag([0.003, 0.002, 0.001]), omega_joint=1),
         ),
         height_axis=np.array([1.0, 0.0, 0.0]),
     )
     model = lagrange_cache.load(prismatic, cache=False)
-    for what, error in lagrange_cache.reference_errors(model, prismatic).items():
+    for what, error in reference_errors(model, prismatic).items():
         assert error < 1e-7, what
 
 
 @pytest.fixture(scope="module")
-def corrected_right() -> lagrange_cache.LagrangianModel:
-    return lagrange_cache.load(lagrange.thesis_chain("right"))  # the session cache (tests/conftest.py)
+def corrected_right() -> generated.LagrangianModel:
+    return lagrange_cache.load(thesis.thesis_chain("right"))  # the session cache (tests/conftest.py)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -200,7 +201,7 @@ def planted(entry: dict, how: str, marker: Path) -> dict:
 def test_a_tampered_thesis_entry_runs_nothing_and_the_result_stays_right(folder, corrected_right, tmp_path):
     """Code planted in the thesis chain's entry does not run: the marker file is never made, one warning names the
     entry, and τ equals Pinocchio's; the entry is rewritten and loads again."""
-    chain = lagrange.thesis_chain("right")
+    chain = thesis.thesis_chain("right")
     marker = tmp_path / "marker"
     path = lagrange_cache._path(chain)
     folder.mkdir(mode=0o700)
@@ -459,7 +460,7 @@ def test_a_folder_we_cannot_write(folder, reference, monkeypatch, how):
         def denied(*args, **kwargs):
             raise PermissionError(13, "Permission denied")
 
-        monkeypatch.setattr(lagrange_cache.tempfile, "mkstemp", denied)
+        monkeypatch.setattr(entry_files.tempfile, "mkstemp", denied)
     else:
         os.chmod(folder, 0o500)
     try:
@@ -516,13 +517,13 @@ def test_an_interrupted_write_leaves_no_temporary_file(folder, monkeypatch):
 
 def test_cache_key_covers_the_model_data(folder):
     chain = two_link()
-    heavier = lagrange.SerialChain(
+    heavier = serial_chain.SerialChain(
         chain.name,
         chain.base,
         chain.placements,
         chain.axes,
         chain.kinds,
-        (chain.bodies[0], lagrange.Body(2, 0.51, chain.bodies[1].com, chain.bodies[1].inertia)),
+        (chain.bodies[0], serial_chain.Body(2, 0.51, chain.bodies[1].com, chain.bodies[1].inertia)),
     )
     assert lagrange_cache.cache_key(chain) != lagrange_cache.cache_key(heavier)
     lagrange_cache.load(chain)
@@ -537,11 +538,11 @@ def test_cache_key_covers_the_model_data(folder):
 FREE = (("placement", 1, 0), ("com", 1, 1), ("height", 0, 0), ("height", 0, 2))
 
 
-def moved(chain: lagrange.SerialChain, name: str, length: float, com_y: float) -> lagrange.SerialChain:
+def moved(chain: serial_chain.SerialChain, name: str, length: float, com_y: float) -> serial_chain.SerialChain:
     """``chain`` with another second-link length and CoM, and a tilted height axis: only FREE numbers change."""
     placements = (chain.placements[0], chain.placements[1].copy())
     placements[1][0, 3] = length
-    body = lagrange.Body(2, 0.5, np.array([0.1, com_y, 0]), np.eye(3) * 0.005)
+    body = serial_chain.Body(2, 0.5, np.array([0.1, com_y, 0]), np.eye(3) * 0.005)
     return replace(
         chain, name=name, placements=placements, bodies=(chain.bodies[0], body), height_axis=np.array([0.6, 0, 0.8])
     )
@@ -552,7 +553,7 @@ def derivations(monkeypatch) -> list[str]:
     """The chains derived in this process from now on (the families derived before are forgotten)."""
     names: list[str] = []
 
-    def counted(chain: lagrange.SerialChain) -> lagrange.Derivation:
+    def counted(chain: serial_chain.SerialChain) -> lagrange.Derivation:
         names.append(chain.name)
         return lagrange.derive(chain)
 
@@ -579,12 +580,10 @@ def test_chains_of_one_family_share_one_derivation_and_keep_their_numbers(folder
 def test_the_thesis_variants_are_one_family_per_side():
     """Every erratum changes numbers only (E-5: the weights of joints 6-9 in the omega paired with m4): one
     derivation per side, and the two sides are two."""
-    variants = [lagrange.AS_CORRECTED, lagrange.AS_PRINTED] + [v for _, v in lagrange.ERRATA.values()]
-    families = {side: {lagrange.thesis_chain(side, v).family() for v in variants} for side in ("right", "left")}
+    variants = [thesis.AS_CORRECTED, thesis.AS_PRINTED] + [v for _, v in thesis.ERRATA.values()]
+    families = {side: {thesis.thesis_chain(side, v).family() for v in variants} for side in ("right", "left")}
     assert len(families["right"]) == len(families["left"]) == 1 and families["right"] != families["left"]
-    assert [s for s in lagrange.thesis_chain("right").free if s[0] == "omega"] == [
-        ("omega", 3, j) for j in (6, 7, 8, 9)
-    ]
+    assert [s for s in thesis.thesis_chain("right").free if s[0] == "omega"] == [("omega", 3, j) for j in (6, 7, 8, 9)]
 
 
 def test_independent_families_are_derived_in_worker_processes(folder, derivations, reference):

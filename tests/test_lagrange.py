@@ -16,14 +16,14 @@ from conftest import robot
 
 from naodyn import dynamics
 from naodyn.dynamics.symbolic import cache as lagrange_cache
-from naodyn.dynamics.symbolic import crosscheck, lagrange
+from naodyn.dynamics.symbolic import crosscheck, serial_chain, thesis
 from naodyn.errors import InvalidShape, NaodynError, NonFiniteValue
 from naodyn.models import dh
 
 
 @pytest.fixture(scope="module")
 def corrected():
-    return {side: lagrange_cache.load(lagrange.thesis_chain(side)) for side in ("right", "left")}
+    return {side: lagrange_cache.load(thesis.thesis_chain(side)) for side in ("right", "left")}
 
 
 @pytest.mark.parametrize("support", ["right", "left"])
@@ -37,7 +37,9 @@ def test_corrected_model_equals_pinocchio(support, corrected):
 
 def test_thesis_chain_from_params_equals_the_urdf_chain(corrected):
     """Two routes to the same model: params + dh (thesis_chain) and the URDF's joints and inertias (pinocchio_chain)."""
-    from_urdf = lagrange_cache.load(lagrange.pinocchio_chain(robot("thesis-legs", "right").model, "thesis-legs-urdf"))
+    from_urdf = lagrange_cache.load(
+        serial_chain.pinocchio_chain(robot("thesis-legs", "right").model, "thesis-legs-urdf")
+    )
     rng = np.random.default_rng(5)
     for _ in range(50):
         q, v, a = rng.uniform(-3, 3, 12), rng.uniform(-2, 2, 12), rng.uniform(-10, 10, 12)
@@ -46,8 +48,8 @@ def test_thesis_chain_from_params_equals_the_urdf_chain(corrected):
 
 
 def erratum_errors(switch: str) -> dict[str, crosscheck.Errors]:
-    _, variant = lagrange.ERRATA[switch]
-    model = lagrange_cache.load(lagrange.thesis_chain("right", variant))
+    _, variant = thesis.ERRATA[switch]
+    model = lagrange_cache.load(thesis.thesis_chain("right", variant))
     return crosscheck.compare(model, robot("thesis-legs", "right"), crosscheck.random_states(50, 12, seed=11))
 
 
@@ -102,9 +104,9 @@ def test_printed_eq_3_1_sign_moves_the_free_leg():
 
 
 def test_as_printed_turns_every_switch_on():
-    assert lagrange.AS_PRINTED.label == "as_printed" and lagrange.AS_CORRECTED.label == "as_corrected"
-    assert all(getattr(lagrange.AS_PRINTED, switch) for switch in lagrange.ERRATA)
-    printed = lagrange_cache.load(lagrange.thesis_chain("right", lagrange.AS_PRINTED))
+    assert thesis.AS_PRINTED.label == "as_printed" and thesis.AS_CORRECTED.label == "as_corrected"
+    assert all(getattr(thesis.AS_PRINTED, switch) for switch in thesis.ERRATA)
+    printed = lagrange_cache.load(thesis.thesis_chain("right", thesis.AS_PRINTED))
     e = crosscheck.compare(printed, robot("thesis-legs", "right"), crosscheck.random_states(20, 12, seed=2))
     assert e["tau"].worst_relative > 1.0
 
@@ -167,7 +169,7 @@ def test_general_engine_on_example_robot_data(name):
         m.lowerVelocityLimit = -m.upperVelocityLimit  # pin 4.1 sets +limit (docs/pinocchio.md#P-3)
         fingers = [m.getJointId(n) for n in m.names if "finger" in n]
         m = pin.buildReducedModel(m, fingers, pin.neutral(m))
-    symbolic = lagrange_cache.load(lagrange.pinocchio_chain(m, name))
+    symbolic = lagrange_cache.load(serial_chain.pinocchio_chain(m, name))
     wrapper = pin.RobotWrapper(m)
     errors = crosscheck.compare(symbolic, wrapper, crosscheck.random_states(50, m.nv, seed=4))
     for quantity, e in errors.items():
@@ -180,11 +182,11 @@ def test_dh_table_engine_against_the_textbook_two_link_arm():
     l1, m1, m2, c1, c2, i1, i2 = 0.4, 1.3, 0.7, 0.2, 0.15, 0.02, 0.01
     rows = [dh.DHJoint(0.0, 0.0, 0.0, 0.0), dh.DHJoint(0.0, l1, 0.0, 0.0)]
     bodies = [
-        lagrange.Body(1, m1, np.array([c1, 0, 0]), np.diag([0, i1, i1])),
-        lagrange.Body(2, m2, np.array([c2, 0, 0]), np.diag([0, i2, i2])),
+        serial_chain.Body(1, m1, np.array([c1, 0, 0]), np.diag([0, i1, i1])),
+        serial_chain.Body(2, m2, np.array([c2, 0, 0]), np.diag([0, i2, i2])),
     ]
     base = dh.rot_x(np.pi / 2)  # the arm's plane x0-y0 is the world's x-z plane: y0 = z_world (up)
-    model = lagrange_cache.load(lagrange.dh_chain("planar-2R", rows, bodies, base))
+    model = lagrange_cache.load(serial_chain.dh_chain("planar-2R", rows, bodies, base))
     a = i1 + i2 + m1 * c1**2 + m2 * (l1**2 + c2**2)
     b, dd, g = m2 * l1 * c2, i2 + m2 * c2**2, 9.81
     rng = np.random.default_rng(0)
@@ -206,7 +208,7 @@ def test_bad_input(corrected):
     with pytest.raises(InvalidShape, match=r"dq has shape"):
         corrected["right"].coriolis(np.zeros(12), np.zeros(3))
     with pytest.raises(NaodynError, match="JointModelFreeFlyer"):
-        lagrange.pinocchio_chain(robot("nao-h25").model)
+        serial_chain.pinocchio_chain(robot("nao-h25").model)
 
 
 def test_batch_evaluation_matches_single_states(corrected):

@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json is not None:
         outputs.check_file(args.json, "--json")  # before the (long) derivation
     from naodyn import gait  # the gait and the symbolic engine load only when asked for
-    from naodyn.dynamics.symbolic import crosscheck, lagrange
+    from naodyn.dynamics.symbolic import crosscheck, thesis
 
     crosscheck.state_budget(states)  # the sample cap, before any model is loaded
 
@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
                 "(max |delta tau| N*m by joint):"
             )
             for switch, errors in report.errata.items():
-                tag = lagrange.ERRATA[switch][0]
+                tag = thesis.ERRATA[switch][0]
                 taus = " ".join(f"{x:8.1e}" for x in errors["tau"].absolute)
                 print(f"  {tag:>5s} {switch:22s} rel {errors['tau'].worst_relative:8.1e} | {taus}")
     if args.json:

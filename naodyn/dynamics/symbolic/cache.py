@@ -1,9 +1,10 @@
 """Numeric functions of a :func:`naodyn.dynamics.symbolic.lagrange.derive` result, generated once and cached on disk.
 
-:func:`load` returns a :class:`LagrangianModel` for a :class:`~naodyn.dynamics.symbolic.lagrange.SerialChain`: it
+:func:`load` returns a :class:`~naodyn.dynamics.symbolic.generated.LagrangianModel` for a
+:class:`~naodyn.dynamics.symbolic.serial_chain.SerialChain`: it
 looks for the generated functions in the cache, keyed by a SHA-256 of every number of the chain, the naodyn version
 and :data:`ENGINE_VERSION` and source; on a miss it derives (about 6 s for the 12-joint thesis chain) and writes the
-entry. Chains of one :meth:`~naodyn.dynamics.symbolic.lagrange.SerialChain.family` (the thesis chain and its
+entry. Chains of one :meth:`~naodyn.dynamics.symbolic.serial_chain.SerialChain.family` (the thesis chain and its
 erratum variants, one support side) share one derivation per process, and :func:`prepare` derives independent
 families (the two sides) in parallel processes.
 
@@ -19,9 +20,12 @@ builtins. So whoever can write the cache folder can at worst make an entry compu
 naodyn import, open, call or execute anything else. Nothing in the entry is ``exec``-ed, ``eval``-ed or unpickled.
 
 Wrong numbers are caught by a check against an independent numeric evaluation of the same chain (NumPy forward
-kinematics and Jacobians, :func:`reference_errors`): at one seeded random state K, V and M must agree to 1e-9, and
-G, C and τ with finite differences of K and V to 1e-6, relative. It catches corruption and edits of any size that
-matters, not an edit below those tolerances; against that, only our own files are read:
+kinematics and Jacobians, :func:`naodyn.dynamics.symbolic.reference.reference_errors`): at one seeded random state
+K, V and M must agree to 1e-9, and G, C and τ with finite differences of K and V to 1e-6, relative. It catches
+corruption and edits of any size that matters, not an edit below those tolerances; against that, only our own files
+are read:
+
+Which files are read, and how entries are written (:mod:`naodyn.dynamics.symbolic.entry_files`):
 
 * the folder is created with mode 0700 and used only if it is a directory owned by the current user that neither
   group nor others can write (its ancestors are not checked: a folder under another user's writable folder is as
@@ -46,24 +50,21 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
-import stat
-import tempfile
 import time
-import types
 import warnings
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from naodyn import validation
-from naodyn.dynamics.symbolic.lagrange import SerialChain, derive
+from naodyn.dynamics.symbolic import entry_files, reference
+from naodyn.dynamics.symbolic.entry_files import Unusable, UnusableFolder
+from naodyn.dynamics.symbolic.generated import FUNCTIONS, SIGNATURES, LagrangianModel, compile_functions, outputs
+from naodyn.dynamics.symbolic.lagrange import derive
 from naodyn.dynamics.symbolic.program import StraightLine
-from naodyn.errors import InvalidShape, UnusableCacheWarning
+from naodyn.dynamics.symbolic.serial_chain import SerialChain
+from naodyn.errors import UnusableCacheWarning
 from naodyn.version import __version__
 
 #: Bump when the format of a cache entry changes (2: straight-line data instead of Python source).
@@ -72,29 +73,11 @@ ENGINE_VERSION = 2
 #: The ``format`` field of an entry.
 FORMAT = "naodyn-lagrange-straight-line"
 
-#: SHA-256 of the derivation's own source code (symbolic engine, Lagrangian, this module): any change to how the
-#: model is derived makes every older cache entry stale, whether or not the version was bumped.
-ENGINE_SOURCE_HASH = hashlib.sha256(
-    b"".join((Path(__file__).parent / f).read_bytes() for f in ("program.py", "lagrange.py", "cache.py"))
-).hexdigest()
-
-#: Each generated function and the name prefixes of its argument vectors (θ, θ̇, θ̈), chosen here, not by an entry.
-SIGNATURES: dict[str, tuple[str, ...]] = {
-    "tau": ("q", "dq", "ddq"),
-    "mass": ("q",),
-    "coriolis": ("q", "dq"),
-    "gravity": ("q",),
-    "energy": ("q", "dq"),
-}
-
-#: Largest entry read (the 12-joint thesis chain's is about 1 MB).
-MAX_ENTRY_BYTES = 64 * 2**20
-
-_FUNCTIONS = tuple(SIGNATURES)
-
-
-def _outputs(name: str, dof: int) -> int:
-    return {"mass": dof * dof, "energy": 2}.get(name, dof)
+#: SHA-256 of the derivation's own source code (symbolic engine, chain description, thesis chain, Lagrangian,
+#: generated functions, this module): any change to how the model is derived makes every older cache entry stale,
+#: whether or not the version was bumped.
+_SOURCES = ("program.py", "serial_chain.py", "thesis.py", "lagrange.py", "generated.py", "cache.py")
+ENGINE_SOURCE_HASH = hashlib.sha256(b"".join((Path(__file__).parent / f).read_bytes() for f in _SOURCES)).hexdigest()
 
 
 def cache_dir() -> Path:
@@ -116,81 +99,10 @@ def _path(chain: SerialChain) -> Path:
     return cache_dir() / f"{safe}-{cache_key(chain)[:16]}.json"
 
 
-@dataclass(frozen=True, eq=False)
-class LagrangianModel:
-    """τ = M(θ)θ̈ + C(θ, θ̇) + G(θ) (eq. 3.54) of one chain, as generated Python functions.
-
-    ``source`` is the generated code (printed by naodyn from the straight-line data); ``build_seconds`` the time the
-    derivation and code generation took (0 when loaded) — its family's derivation, shared by every chain of the
-    family (:func:`family`), plus its own binding and compilation; ``loaded_from_cache`` tells which;
-    ``operations`` counts the arithmetic of each function.
-    """
-
-    name: str
-    dof: int
-    source: str
-    operations: dict[str, int]
-    build_seconds: float
-    loaded_from_cache: bool
-    path: Path | None
-    _ns: dict = field(repr=False)
-
-    def _vector(self, what: str, x: object) -> list[float]:
-        return validation.vector(what, x, self.dof).tolist()
-
-    def tau(self, q: object, dq: object, ddq: object) -> np.ndarray:
-        """Joint torques of eq. 3.53 (N·m) at θ (rad), θ̇ (rad/s), θ̈ (rad/s²).
-
-        Fast path: float arrays of the right length go straight in; the inputs are examined (and the bad one
-        named) only when the result is not finite or the arrays are not plain float vectors.
-        """
-        n = (self.dof,)
-        if all(getattr(x, "shape", None) == n and getattr(x, "dtype", None) == np.float64 for x in (q, dq, ddq)):
-            out = self._ns["tau"](q.tolist(), dq.tolist(), ddq.tolist())  # type: ignore[attr-defined]
-            if math.isfinite(math.fsum(out)):
-                return np.array(out)
-        return np.array(self._ns["tau"](self._vector("q", q), self._vector("dq", dq), self._vector("ddq", ddq)))
-
-    def mass_matrix(self, q: object) -> np.ndarray:
-        """M(θ) = ∂²K/∂θ̇² (kg·m²)."""
-        return np.array(self._ns["mass"](self._vector("q", q))).reshape(self.dof, self.dof)
-
-    def coriolis(self, q: object, dq: object) -> np.ndarray:
-        """The Coriolis–centrifugal vector C(θ, θ̇) of eq. 3.54 (N·m)."""
-        return np.array(self._ns["coriolis"](self._vector("q", q), self._vector("dq", dq)))
-
-    def gravity(self, q: object) -> np.ndarray:
-        """G(θ) = ∂V/∂θ (N·m)."""
-        return np.array(self._ns["gravity"](self._vector("q", q)))
-
-    def energy(self, q: object, dq: object) -> tuple[float, float]:
-        """Kinetic and potential energy (K of eq. 3.42, V of eq. 3.51), J."""
-        k, v = self._ns["energy"](self._vector("q", q), self._vector("dq", dq))
-        return float(k), float(v)
-
-    def tau_batch(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        """τ for a batch of states: arrays (N, dof) in, (N, dof) out (vectorised NumPy code)."""
-        arrays = [np.asarray(a, dtype=float) for a in (q, dq, ddq)]
-        for what, a in zip(("q", "dq", "ddq"), arrays):
-            if a.ndim != 2 or a.shape[1] != self.dof:
-                raise InvalidShape(what, a.shape, (a.shape[0] if a.ndim else 0, self.dof))
-        out = self._ns["tau_batch"](*(a.T for a in arrays))
-        return np.stack([np.broadcast_to(np.asarray(o, dtype=float), (arrays[0].shape[0],)) for o in out], axis=1)
-
-
 def _compile(functions: dict[str, StraightLine], label: str) -> tuple[str, dict]:
-    """(source, namespace) of ``functions``: the source printed from the straight-line data (which validates it),
-    compiled once with only ``sin``, ``cos`` and ``sqrt`` in scope — ``math``'s; the ``_batch`` functions are the
-    same code with NumPy's."""
-    parts = [f"# generated by naodyn.dynamics.symbolic.lagrange (engine {ENGINE_VERSION}) for {label}\n"]
-    parts += [functions[name].source(name, SIGNATURES[name]) for name in _FUNCTIONS]
-    source = "\n".join(parts)
-    ns: dict = {"__builtins__": {}, "cos": math.cos, "sin": math.sin, "sqrt": math.sqrt}
-    batch_ns: dict = {"__builtins__": {}, "cos": np.cos, "sin": np.sin, "sqrt": np.sqrt}
-    exec(compile(source, f"<naodyn.dynamics.symbolic {label}>", "exec"), ns)
-    for name in _FUNCTIONS:
-        ns[f"{name}_batch"] = types.FunctionType(ns[name].__code__, batch_ns, f"{name}_batch")
-    return source, ns
+    """:func:`~naodyn.dynamics.symbolic.generated.compile_functions` with the header naming this engine."""
+    header = f"generated by naodyn.dynamics.symbolic.lagrange (engine {ENGINE_VERSION}) for {label}"
+    return compile_functions(functions, label, header)
 
 
 @dataclass(frozen=True)
@@ -233,8 +145,8 @@ def derive_family(chain: SerialChain) -> Family:
         "energy": ((d.q, d.dq), (d.kinetic, d.potential)),
     }
     functions, ops = {}, {}
-    for name, (args, outputs) in specs.items():
-        functions[name] = prog.compile(name, args, outputs, d.parameters).straight_line()
+    for name, (args, values) in specs.items():
+        functions[name] = prog.compile(name, args, values, d.parameters).straight_line()
         ops[name] = functions[name].operations
     return Family(functions, ops, time.perf_counter() - start)
 
@@ -259,201 +171,16 @@ def _build(chain: SerialChain) -> tuple[LagrangianModel, dict[str, StraightLine]
     return model, functions
 
 
-# ----------------------------------------------------------------------------------------------------------------
-# The independent numeric check of an entry's results
-# ----------------------------------------------------------------------------------------------------------------
-
-
-def _rotation(axis: np.ndarray, angle: float) -> np.ndarray:
-    u = axis / np.linalg.norm(axis)
-    k = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
-    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
-
-
-def _numeric(chain: SerialChain, q: np.ndarray) -> tuple[float, np.ndarray]:
-    """The potential V and the mass matrix M (K = ½ θ̇ᵀMθ̇) at θ, numerically: forward kinematics and geometric
-    Jacobians in NumPy, no step shared with the symbolic derivation."""
-    n = chain.dof
-    rot, pos = chain.base[:3, :3], chain.base[:3, 3]
-    frames_r, frames_o = [rot], [pos]
-    axes, origins = np.zeros((n, 3)), np.zeros((n, 3))
-    revolute = np.array([k == "revolute" for k in chain.kinds])
-    for j in range(n):
-        placement = chain.placements[j]
-        pos = pos + rot @ placement[:3, 3]
-        rot = rot @ placement[:3, :3]
-        axis = np.asarray(chain.axes[j], dtype=float)
-        axes[j] = rot @ (axis / np.linalg.norm(axis))
-        origins[j] = pos
-        if revolute[j]:
-            rot = rot @ _rotation(axis, q[j])
-        else:
-            pos = pos + q[j] * axes[j]
-        frames_r.append(rot)
-        frames_o.append(pos)
-    g_norm = float(np.linalg.norm(chain.gravity))
-    up = -chain.gravity / g_norm if chain.height_axis is None else np.asarray(chain.height_axis, dtype=float)
-    potential, mass = 0.0, np.zeros((n, n))
-    for b in chain.bodies:
-        r = frames_r[b.joint]
-        p = frames_o[b.joint] + r @ b.com
-        jv, jw = np.zeros((n, 3)), np.zeros((n, 3))  # rows: the velocity per unit rate of each joint
-        jv[: b.joint] = np.where(
-            revolute[: b.joint, None], np.cross(axes[: b.joint], p - origins[: b.joint]), axes[: b.joint]
-        )
-        w = b.omega_joint or b.joint
-        jw[:w] = axes[:w] * revolute[:w, None]
-        jw_local = jw @ r  # rows: Rᵀ·axis
-        mass += b.mass * jv @ jv.T + jw_local @ b.inertia @ jw_local.T
-        potential += b.mass * g_norm * float(up @ p)
-    return potential, mass
-
-
-def reference_errors(model: LagrangianModel, chain: SerialChain, seed: int = 0) -> dict[str, float]:
-    """Relative errors of ``model`` against the numeric evaluation of ``chain`` at one seeded random state (θ in
-    [−π, π], θ̇ in [−2, 2], θ̈ in [−10, 10]): K, V, M exactly; G = ∂V/∂θ, C = Ṁθ̇ − ∂K/∂θ and τ = Mθ̈ + C + G with
-    central differences (step 1e-5). Each error is max |model − reference| divided by max |reference| of that
-    quantity plus 1e-9 of the largest reference value of all (so that a zero quantity is compared absolutely)."""
-    n = chain.dof
-    rng = np.random.default_rng(seed)
-    q, dq, ddq = rng.uniform(-np.pi, np.pi, n), rng.uniform(-2, 2, n), rng.uniform(-10, 10, n)
-    h = 1e-5
-    potential, mass = _numeric(chain, q)
-    gravity, dk_dq = np.zeros(n), np.zeros(n)
-    for i in range(n):
-        step = np.zeros(n)
-        step[i] = h
-        (v_plus, m_plus), (v_minus, m_minus) = _numeric(chain, q + step), _numeric(chain, q - step)
-        gravity[i] = (v_plus - v_minus) / (2 * h)
-        dk_dq[i] = 0.5 * dq @ (m_plus - m_minus) @ dq / (2 * h)
-    m_dot = (_numeric(chain, q + h * dq)[1] - _numeric(chain, q - h * dq)[1]) / (2 * h)
-    coriolis = m_dot @ dq - dk_dq
-    reference = {
-        "K": np.array([0.5 * dq @ mass @ dq]),
-        "V": np.array([potential]),
-        "M": mass,
-        "G": gravity,
-        "C": coriolis,
-        "tau": mass @ ddq + coriolis + gravity,
-    }
-    k, v = model.energy(q, dq)
-    got = {
-        "K": np.array([k]),
-        "V": np.array([v]),
-        "M": model.mass_matrix(q),
-        "G": model.gravity(q),
-        "C": model.coriolis(q, dq),
-        "tau": model.tau(q, dq, ddq),
-    }
-    largest = max(float(np.abs(r).max()) for r in reference.values())
-    errors = {}
-    for what, r in reference.items():
-        diff = np.abs(got[what] - r).max()
-        errors[what] = float(diff / (np.abs(r).max() + 1e-9 * largest)) if np.isfinite(diff) else math.inf
-    return errors
-
-
-#: Largest relative error of :func:`reference_errors` accepted: exact quantities, and finite differences.
+#: Largest relative error of :func:`~naodyn.dynamics.symbolic.reference.reference_errors` accepted: exact
+#: quantities, and finite differences.
 EXACT_TOLERANCE, DIFFERENCE_TOLERANCE = 1e-9, 1e-6
 
 
 def _check_results(model: LagrangianModel, chain: SerialChain) -> None:
-    for what, error in reference_errors(model, chain).items():
+    for what, error in reference.reference_errors(model, chain).items():
         limit = EXACT_TOLERANCE if what in ("K", "V", "M") else DIFFERENCE_TOLERANCE
         if not error <= limit:
-            raise _Unusable(f"its {what} differs from the numeric evaluation of the chain by {error:.1e} (relative)")
-
-
-# ----------------------------------------------------------------------------------------------------------------
-# Reading and writing entries
-# ----------------------------------------------------------------------------------------------------------------
-
-
-class _Unusable(Exception):
-    """An entry not used; the message is the reason."""
-
-
-class _UnusableFolder(_Unusable):
-    """A cache folder not used (nothing is read from or written to it)."""
-
-
-def _kind(mode: int) -> str:
-    for test, name in (
-        (stat.S_ISREG, "a regular file"),
-        (stat.S_ISDIR, "a directory"),
-        (stat.S_ISLNK, "a symbolic link"),
-        (stat.S_ISFIFO, "a FIFO"),
-        (stat.S_ISSOCK, "a socket"),
-        (stat.S_ISCHR, "a character device"),
-        (stat.S_ISBLK, "a block device"),
-    ):
-        if test(mode):
-            return name
-    return "not a regular file"
-
-
-def _require_ours(st: os.stat_result, what: str) -> None:
-    """Refuse a file or folder not owned by the current user, or writable by group or others."""
-    if st.st_uid != os.geteuid():
-        raise _Unusable(f"the {what} is owned by uid {st.st_uid}, not by the current user (uid {os.geteuid()})")
-    if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
-        raise _Unusable(f"the {what} is writable by group or others (mode {stat.S_IMODE(st.st_mode):04o})")
-
-
-def _check_folder(folder: Path) -> bool:
-    """True if ``folder`` is a usable cache folder, False if it does not exist; raises :class:`_Unusable`."""
-    try:
-        st = os.stat(folder)
-    except (FileNotFoundError, NotADirectoryError):
-        return False
-    except OSError as e:
-        raise _UnusableFolder(f"the folder cannot be examined ({e.strerror or e})") from None
-    if not stat.S_ISDIR(st.st_mode):
-        raise _UnusableFolder(f"the folder path is {_kind(st.st_mode)}, not a directory")
-    try:
-        _require_ours(st, "folder")
-    except _Unusable as e:
-        hint = ""
-        if st.st_uid == os.geteuid():  # e.g. made by an older naodyn under umask 002: how to make it usable again
-            hint = f"; if nobody else could ever write it, `chmod go-w {folder}` makes it usable"
-        raise _UnusableFolder(f"{e}{hint}") from None
-    return True
-
-
-def _read_bytes(path: Path) -> bytes | None:
-    """The entry's bytes, None if there is none; raises :class:`_Unusable` for anything but our own regular file."""
-    try:
-        st = os.lstat(path)
-    except FileNotFoundError:
-        return None
-    except OSError as e:
-        raise _Unusable(f"the entry cannot be examined ({e.strerror or e})") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise _Unusable(f"the entry path is {_kind(st.st_mode)}, not a regular file")
-    _require_ours(st, "entry")
-    if st.st_size > MAX_ENTRY_BYTES:
-        raise _Unusable(f"the entry is {st.st_size} bytes long, more than {MAX_ENTRY_BYTES}")
-    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
-    try:
-        fd = os.open(path, flags)
-    except OSError as e:
-        raise _Unusable(f"the entry cannot be opened ({e.strerror or e})") from None
-    try:
-        opened = os.fstat(fd)
-        if not stat.S_ISREG(opened.st_mode) or (opened.st_dev, opened.st_ino) != (st.st_dev, st.st_ino):
-            raise _Unusable("the entry was replaced while it was opened")
-        _require_ours(opened, "entry")
-        chunks, size = [], 0
-        while chunk := os.read(fd, 1 << 20):
-            size += len(chunk)
-            if size > MAX_ENTRY_BYTES:
-                raise _Unusable(f"the entry is longer than {MAX_ENTRY_BYTES} bytes")
-            chunks.append(chunk)
-        return b"".join(chunks)
-    except OSError as e:
-        raise _Unusable(f"the entry cannot be read ({e.strerror or e})") from None
-    finally:
-        os.close(fd)
+            raise Unusable(f"its {what} differs from the numeric evaluation of the chain by {error:.1e} (relative)")
 
 
 def _no_constant(text: str) -> float:
@@ -464,26 +191,26 @@ def _parse(chain: SerialChain, raw: bytes) -> tuple[dict[str, StraightLine], dic
     """The entry's functions and operation counts, its header checked against ``chain``."""
     entry = json.loads(raw.decode("utf-8"), parse_constant=_no_constant)
     if not isinstance(entry, dict) or entry.get("format") != FORMAT:
-        raise _Unusable(f"it is not a {FORMAT} entry")
+        raise Unusable(f"it is not a {FORMAT} entry")
     if entry.get("engine") != ENGINE_VERSION or entry.get("key") != cache_key(chain) or entry.get("dof") != chain.dof:
-        raise _Unusable("its key, engine version or dof is not this chain's")
+        raise Unusable("its key, engine version or dof is not this chain's")
     ops, functions = entry.get("operations"), entry.get("functions")
     if not isinstance(ops, dict) or not isinstance(functions, dict):
-        raise _Unusable("it lacks operations or functions")
-    if set(ops) != set(_FUNCTIONS) or set(functions) != set(_FUNCTIONS):
-        raise _Unusable(f"it does not hold exactly the functions {', '.join(_FUNCTIONS)}")
+        raise Unusable("it lacks operations or functions")
+    if set(ops) != set(FUNCTIONS) or set(functions) != set(FUNCTIONS):
+        raise Unusable(f"it does not hold exactly the functions {', '.join(FUNCTIONS)}")
     if not all(type(v) is int and v >= 0 for v in ops.values()):
-        raise _Unusable("its operation counts are not non-negative ints")
+        raise Unusable("its operation counts are not non-negative ints")
     lines = {
-        name: StraightLine.from_json(functions[name], [chain.dof] * len(SIGNATURES[name]), _outputs(name, chain.dof))
-        for name in _FUNCTIONS
+        name: StraightLine.from_json(functions[name], [chain.dof] * len(SIGNATURES[name]), outputs(name, chain.dof))
+        for name in FUNCTIONS
     }
-    return lines, {name: ops[name] for name in _FUNCTIONS}
+    return lines, {name: ops[name] for name in FUNCTIONS}
 
 
 def _read(chain: SerialChain, path: Path) -> LagrangianModel | None:
-    """The cached model at ``path``; None on a miss; raises :class:`_Unusable` for an entry that is not used."""
-    raw = _read_bytes(path)
+    """The cached model at ``path``; None on a miss; raises :class:`Unusable` for an entry that is not used."""
+    raw = entry_files.read_bytes(path)
     if raw is None:
         return None
     try:
@@ -491,34 +218,17 @@ def _read(chain: SerialChain, path: Path) -> LagrangianModel | None:
         source, ns = _compile(functions, chain.name)
         model = LagrangianModel(chain.name, chain.dof, source, ops, 0.0, True, path, ns)
         _check_results(model, chain)
-    except _Unusable:
+    except Unusable:
         raise
     except RecursionError:
-        raise _Unusable("it is nested too deeply") from None
+        raise Unusable("it is nested too deeply") from None
     except Exception as e:  # anything the data makes the parser, validator, compiler or the check raise
-        raise _Unusable(f"it was refused: {type(e).__name__}: {str(e)[:200]}") from None
+        raise Unusable(f"it was refused: {type(e).__name__}: {str(e)[:200]}") from None
     return model
 
 
-def _make_folder(folder: Path) -> None:
-    """Create the cache folder (mode 0700; missing parents with the default mode) unless it exists and is usable."""
-    if _check_folder(folder):
-        return
-    try:
-        folder.parent.mkdir(parents=True, exist_ok=True)
-        os.mkdir(folder, 0o700)
-        os.chmod(folder, 0o700)  # the umask may have taken bits away; never more than 0700
-    except FileExistsError:
-        if not folder.is_dir():
-            raise _UnusableFolder("the folder cannot be created (a file is in the way)") from None
-    except OSError as e:
-        raise _UnusableFolder(f"the folder cannot be created ({e.strerror or e})") from None
-    if not _check_folder(folder):  # examine what is there now, e.g. made by a concurrent process meanwhile
-        raise _UnusableFolder("the folder cannot be created")
-
-
 def _write(model: LagrangianModel, functions: dict[str, StraightLine], chain: SerialChain, path: Path) -> None:
-    """Write the entry atomically; raises :class:`_Unusable` (and leaves no temporary file) if it cannot."""
+    """Write the entry atomically; raises :class:`Unusable` (and leaves no temporary file) if it cannot."""
     entry = {
         "format": FORMAT,
         "engine": ENGINE_VERSION,
@@ -528,26 +238,10 @@ def _write(model: LagrangianModel, functions: dict[str, StraightLine], chain: Se
         "dof": chain.dof,
         "build_seconds": model.build_seconds,
         "operations": model.operations,
-        "functions": {name: functions[name].to_json() for name in _FUNCTIONS},
+        "functions": {name: functions[name].to_json() for name in FUNCTIONS},
     }
     data = json.dumps(entry, separators=(",", ":"), allow_nan=False).encode("utf-8")
-    _make_folder(path.parent)
-    try:
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")  # mode 0600
-    except OSError as e:
-        raise _UnusableFolder(f"the folder is not writable ({e.strerror or e})") from None
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException as e:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(e, OSError):
-            raise _Unusable(f"the entry cannot be written ({e.strerror or e})") from None
-        raise
+    entry_files.write_bytes(path, data)
 
 
 def load(chain: SerialChain, cache: bool = True) -> LagrangianModel:
@@ -560,13 +254,13 @@ def load(chain: SerialChain, cache: bool = True) -> LagrangianModel:
     problems = []
     usable = True
     try:
-        _check_folder(path.parent)
+        entry_files.check_folder(path.parent)
         found = _read(chain, path)
         if found is not None:
             return found
-    except _Unusable as e:
+    except Unusable as e:
         problems.append(str(e))
-        usable = not isinstance(e, _UnusableFolder)
+        usable = not isinstance(e, UnusableFolder)
     model, functions = _build(chain)
     if usable:
         try:
@@ -574,7 +268,7 @@ def load(chain: SerialChain, cache: bool = True) -> LagrangianModel:
             model = LagrangianModel(
                 model.name, model.dof, model.source, model.operations, model.build_seconds, False, path, model._ns
             )
-        except _Unusable as e:
+        except Unusable as e:
             problems.append(str(e))
     if problems:
         rewritten = " (the entry was rewritten)" if model.path is not None else " (nothing was written)"

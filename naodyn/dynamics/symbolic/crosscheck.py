@@ -23,8 +23,8 @@ from pinocchio.robot_wrapper import RobotWrapper
 
 from naodyn import dynamics, validation
 from naodyn.dynamics.symbolic import cache as lagrange_cache
-from naodyn.dynamics.symbolic import lagrange
-from naodyn.dynamics.symbolic.cache import LagrangianModel
+from naodyn.dynamics.symbolic import serial_chain, thesis
+from naodyn.dynamics.symbolic.generated import LagrangianModel
 from naodyn.models import loader as model_mod
 
 QUANTITIES = ("M", "C", "G", "tau")
@@ -164,15 +164,15 @@ def symbolic_chain(name: str, support: str, robot: RobotWrapper):
     ``thesis-legs``; the URDF's own joints and inertias for ``nao-h25-legs``."""
     validation.choice("model", name, model_mod.CHAIN_MODELS)
     if name == "thesis-legs":
-        return lagrange.thesis_chain(support)
-    return lagrange.pinocchio_chain(robot.model, name=f"nao-h25-legs/{support}")
+        return thesis.thesis_chain(support)
+    return serial_chain.pinocchio_chain(robot.model, name=f"nao-h25-legs/{support}")
 
 
-def chains(name: str, support: str, robot: RobotWrapper, errata: bool = True) -> list[lagrange.SerialChain]:
+def chains(name: str, support: str, robot: RobotWrapper, errata: bool = True) -> list[serial_chain.SerialChain]:
     """The chains :func:`check` loads: the model's (:func:`symbolic_chain`), then, with ``errata`` and for
-    ``thesis-legs``, each erratum variant of :data:`naodyn.dynamics.symbolic.lagrange.ERRATA` in its order."""
-    variants = lagrange.ERRATA if errata and name == "thesis-legs" else {}
-    return [symbolic_chain(name, support, robot)] + [lagrange.thesis_chain(support, v) for _, v in variants.values()]
+    ``thesis-legs``, each erratum variant of :data:`naodyn.dynamics.symbolic.thesis.ERRATA` in its order."""
+    variants = thesis.ERRATA if errata and name == "thesis-legs" else {}
+    return [symbolic_chain(name, support, robot)] + [thesis.thesis_chain(support, v) for _, v in variants.values()]
 
 
 def prepare(name: str, supports: list[str], errata: bool = True) -> None:
@@ -199,7 +199,7 @@ def check(
     robot = model_mod.load(name, support)
     model, *printed = lagrange_cache.load_all(chains(name, support, robot, errata))  # one derivation per family
     batch = states if states is not None else random_states(count, model.dof, seed)
-    effects = {switch: compare(m, robot, batch) for switch, m in zip(lagrange.ERRATA, printed)}
+    effects = {switch: compare(m, robot, batch) for switch, m in zip(thesis.ERRATA, printed)}
     return CheckReport(
         name,
         support,
