@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from naodyn import gait
-from naodyn.control import whole_body
+from naodyn.control import whole_body, whole_body_contacts, whole_body_tasks
 from naodyn.dynamics.floating_base import WholeBody
 from naodyn.errors import InfeasibleControl, InvalidChoice, OutOfRange
 from naodyn.gait import patterns
@@ -26,10 +26,10 @@ def _walk(name: str, pattern: str, dt: float, steps: int | None = None) -> gait.
     return patterns.pattern_references(p if steps is None else replace(p, steps=steps), pattern, "nao-h25", dt)
 
 
-def _one_sample(com: np.ndarray, legs: np.ndarray, free: str = "left") -> whole_body.TaskReferences:
+def _one_sample(com: np.ndarray, legs: np.ndarray, free: str = "left") -> whole_body_tasks.TaskReferences:
     """Task references of one sample: the CoM at rest at ``com``, the legs at (q, v, a) = ``legs`` (3, 12)."""
     z = np.zeros(3)
-    return whole_body.TaskReferences(
+    return whole_body_tasks.TaskReferences(
         com=np.array([[com, z, z]]), foot=np.zeros((1, 3, 3)), free=np.array([free]), legs=np.array([legs])
     )
 
@@ -43,7 +43,7 @@ def _initial_configuration(refs: gait.References, body: WholeBody) -> np.ndarray
 def test_free_floating_torques_are_rnea_of_the_posture_acceleration():
     """No contact, only the posture task: the QP reaches a_legs = a_des exactly (the free-flyer rows then fix the
     base acceleration, the free fall) and its joint torques T τ_m + λ_c e are RNEA's, to 1e-8 N·m."""
-    weights = whole_body.Weights(com=0.0, foot=0.0, torso=0.0, torque=0.0)
+    weights = whole_body_tasks.Weights(com=0.0, foot=0.0, torso=0.0, torque=0.0)
     qp = whole_body.WholeBodyQP(weights=weights)
     body = WholeBody()
     m, d = body.model, body.data
@@ -98,7 +98,7 @@ def test_standing_double_support_is_gravity_compensation_with_the_least_norm_spl
         c = np.array([(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, 0.0])
         w = np.eye(6)
         w[3:, :3] = -np.cross(np.eye(3), c)
-        w[3:] /= whole_body.WRENCH_LENGTH
+        w[3:] /= whole_body_contacts.WRENCH_LENGTH
         blocks.append(w)
     w_all = np.zeros((12, 12))
     w_all[:6, :6], w_all[6:, 6:] = blocks
@@ -135,7 +135,7 @@ def test_preview_walk_within_motor_limits_admissible_and_tracked(preview_walks, 
     assert result.admissible.all(), result.failure
     body = WholeBody()
     com = np.array([pin.centerOfMass(body.model, body.data, q) for q in result.q])
-    com_ref = whole_body.task_references(refs).com[:, 0]
+    com_ref = whole_body_tasks.task_references(refs).com[:, 0]
     assert np.abs(com - com_ref).max() <= 2e-4
     rows = np.arange(len(result.t))
     free = np.array([1 if s == "right" else 0 for s in result.support])  # soles order right, left

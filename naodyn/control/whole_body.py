@@ -35,12 +35,13 @@ variables and 12 equalities fewer (the free-flyer rows remain as equalities, the
 map above; per sole in contact f_z ≥ 0 (unilateral), the friction pyramid |f_x|, |f_y| ≤ μ' f_z with
 μ' = (1 − ε) μ/√2, μ = 0.7 (S-11) — the pyramid *inscribed* in the friction cone ‖f_t‖ ≤ μ f_z —, and the CoP
 inside the sole rectangle (x_lo, x_hi, y_lo, y_hi) of :func:`naodyn.models.nao_h25.sole_rectangle` shrunk by
-:data:`COP_MARGIN`, x_lo f_z ≤ −n_y ≤ x_hi f_z, y_lo f_z ≤ n_x ≤ y_hi f_z (the rectangle is not centred on the
-sole origin: 110 mm ahead, 47 mm behind). ε and the margin keep the solver's tolerance on the admissible side of
-:func:`naodyn.dynamics.contact.admissibility`.
+:data:`~naodyn.control.whole_body_contacts.COP_MARGIN`, x_lo f_z ≤ −n_y ≤ x_hi f_z, y_lo f_z ≤ n_x ≤ y_hi f_z (the
+rectangle is not centred on the sole origin: 110 mm ahead, 47 mm behind). ε and the margin keep the solver's
+tolerance on the admissible side of :func:`naodyn.dynamics.contact.admissibility` (the sole rows:
+:mod:`naodyn.control.whole_body_contacts`).
 
 **Cost** ½ Σ_i w_i ‖J_i a + J̇_i v − a*_i‖² + ½ w_τ ‖τ_m‖² (+ double support: ½ w_f fᵀ Q_int f), task-space PD targets
-a* = a_ref + K_p e + K_d ė (:class:`Gains`, :class:`Weights`):
+a* = a_ref + K_p e + K_d ė (:mod:`naodyn.control.whole_body_tasks`):
 
 * CoM, world: J_com, J̇_com v = ``data.acom`` at a = 0, e = c_ref − c;
 * swing-foot sole pose (single support only), LOCAL_WORLD_ALIGNED: linear part from the classical acceleration,
@@ -50,16 +51,18 @@ a* = a_ref + K_p e + K_d ė (:class:`Gains`, :class:`Weights`):
   references keep the pelvis upright);
 * posture: the 12 leg joints to their references (NAOqi order), low weight;
 * internal force (double support): with W_s the wrench of sole s about the centre of its rectangle, moments divided
-  by :data:`WRENCH_LENGTH` (W_s w = (f, (n − c_s × f)/ℓ)), Q = blockdiag(W_Rᵀ W_R, W_Lᵀ W_L) and G (6 × 12) the map
-  of the two wrenches to their total (world, :meth:`pin.SE3.toDualActionMatrix`), the term
+  by :data:`~naodyn.control.whole_body_contacts.WRENCH_LENGTH` (W_s w = (f, (n − c_s × f)/ℓ)),
+  Q = blockdiag(W_Rᵀ W_R, W_Lᵀ W_L) and G (6 × 12) the map of the two wrenches to their total (world,
+  :meth:`pin.SE3.toDualActionMatrix`), the term
   ½ w_f fᵀ Q_int f, Q_int = Q − Gᵀ(G Q⁻¹ Gᵀ)⁻¹ G = fᵀ Q f − min {f'ᵀ Q f' : G f' = G f} ≥ 0: zero exactly at the
   Q-least-norm split of whatever total the motion needs, so it chooses the split (no internal squeeze between the
   feet, each CoP as central as the total allows) without pulling on the total wrench, hence on the motion;
 * τ_m regularisation (tiny).
 
 The CoM reference is the CoM of the *reference configuration* (the joint references with the support sole at the
-pattern's support ankle, :func:`task_references`), not the preview plan's LIPM CoM: it uses the whole robot's
-masses and is exactly the CoM of the posture the other tasks ask for, so the tasks agree when the walk is tracked.
+pattern's support ankle, :func:`naodyn.control.whole_body_tasks.task_references`), not the preview plan's LIPM
+CoM: it uses the whole robot's masses and is exactly the CoM of the posture the other tasks ask for, so the tasks
+agree when the walk is tracked.
 
 ProxQP's dense solver (one object for the whole run, ``update`` every step, warm-started from the previous
 solution) solves it; a QP that is not solved raises :class:`naodyn.errors.InfeasibleControl` naming the time and the
@@ -76,10 +79,11 @@ import pinocchio as pin
 from numpy.typing import NDArray
 from proxsuite import proxqp
 
-from naodyn import models, validation
+from naodyn import validation
+from naodyn.control import whole_body_contacts
+from naodyn.control.whole_body_tasks import Gains, TaskReferences, Weights
 from naodyn.dynamics.floating_base import BAUMGARTE, WholeBody
 from naodyn.errors import InfeasibleControl
-from naodyn.gait import References
 from naodyn.models import nao_h25
 
 #: The whole-body controller names (:func:`naodyn.sim.wholebody.simulate`).
@@ -95,14 +99,6 @@ MOTORS = tuple(name for name in nao_h25.LEG_JOINTS if name != "RHipYawPitch")
 #: Their effort limits (N·m, docs/sources.md#S-1).
 MOTOR_LIMITS = np.array([nao_h25.JOINT_BY_NAME[name].effort for name in MOTORS])
 
-#: Distance (m) by which the CoP constraint keeps inside the sole rectangle, and the relative margin ε of the
-#: friction pyramid: the solver's tolerance stays on the admissible side.
-COP_MARGIN = 5e-4
-FRICTION_MARGIN = 1e-3
-
-#: Length (m) that scales a wrench's moment to a force in the internal-force term.
-WRENCH_LENGTH = 0.05
-
 #: Constraint families, as :class:`naodyn.errors.InfeasibleControl` names them.
 FAMILIES = ("torque-limit", "unilateral-contact", "friction", "centre-of-pressure")
 
@@ -112,68 +108,6 @@ _NEQ = 6 + _NF + 1  # free-flyer dynamics, contacts (or f_s = 0), coupling
 _NIN = len(MOTORS) + 2 + 16  # motor limits, f_z ≥ 0 (two soles), friction and CoP (8 per sole)
 _SF = slice(_NA, _N)
 _TAU, _FZ = slice(0, len(MOTORS)), slice(len(MOTORS), len(MOTORS) + 2)
-
-
-@dataclass(frozen=True)
-class Gains:
-    """Task-space PD gains (K_p 1/s², K_d 1/s) of the CoM, swing foot, torso and posture tasks: each critically
-    damped (K_d = 2√K_p), ω = 20 rad/s for the tasks, 10 rad/s for the posture."""
-
-    com: tuple[float, float] = (400.0, 40.0)
-    foot: tuple[float, float] = (400.0, 40.0)
-    torso: tuple[float, float] = (400.0, 40.0)
-    posture: tuple[float, float] = (100.0, 20.0)
-
-
-@dataclass(frozen=True)
-class Weights:
-    """Cost weights (dimensionless multipliers of the squared errors in m/s², rad/s², N, N·m)."""
-
-    com: float = 100.0
-    foot: float = 100.0
-    torso: float = 10.0
-    posture: float = 1.0
-    torque: float = 1e-6
-    wrench: float = 1e-2
-
-
-@dataclass(frozen=True)
-class TaskReferences:
-    """What the QP tracks, one row per sample: ``com`` (N, 3, 3) CoM position, velocity, acceleration (m, m/s, m/s²,
-    world); ``foot`` (N, 3, 3) the free sole's position, velocity and acceleration (world, flat foot); ``free``
-    (N,) the free foot's side; ``legs`` (N, 3, 12) the leg joint references (rad, rad/s, rad/s², NAOqi order)."""
-
-    com: NDArray[np.float64]
-    foot: NDArray[np.float64]
-    free: NDArray[np.str_]
-    legs: NDArray[np.float64]
-
-
-def task_references(references: References) -> TaskReferences:
-    """The tasks' references of a walk (module docstring). CoM: the CoM of the reference configuration
-    (:meth:`WholeBody.configuration` of the NAOqi leg references with the support sole at the pattern's support
-    ankle minus FootHeight), its velocity and acceleration by central differences (``np.gradient``, O(dt²))."""
-    body = WholeBody()
-    m, d = body.model, body.data
-    qr, vr, ar = (
-        models.to_naoqi_array(x, references.support) for x in (references.q_ref, references.v_ref, references.a_ref)
-    )
-    t = np.asarray(references.t, dtype=float)
-    support = np.asarray(references.support).astype(str)
-    ankle = np.asarray(references.support_ankle, dtype=float)
-    below = np.array([0.0, 0.0, nao_h25.FOOT_HEIGHT])
-    com = np.empty((len(t), 3))
-    for k in range(len(t)):
-        q = body.configuration(qr[k], support[k], pin.SE3(np.eye(3), ankle[k] - below))
-        com[k] = pin.centerOfMass(m, d, q)
-    dcom = np.gradient(com, t, axis=0)
-    foot = np.asarray(references.foot, dtype=float) - below
-    return TaskReferences(
-        com=np.stack([com, dcom, np.gradient(dcom, t, axis=0)], axis=1),
-        foot=np.stack([foot, np.asarray(references.foot_velocity), np.asarray(references.foot_acceleration)], axis=1),
-        free=np.array([validation.other_side(s) for s in support]),
-        legs=np.stack([qr, vr, ar], axis=1),
-    )
 
 
 @dataclass
@@ -213,8 +147,8 @@ class WholeBodyQP:
 
     def __init__(
         self,
-        gains: Gains = Gains(),
-        weights: Weights = Weights(),
+        gains: Gains = Gains(),  # noqa: B008 (frozen dataclass)
+        weights: Weights = Weights(),  # noqa: B008 (frozen dataclass)
         eps: float = 1e-9,
         baumgarte: tuple[float, float] = BAUMGARTE,
     ):
@@ -239,11 +173,11 @@ class WholeBodyQP:
             motor = "LHipYawPitch" if name == "RHipYawPitch" else name
             self.motor_map[j, MOTORS.index(motor)] = 0.5 if "HipYawPitch" in name else 1.0
         self._unmix = np.linalg.inv(np.c_[self.motor_map, self.e[self.leg_v]])  # B⁻¹: joint torques → (τ_m, λ_c)
-        centre = [self._wrench_about_centre(s) for s in validation.SUPPORTS]
+        centre = [whole_body_contacts.wrench_about_centre(s) for s in validation.SUPPORTS]
         self._wrench_metric = np.zeros((_NF, _NF))  # Q = blockdiag(W_Rᵀ W_R, W_Lᵀ W_L)
         self._wrench_metric[:6, :6], self._wrench_metric[6:, 6:] = (c.T @ c for c in centre)
         self._wrench_inverse = np.linalg.inv(self._wrench_metric)
-        self._inequalities = [self._contact_rows(s) for s in validation.SUPPORTS]
+        self._inequalities = [whole_body_contacts.contact_rows(s) for s in validation.SUPPORTS]
         self._buffers()
         self._qp = self._new_qp()
         self._initialised = False
@@ -257,35 +191,6 @@ class WholeBodyQP:
         qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         qp.settings.compute_timings = True
         return qp
-
-    @staticmethod
-    def _wrench_about_centre(side: str) -> NDArray[np.float64]:
-        """W (6 × 6): the wrench (f, n) → (f, (n − c × f)/ℓ), c the centre of the sole rectangle, ℓ =
-        :data:`WRENCH_LENGTH`."""
-        x_lo, x_hi, y_lo, y_hi = nao_h25.sole_rectangle(side)
-        c = np.array([(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, 0.0])
-        w = np.eye(6)
-        w[3:, :3] = -pin.skew(c)
-        w[3:] /= WRENCH_LENGTH
-        return w
-
-    @staticmethod
-    def _contact_rows(side: str) -> NDArray[np.float64]:
-        """The 8 rows C_s w ≤ 0 of one sole's wrench w = (f, n): friction pyramid (4), CoP in the shrunk
-        rectangle (4)."""
-        mu = (1.0 - FRICTION_MARGIN) * nao_h25.SOLE_FRICTION / np.sqrt(2.0)
-        x_lo, x_hi, y_lo, y_hi = nao_h25.sole_rectangle(side)
-        x_lo, x_hi, y_lo, y_hi = x_lo + COP_MARGIN, x_hi - COP_MARGIN, y_lo + COP_MARGIN, y_hi - COP_MARGIN
-        rows = np.zeros((8, 6))
-        rows[0, [0, 2]] = 1.0, -mu  # f_x ≤ μ' f_z
-        rows[1, [0, 2]] = -1.0, -mu  # −f_x ≤ μ' f_z
-        rows[2, [1, 2]] = 1.0, -mu
-        rows[3, [1, 2]] = -1.0, -mu
-        rows[4, [4, 2]] = -1.0, -x_hi  # −n_y ≤ x_hi f_z
-        rows[5, [4, 2]] = 1.0, x_lo  # x_lo f_z ≤ −n_y
-        rows[6, [3, 2]] = 1.0, -y_hi  # n_x ≤ y_hi f_z
-        rows[7, [3, 2]] = -1.0, y_lo  # y_lo f_z ≤ n_x
-        return rows
 
     def solve(
         self,

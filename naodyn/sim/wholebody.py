@@ -42,7 +42,7 @@ from numpy.typing import NDArray
 
 from naodyn import gait, models, validation
 from naodyn.control import joint_space as control
-from naodyn.control import whole_body
+from naodyn.control import whole_body, whole_body_tasks
 from naodyn.control.base import Controller, ControllerFactory
 from naodyn.dynamics import contact
 from naodyn.dynamics.contact import Failure
@@ -258,7 +258,7 @@ def _simulate_qp(
     n, dt = len(t), float(t[1] - t[0])
     body = WholeBody(baumgarte=qp.baumgarte)
     step = ImplicitPD(body.model, dt, body.leg_v)  # armature zero: the plain semi-implicit Euler step
-    refs = whole_body.task_references(references)
+    refs = whole_body_tasks.task_references(references)
     run = _Record(body, references)
     q, v = run.start(refs.legs[0, 0], refs.legs[0, 1])
     mismatch = 0.0
@@ -415,13 +415,13 @@ def _result(
 def task_errors(result: WholeBodyResult, references: References) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The task-space tracking errors of a whole-body run of ``references``, one per sample (m): the distance of the
     CoM (``pin.centerOfMass``) from the CoM of the reference configuration
-    (:func:`naodyn.control.whole_body.task_references`, the CoM task of the QP), and the distance of the free sole
+    (:func:`naodyn.control.whole_body_tasks.task_references`, the CoM task of the QP), and the distance of the free sole
     from the pattern's free foot (FootHeight below the reference free ankle) while that sole is off the ground
     (NaN where it is in contact)."""
     body = WholeBody()
     m, d = body.model, body.data
     com = np.array([pin.centerOfMass(m, d, q) for q in result.q])
-    com_error = np.linalg.norm(com - whole_body.task_references(references).com[:, 0], axis=1)
+    com_error = np.linalg.norm(com - whole_body_tasks.task_references(references).com[:, 0], axis=1)
     rows = np.arange(len(result.t))
     free = np.where(np.asarray(result.support) == "right", 1, 0)  # soles order right, left
     foot = result.sole[rows, free, :3, 3]
