@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike
 from naodyn import errors, gait
 from naodyn import io as export  # the export API (naodyn.io re-exports it)
 from naodyn.cli import export as export_command
+from naodyn.models import nao_h25
 from naodyn.sim.result import Result
 
 TOL = export.DEFAULT_TOLERANCE
@@ -94,7 +95,7 @@ def test_naoqi_round_trip(walk71):
     motion, pb, report, _ = walk71
     keys = export.read_naoqi(report.path)
     doc = export.naoqi_document(pb)
-    assert keys.names == export.NAOQI_JOINTS and "RHipYawPitch" not in keys.names
+    assert keys.names == nao_h25.MOTORS and "RHipYawPitch" not in keys.names
     assert keys.is_absolute and keys.meta["isAbsolute"] is True
     for name, t, a, t_doc, a_doc in zip(keys.names, keys.times, keys.angles, doc["timeLists"], doc["angleLists"]):
         assert np.array_equal(t, t_doc) and np.array_equal(a, a_doc), name  # JSON floats round-trip exactly

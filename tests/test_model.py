@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -274,3 +276,31 @@ def test_armature_of_a_coupled_model_enters_m_as_in_rnea(rng):
         tau, mass @ a + dynamics.coriolis_matrix(m, d, q, v) @ v + dynamics.gravity(m, d, q), atol=1e-9
     )
     np.testing.assert_allclose(dynamics.forward_dynamics(m, d, q, v, tau), a, atol=1e-8)
+
+
+def test_the_motors_are_the_leg_joints_with_one_hip_yaw_pitch_motor():
+    """nao_h25.MOTORS: the 12 leg joints in their order, RHipYawPitch left out (it follows LHipYawPitch, S-3f); and
+    nao_h25.efforts, in any order asked, equals the effort limits the committed nao-h25 URDF carries (read back from
+    its XML, not from the figures): exactly, since the URDF prints each figure with repr."""
+    assert len(nao_h25.MOTORS) == 11 and "RHipYawPitch" not in nao_h25.MOTORS
+    assert [n for n in nao_h25.LEG_JOINTS if n in nao_h25.MOTORS] == list(nao_h25.MOTORS)
+    root = ET.parse(urdf_path("nao-h25")).getroot()
+    urdf = {
+        j.get("name"): float(j.find("limit").get("effort")) for j in root.iter("joint") if j.find("limit") is not None
+    }
+    for names in (nao_h25.LEG_JOINTS, nao_h25.MOTORS, nao_h25.MOTORS[::-1]):
+        assert nao_h25.efforts(names).tolist() == [urdf[n] for n in names]
+
+
+def test_motor_torques_carry_the_joint_torques_power(rng):
+    """nao_h25.motor_torques against virtual power: on the coupled robot both hip yaw-pitch joints turn at the motor's
+    rate, so for any motor rates ω the joint torques' power τ·v equals the motor torques' power τ_m·ω. Twelve O(1)
+    products summed: round-off ~1e-15, hence rtol 1e-12. Checked at an RHipYawPitch-only torque too (the follower's
+    torque must reach the motor)."""
+    tau = rng.normal(size=(7, 12))
+    tau[0] = 0.0
+    tau[0, nao_h25.LEG_JOINTS.index("RHipYawPitch")] = 1.0
+    omega = rng.normal(size=11)
+    motor_of_joint = [nao_h25.MOTORS.index("LHipYawPitch" if n == "RHipYawPitch" else n) for n in nao_h25.LEG_JOINTS]
+    np.testing.assert_allclose(nao_h25.motor_torques(tau) @ omega, tau @ omega[motor_of_joint], rtol=1e-12)
+    assert nao_h25.motor_torques(tau[0]).tolist() == [1.0 if n == "LHipYawPitch" else 0.0 for n in nao_h25.MOTORS]

@@ -88,8 +88,8 @@ def test_masses_inertias_and_placements_equal_the_urdf(pinocchio_model, mj):
 
 def test_motors_and_hip_yaw_pitch_coupling(mj):
     """11 position servos limited to NAO's motor torques; RHipYawPitch = LHipYawPitch by a joint equality."""
-    assert [mj.actuator(i).name for i in range(mj.nu)] == list(mjcfgen.MOTORS)
-    for i, name in enumerate(mjcfgen.MOTORS):
+    assert [mj.actuator(i).name for i in range(mj.nu)] == list(nao_h25.MOTORS)
+    for i, name in enumerate(nao_h25.MOTORS):
         effort = nao_h25.JOINT_BY_NAME[name].effort
         assert mj.actuator_trnid[i, 0] == mj.joint(name).id
         assert mj.actuator_forcerange[i] == pytest.approx([-effort, effort]) and mj.actuator_forcelimited[i]

@@ -5,15 +5,15 @@ solved with ProxQP (proxsuite, dense).
 **Unknowns** (a, f_R, f_L, τ_m, λ_c): the accelerations a (18, Pinocchio order of the uncoupled ``nao-h25``:
 free-flyer twist rate in the torso frame, then the joints), the ground wrenches f (6 per sole, force then moment
 about the sole origin, LOCAL sole frame as :meth:`WholeBody.dynamics` reports them; right then left, both always
-present), the 11 motor torques τ_m (the leg joints of :data:`MOTORS`, NAOqi order, the hip yaw-pitch motor in
-LHipYawPitch's place) and the coupling force λ_c of the hip yaw-pitch joint constraint.
+present), the 11 motor torques τ_m (:data:`naodyn.models.nao_h25.MOTORS`: the leg joints, NAOqi order, the hip
+yaw-pitch motor in LHipYawPitch's place) and the coupling force λ_c of the hip yaw-pitch joint constraint.
 
 **One motor, two joints.** NAO drives LHipYawPitch and RHipYawPitch with one motor (docs/sources.md#S-3f); the
 plant models it as two joints with the constraint e·q = q_LHYP − q_RHYP = 0 and its force λ_c (+λ_c on LHYP, −λ_c
 on RHYP). The motor torque τ_hyp is split half/half onto the two joints, τ_joints = T τ_m (T: 12 × 11, T = 1 for
 the other joints). The split is exact, not a modelling choice: any split τ_L + τ_R = τ_hyp is the same physical
 motor with λ_c shifted by the difference, and only the sum τ_L + τ_R is the motor's torque
-(:func:`naodyn.sim.metrics.motor_torques` sums them too).
+(:func:`naodyn.models.nao_h25.motor_torques` sums them too).
 
 **Dynamics, and the QP's variables.** M(q) a + h(q, v) = Sᵀ(T τ_m + λ_c e_legs) + Σ_s J_sᵀ f_s (``pin.computeAllTerms``:
 M, h; J_s the LOCAL sole Jacobians of the soles in contact). Its 12 leg rows give the actuation exactly,
@@ -93,11 +93,7 @@ CONTROLLERS = ("qp",)
 #: per-step statistics, four Python lists, about 130; rounded up), for :func:`naodyn.validation.sample_budget`.
 BYTES_PER_SAMPLE = 700
 
-#: The 11 motors, NAOqi order: the leg joints with the two hip yaw-pitch joints as one motor (LHipYawPitch's name).
-MOTORS = tuple(name for name in nao_h25.LEG_JOINTS if name != "RHipYawPitch")
-
-#: Their effort limits (N·m, docs/sources.md#S-1).
-MOTOR_LIMITS = np.array([nao_h25.JOINT_BY_NAME[name].effort for name in MOTORS])
+_MOTOR_LIMITS = nao_h25.efforts(nao_h25.MOTORS)  # N·m, docs/sources.md#S-1
 
 #: Constraint families, as :class:`naodyn.errors.InfeasibleControl` names them.
 FAMILIES = ("torque-limit", "unilateral-contact", "friction", "centre-of-pressure")
@@ -105,15 +101,16 @@ FAMILIES = ("torque-limit", "unilateral-contact", "friction", "centre-of-pressur
 _NA, _NF = 18, 12  # x = (a, f_R, f_L)
 _N = _NA + _NF
 _NEQ = 6 + _NF + 1  # free-flyer dynamics, contacts (or f_s = 0), coupling
-_NIN = len(MOTORS) + 2 + 16  # motor limits, f_z ≥ 0 (two soles), friction and CoP (8 per sole)
+_NIN = len(nao_h25.MOTORS) + 2 + 16  # motor limits, f_z ≥ 0 (two soles), friction and CoP (8 per sole)
 _SF = slice(_NA, _N)
-_TAU, _FZ = slice(0, len(MOTORS)), slice(len(MOTORS), len(MOTORS) + 2)
+_TAU, _FZ = slice(0, len(nao_h25.MOTORS)), slice(len(nao_h25.MOTORS), len(nao_h25.MOTORS) + 2)
 
 
 @dataclass
 class Solution:
     """One control step: ``a`` (18), ``wrench`` (2, 6) right and left sole wrenches (zero off the ground),
-    ``motor`` (11) motor torques (N·m, :data:`MOTORS`), ``tau`` (12) the joint torques T τ_m (NAOqi order),
+    ``motor`` (11) motor torques (N·m, :data:`naodyn.models.nao_h25.MOTORS`), ``tau`` (12) the joint torques T τ_m
+    (NAOqi order),
     ``coupling`` λ_c (N·m), ``iterations`` and ``solve_time`` (s, ProxQP's own timing)."""
 
     a: NDArray[np.float64]
@@ -168,10 +165,10 @@ class WholeBodyQP:
         self.sole_id = [body.sole_id[s] for s in validation.SUPPORTS]
         self.torso_joint = 1  # the free-flyer: the torso
         # T: motor torques → joint torques (12 × 11), the hip yaw-pitch motor half/half; B = [T, e_legs]
-        self.motor_map = np.zeros((12, len(MOTORS)))
+        self.motor_map = np.zeros((12, len(nao_h25.MOTORS)))
         for j, name in enumerate(nao_h25.LEG_JOINTS):
             motor = "LHipYawPitch" if name == "RHipYawPitch" else name
-            self.motor_map[j, MOTORS.index(motor)] = 0.5 if "HipYawPitch" in name else 1.0
+            self.motor_map[j, nao_h25.MOTORS.index(motor)] = 0.5 if "HipYawPitch" in name else 1.0
         self._unmix = np.linalg.inv(np.c_[self.motor_map, self.e[self.leg_v]])  # B⁻¹: joint torques → (τ_m, λ_c)
         centre = [whole_body_contacts.wrench_about_centre(s) for s in validation.SUPPORTS]
         self._wrench_metric = np.zeros((_NF, _NF))  # Q = blockdiag(W_Rᵀ W_R, W_Lᵀ W_L)
@@ -238,7 +235,7 @@ class WholeBodyQP:
         """The first constraint family of :data:`FAMILIES` whose removal makes the QP solvable (None if none
         does alone)."""
         h, g, a_eq, b_eq, c_in, l_in, u_in = problem
-        kind = np.r_[np.zeros(len(MOTORS)), np.ones(2), np.tile([2, 2, 2, 2, 3, 3, 3, 3], 2)]
+        kind = np.r_[np.zeros(len(nao_h25.MOTORS)), np.ones(2), np.tile([2, 2, 2, 2, 3, 3, 3, 3], 2)]
         for i, family in enumerate(FAMILIES):
             lo, hi = l_in.copy(), u_in.copy()
             lo[kind == i], hi[kind == i] = -np.inf, np.inf
@@ -316,7 +313,7 @@ class WholeBodyQP:
         b_eq[_NEQ - 1] = -(self.e @ v) / dt - (q[self._hyp_q[0]] - q[self._hyp_q[1]]) / dt**2
         motor_rows = torque_map[:-1]
         c_in[_TAU] = motor_rows
-        l_in[_TAU], u_in[_TAU] = -MOTOR_LIMITS - torque_offset[:-1], MOTOR_LIMITS - torque_offset[:-1]
+        l_in[_TAU], u_in[_TAU] = -_MOTOR_LIMITS - torque_offset[:-1], _MOTOR_LIMITS - torque_offset[:-1]
 
         h += w.torque * (motor_rows.T @ motor_rows)
         g += w.torque * (motor_rows.T @ torque_offset[:-1])

@@ -33,8 +33,6 @@ if TYPE_CHECKING:
 
 #: The 12 leg joints by NAOqi name, the column order of every joint array of :mod:`naodyn.io`.
 NAMES = nao_h25.LEG_JOINTS
-#: The joints a NAOqi export sends: every leg joint but RHipYawPitch (it follows LHipYawPitch, docs/sources.md#S-3f).
-NAOQI_JOINTS = tuple(n for n in NAMES if n != "RHipYawPitch")
 #: Position limits (rad) and velocity limits (rad/s) by column (nao_h25.JOINTS: S-10 ranges, S-1 velocities).
 LOWER = np.array([nao_h25.JOINT_BY_NAME[n].lower for n in NAMES])
 UPPER = np.array([nao_h25.JOINT_BY_NAME[n].upper for n in NAMES])
@@ -135,7 +133,6 @@ __all__ = [
     "HYP_TOLERANCE",
     "LOWER",
     "NAMES",
-    "NAOQI_JOINTS",
     "UPPER",
     "VELOCITY",
     "Motion",

@@ -18,10 +18,11 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn.errors import InvalidExportFile, NaodynError
 from naodyn.fileio.files import read_text
 from naodyn.fileio.outputs import write_text
-from naodyn.io.motion import HYP_TOLERANCE, NAMES, NAOQI_JOINTS, Motion
+from naodyn.io.motion import HYP_TOLERANCE, NAMES, Motion
 from naodyn.io.playback import GRID_PER_S, START_POSTURE, Playback, check_key_limits, check_keys, play
 from naodyn.io.report import ExportReport
 from naodyn.io.thinning import DEFAULT_TOLERANCE, thin
+from naodyn.models import nao_h25
 from naodyn.version import __version__
 
 #: The ``format`` field of a NAOqi export.
@@ -32,18 +33,18 @@ def naoqi_document(pb: Playback, tolerance: float = DEFAULT_TOLERANCE) -> dict[s
     """The NAOqi JSON document of a playback (see :func:`export_naoqi` for its fields)."""
     angle_lists, time_lists, counts = [], [], {}
     budget = pb.key_tolerance(tolerance)
-    for name in NAOQI_JOINTS:
+    for name in nao_h25.MOTORS:
         col = pb.angles[:, NAMES.index(name)]
         idx = thin(pb.tau, col, budget, breaks=(pb.lead_index,))[1:]  # τ = 0 is the start posture, not a key
         angle_lists.append([float(col[i]) for i in idx])
         time_lists.append([int(i) / GRID_PER_S for i in idx])
         counts[name] = len(idx)
-    worst = check_keys(pb, tolerance, dict(zip(NAOQI_JOINTS, zip(time_lists, angle_lists))))
+    worst = check_keys(pb, tolerance, dict(zip(nao_h25.MOTORS, zip(time_lists, angle_lists))))
     return {
         "format": NAOQI_FORMAT,
         "version": 1,
         "call": "ALMotion.angleInterpolation(names, angleLists, timeLists, isAbsolute)",
-        "names": list(NAOQI_JOINTS),
+        "names": list(nao_h25.MOTORS),
         "angleLists": angle_lists,
         "timeLists": time_lists,
         "isAbsolute": True,
@@ -77,11 +78,12 @@ def export_naoqi(
     """Write the motion as the arguments of ``ALMotion.angleInterpolation`` (JSON) after
     :func:`~naodyn.io.playback.play`'s checks.
 
-    Fields: ``names`` (:data:`~naodyn.io.motion.NAOQI_JOINTS`), ``angleLists`` (rad) and ``timeLists`` (s after the
-    call, strictly increasing, the first at ``lead_in_s``: the walk's initial posture) per joint, ``isAbsolute`` =
-    true; and ``start_posture`` (the posture to be in before the call), ``lead_in_s``, ``time_scale`` (+
-    ``_mode``), ``interpolation_model``, ``tolerance_rad``, ``max_interpolation_error_rad``, ``key_counts``,
-    ``source``. NAOqi API: http://doc.aldebaran.com/1-14/naoqi/motion/control-joint-api.html (angleInterpolation).
+    Fields: ``names`` (:data:`~naodyn.models.nao_h25.MOTORS`: every leg joint but RHipYawPitch, which follows
+    LHipYawPitch), ``angleLists`` (rad) and ``timeLists`` (s after the call, strictly increasing, the first at
+    ``lead_in_s``: the walk's initial posture) per joint, ``isAbsolute`` = true; and ``start_posture`` (the posture to
+    be in before the call), ``lead_in_s``, ``time_scale`` (+ ``_mode``), ``interpolation_model``, ``tolerance_rad``,
+    ``max_interpolation_error_rad``, ``key_counts``, ``source``. NAOqi API:
+    http://doc.aldebaran.com/1-14/naoqi/motion/control-joint-api.html (angleInterpolation).
     """
     pb = play(motion, time_scale, lead_in, hyp_tolerance)
     doc = naoqi_document(pb, tolerance)
@@ -139,8 +141,8 @@ def read_naoqi(path: str | Path) -> NaoqiKeys:
         raise fail("names", "is empty; a NAOqi export sends at least one joint")
     t_arrays, a_arrays = [], []
     for k, (name, a, t) in enumerate(zip(names, angles, times)):
-        if not isinstance(name, str) or name not in NAOQI_JOINTS:
-            raise InvalidExportFile(f"{path}: unknown joint {name!r}; valid: {', '.join(NAOQI_JOINTS)}")
+        if not isinstance(name, str) or name not in nao_h25.MOTORS:
+            raise InvalidExportFile(f"{path}: unknown joint {name!r}; valid: {', '.join(nao_h25.MOTORS)}")
         if names.index(name) != k:
             raise fail("names", f"lists {name} twice; each joint is sent once")
         if not (isinstance(a, list) and isinstance(t, list) and len(a) == len(t) >= 1):

@@ -78,9 +78,6 @@ TORSO_BODIES = ("torso",) + tuple(j.child for j in nao_h25.JOINTS if j.name in n
 #: The sole sites by foot body.
 SOLE_SITES = {"l_ankle": "l_sole", "r_ankle": "r_sole"}
 
-#: The motors: every leg joint but RHipYawPitch, which follows LHipYawPitch (one motor, docs/sources.md#S-3f).
-MOTORS = tuple(n for n in nao_h25.LEG_JOINTS if n != nao_h25.HIP_YAW_PITCH_MIMIC[0])
-
 
 def torso_inertia() -> pin.Inertia:
     """The torso with the neck, head and arms at ARM_HEAD_POSTURE, about the torso frame: Σ_b ^torso X_b I_b."""
@@ -188,7 +185,7 @@ def nao_h25_mjcf(stiffness: float = DEFAULT_STIFFNESS) -> str:
         solimp=_nums(EQUALITY_SOLIMP),
     )
     actuator = ET.SubElement(root, "actuator")
-    for name in MOTORS:
+    for name in nao_h25.MOTORS:
         effort = nao_h25.JOINT_BY_NAME[name].effort
         ET.SubElement(
             actuator,

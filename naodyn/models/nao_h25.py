@@ -19,6 +19,7 @@ forward), x forward, y left, z up (REP-103). Inertia tensors are about the CoM i
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from math import pi
 
@@ -370,3 +371,23 @@ HIP_YAW_PITCH_MIMIC = ("RHipYawPitch", "LHipYawPitch", 1.0, 0.0)
 
 #: The joints by NAOqi name.
 JOINT_BY_NAME: dict[str, NaoJoint] = {j.name: j for j in JOINTS}
+
+#: The 11 leg motors, NAOqi order: the 12 leg joints with the hip yaw-pitch pair as one motor under LHipYawPitch's
+#: name (S-3f: RHipYawPitch follows it, :data:`HIP_YAW_PITCH_MIMIC`).
+MOTORS = tuple(name for name in LEG_JOINTS if name != HIP_YAW_PITCH_MIMIC[0])
+
+
+def efforts(names: Iterable[str]) -> NDArray[np.float64]:
+    """The effort limits (N·m, S-1) of the named leg joints or motors (NAOqi names), in the order given, e.g.
+    ``efforts(MOTORS)`` or ``efforts(LEG_JOINTS)``."""
+    return np.array([JOINT_BY_NAME[name].effort for name in names])
+
+
+def motor_torques(tau: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The torques (…, 11) of the :data:`MOTORS` from leg joint torques (…, 12, :data:`LEG_JOINTS` order, N·m): the
+    hip yaw-pitch motor drives both hip yaw-pitch joints, so its torque is their sum (S-3f)."""
+    tau = np.asarray(tau, dtype=float)
+    follower, leader = (LEG_JOINTS.index(name) for name in HIP_YAW_PITCH_MIMIC[:2])
+    out = tau[..., [LEG_JOINTS.index(name) for name in MOTORS]].copy()
+    out[..., MOTORS.index(HIP_YAW_PITCH_MIMIC[1])] = tau[..., leader] + tau[..., follower]
+    return out

@@ -76,14 +76,10 @@ def chain_row(gait_name: str, pattern: str, refs: gait.References, result: Resul
 
 
 def motor_torques(result: wholebody.WholeBodyResult) -> tuple[np.ndarray, np.ndarray]:
-    """Motor torques (N, 11) and limits (11,) of a whole-body run: the 12 leg joints with the two hip yaw-pitch
-    joints summed into their single motor (docs/sources.md#S-3f; S-1 effort limits)."""
-    names = list(result.joint_names)
-    i, j = names.index("LHipYawPitch"), names.index("RHipYawPitch")
-    keep = [c for c in range(len(names)) if c != j]
-    tau = result.tau[:, keep].copy()
-    tau[:, keep.index(i)] = result.tau[:, i] + result.tau[:, j]
-    return tau, np.array([nao_h25.JOINT_BY_NAME[names[c]].effort for c in keep])
+    """Motor torques (N, 11) and limits (11,) of a whole-body run, :data:`naodyn.models.nao_h25.MOTORS` order: the
+    12 leg joints with the two hip yaw-pitch joints summed into their single motor (docs/sources.md#S-3f; S-1 effort
+    limits)."""
+    return nao_h25.motor_torques(result.tau), nao_h25.efforts(nao_h25.MOTORS)
 
 
 def wholebody_row(gait_name: str, pattern: str, result: wholebody.WholeBodyResult) -> Row:
@@ -183,7 +179,6 @@ def wholebody_summary(
     to the support polygon, the contact admissibility and its first failure."""
     tau, limit = motor_torques(result)
     com_error, foot_error = wholebody.task_errors(result, refs)
-    motors = [n for n in result.joint_names if n != "RHipYawPitch"]
     err = result.error
     duration = float(result.t[-1] - result.t[0])
     return {
@@ -205,7 +200,7 @@ def wholebody_summary(
                 "motor_limit_Nm": float(limit[j]),
                 "peak_tau_to_limit": float(np.abs(tau[:, j]).max() / limit[j]),
             }
-            for j, n in enumerate(motors)
+            for j, n in enumerate(nao_h25.MOTORS)
         ],
         "tasks": {
             "com_max_error_mm": float(com_error.max() * 1e3),

@@ -194,7 +194,7 @@ def simulate(
 
 
 _HYP = (nao_h25.LEG_JOINTS.index("LHipYawPitch"), nao_h25.LEG_JOINTS.index("RHipYawPitch"))
-_LEG_LIMITS = np.array([nao_h25.JOINT_BY_NAME[name].effort for name in nao_h25.LEG_JOINTS])
+_LEG_LIMITS = nao_h25.efforts(nao_h25.LEG_JOINTS)
 
 
 def _motor_clip(tau: NDArray[np.float64], coupled: bool) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:

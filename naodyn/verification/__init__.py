@@ -48,7 +48,7 @@ def figure(runs: Sequence[Run], kinematic: KinematicWalk, path: Path) -> None:
     forward travel (with the planned one) against time, one line per stiffness."""
     fig = Figure(figsize=(9, 10), layout="constrained")
     axes = fig.subplots(4, 1, sharex=True)
-    limit = np.array([nao_h25.JOINT_BY_NAME[n].effort for n in mjcfgen.MOTORS])
+    limit = nao_h25.efforts(nao_h25.MOTORS)
     for run in runs:
         label = f"k_p = {run.stiffness:g} N m/rad"
         axes[0].plot(run.t, np.degrees(physics.torso_tilt(run)), label=label)

@@ -36,6 +36,7 @@ from naodyn.errors import InvalidExportFile
 from naodyn.io.motion import NAMES, Motion, commanded
 from naodyn.io.naoqi import read_naoqi
 from naodyn.io.webots import read_webots
+from naodyn.models import nao_h25
 from naodyn.sim.result import Result
 
 #: Control period (s): the servo targets change every 1 ms (1 kHz), the grid of naodyn's playback and of Webots
@@ -111,11 +112,11 @@ def read(path: str | Path) -> Targets:
 def _every_motor(path: Path, names: Sequence[str]) -> None:
     """Refuse an export that does not drive every leg motor (RHipYawPitch follows LHipYawPitch, so it may be
     left out): the check would have to invent the missing joints' motion."""
-    missing = [name for name in NAMES if name != "RHipYawPitch" and name not in names]
+    missing = [name for name in nao_h25.MOTORS if name not in names]
     if missing:
         raise InvalidExportFile(
             f"{path}: drives no {', '.join(missing)}; naodyn verify plays exports that drive every leg motor "
-            f"({', '.join(n for n in NAMES if n != 'RHipYawPitch')})"
+            f"({', '.join(nao_h25.MOTORS)})"
         )
 
 

@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from naodyn import models, validation
 from naodyn.errors import PhysicsCheckDiverged
 from naodyn.io.motion import NAMES
-from naodyn.models import mjcfgen, nao_h25
+from naodyn.models import nao_h25
 from naodyn.models.params import GRAVITY
 from naodyn.verification.inputs import CONTROL_PERIOD, KinematicWalk, Targets
 
@@ -55,7 +55,7 @@ class Run:
     """A MuJoCo run, one row per control tick: ``t`` (K,) s from the start (the targets start at ``settle``);
     ``torso`` (K, 7) position (m) and quaternion (w x y z); ``sole_pos`` (2, K, 3) m and ``sole_zz`` (2, K) the
     z-z entry of each sole's rotation, left then right; ``force`` (2, K) the soles' normal forces (N); ``tau`` (K,
-    11) the servo torques (N·m), motors :data:`naodyn.models.mjcfgen.MOTORS`; ``hyp`` (K,) LHipYawPitch −
+    11) the servo torques (N·m), motors :data:`naodyn.models.nao_h25.MOTORS`; ``hyp`` (K,) LHipYawPitch −
     RHipYawPitch (rad); ``stiffness`` (N·m/rad); ``weight`` m g (N)."""
 
     t: NDArray[np.float64]
@@ -88,7 +88,7 @@ def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settl
     for j, name in enumerate(NAMES):
         d.qpos[m.jnt_qposadr[m.joint(name).id]] = targets.angles[0, j]
     mujoco.mj_forward(m, d)
-    columns = np.array([NAMES.index(name) for name in mjcfgen.MOTORS])
+    columns = np.array([NAMES.index(name) for name in nao_h25.MOTORS])
     substeps = round(CONTROL_PERIOD / m.opt.timestep)
     n_settle = round(settle / CONTROL_PERIOD)
     ticks = n_settle + len(targets.t)
@@ -163,7 +163,7 @@ def measure(run: Run, kinematic: KinematicWalk) -> dict[str, Any]:
     slips = slip(run)
     n_settle = round(run.settle / CONTROL_PERIOD)  # whole ticks (simulate rounds the settling to them)
     x0 = float(run.torso[n_settle - 1, 0]) if n_settle else float(kinematic.q[0, 0])
-    peaks = np.abs(run.tau).max(axis=0) / np.array([nao_h25.JOINT_BY_NAME[n].effort for n in mjcfgen.MOTORS])
+    peaks = np.abs(run.tau).max(axis=0) / nao_h25.efforts(nao_h25.MOTORS)
     any_loaded = loaded(run).any(axis=0)
 
     def nanmax(a: NDArray[np.float64]) -> float | None:
@@ -182,5 +182,5 @@ def measure(run: Run, kinematic: KinematicWalk) -> dict[str, Any]:
         "planned_travel_m": kinematic.travel,
         "time_without_loaded_foot_s": float((~any_loaded).sum() * CONTROL_PERIOD),
         "hip_yaw_pitch_max_defect_rad": float(np.abs(run.hyp).max()),
-        "peak_servo_tau_to_limit": {name: float(p) for name, p in zip(mjcfgen.MOTORS, peaks)},
+        "peak_servo_tau_to_limit": {name: float(p) for name, p in zip(nao_h25.MOTORS, peaks)},
     }

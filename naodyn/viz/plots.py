@@ -181,9 +181,8 @@ def result_figure(
 def _hip_yaw_pitch_motor(result: Result) -> dict[int, NDArray[np.float64]]:
     """The one hip yaw-pitch motor's torque τ_LHipYawPitch + τ_RHipYawPitch (N·m, docs/sources.md#S-3f) of a
     whole-body result, by the θ panel of each hip yaw-pitch joint, in that panel's sign (θ_j = s_j·q_NAOqi)."""
-    tau = to_naoqi_array(result.tau, result.support)
-    names = nao_h25.LEG_JOINTS
-    motor = tau[:, names.index("LHipYawPitch")] + tau[:, names.index("RHipYawPitch")]
+    motors = nao_h25.motor_torques(to_naoqi_array(result.tau, result.support))
+    motor = motors[:, nao_h25.MOTORS.index("LHipYawPitch")]
     out: dict[int, NDArray[np.float64]] = {}
     for side in validation.SUPPORTS:
         rows = result.support == side
