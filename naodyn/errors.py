@@ -221,6 +221,19 @@ class HipYawPitchConflict(NaodynError, ValueError):
         )
 
 
+class ReferenceModelMismatch(NaodynError, ValueError):
+    """Joint references simulated on another model than the one their IK ran on
+    (:meth:`naodyn.gait.References.check_model`): the references of ``thesis-legs`` and ``nao-h25-legs`` differ (the
+    preview walk's by 35 mrad). ``needed``: the model references for ``simulated_on`` are made with."""
+
+    def __init__(self, made_for: str, simulated_on: str, needed: str):
+        self.made_for, self.simulated_on, self.needed = made_for, simulated_on, needed
+        super().__init__(
+            f"references made for {made_for!r}, simulated on {simulated_on!r}; "
+            f"simulating {simulated_on!r} takes references made with model={needed!r}"
+        )
+
+
 class InvalidExportFile(NaodynError, ValueError):
     """A file that is not a valid naodyn motion export (NAOqi JSON, Webots .motion, CSV or NPZ table)."""
 

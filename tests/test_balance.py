@@ -92,7 +92,7 @@ def test_unbalanced_walk_detected_at_the_start_on_the_support_foot():
 
 
 def test_preview_lipm_tracks_zmp_reference_within_5_mm():
-    pat = preview.pattern(gait.TABLE_6_1, 1e-3)
+    pat = preview.pattern(gait.TABLE_6_1, 1e-3, "nao-h25-legs")
     assert np.abs(pat.zmp_lipm - pat.zmp_ref).max() < 5e-3
     refs = gait.joint_references(pat.pattern, "nao-h25-legs")
     zmp = np.c_[pat.zmp_ref, np.zeros(len(pat.pattern.t))]
@@ -101,7 +101,7 @@ def test_preview_lipm_tracks_zmp_reference_within_5_mm():
 
 
 def test_preview_walk_is_admissible_on_the_whole_robot():
-    refs, _ = preview.references(replace(gait.TABLE_6_1, steps=1), 1e-3)
+    refs = preview.references(replace(gait.TABLE_6_1, steps=1), 1e-3, "nao-h25-legs")
     result = wholebody.simulate(refs)
     assert result.failure is None and result.admissible.all()
     assert np.nanmin(result.zmp_margin) > 0.01

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from naodyn import gait, kinematics
-from naodyn.errors import InvalidChoice, MissingParameter, OutOfRange
+from naodyn.errors import InvalidChoice, MissingParameter, OutOfRange, ReferenceModelMismatch
+from naodyn.gait import preview
 from naodyn.models import joint_map, params
 
 TABLES = {"6.1": gait.TABLE_6_1, "7.1": gait.TABLE_7_1}
@@ -418,3 +419,64 @@ def test_a_malformed_gait_file_is_a_naodyn_error(tmp_path):
         gait.parameters(str(bad))
     with pytest.raises(InvalidGaitFile, match="cannot read"):
         gait.load_parameters(tmp_path / "missing.toml")
+
+
+# --------------------------------------------------------------------------------------------------------------
+# References that carry their model
+# --------------------------------------------------------------------------------------------------------------
+
+
+@cache
+def preview_refs(model: str | None) -> gait.References:
+    one_step = replace(gait.TABLE_6_1, steps=1)
+    return preview.references(one_step, 1e-3) if model is None else preview.references(one_step, 1e-3, model)
+
+
+def test_both_reference_constructors_carry_their_model_with_one_default():
+    """gait.references and gait.preview.references both return References, default model thesis-legs, and record the
+    model given. The preview references of the two chain models differ (the CoM offset δ uses each model's masses):
+    by 35 mrad measured; asserted above 10 mrad, far above the IK tolerance and far below what was measured, so
+    that a model silently ignored (both computed on one) fails."""
+    one_step = replace(gait.TABLE_6_1, steps=1)
+    assert gait.references(one_step, 1e-2).model == "thesis-legs"
+    assert gait.references(one_step, 1e-2, "nao-h25-legs").model == "nao-h25-legs"
+    default, thesis, nao = (preview_refs(m) for m in (None, "thesis-legs", "nao-h25-legs"))
+    assert isinstance(default, gait.References) and (default.model, thesis.model, nao.model) == (
+        "thesis-legs",
+        "thesis-legs",
+        "nao-h25-legs",
+    )
+    assert np.array_equal(default.q_ref, thesis.q_ref)
+    assert np.abs(thesis.q_ref - nao.q_ref).max() > 0.01
+
+
+@pytest.mark.parametrize(
+    "made_for,simulated_on,accepted",
+    [
+        ("thesis-legs", "thesis-legs", True),
+        ("nao-h25-legs", "nao-h25-legs", True),
+        ("nao-h25-legs", "nao-h25", True),  # the whole robot walks references of its legs model
+        ("thesis-legs", "nao-h25-legs", False),
+        ("thesis-legs", "nao-h25", False),
+        ("nao-h25-legs", "thesis-legs", False),
+    ],
+)
+def test_references_are_refused_on_another_model(made_for, simulated_on, accepted):
+    """References.check_model accepts the model their IK ran on (nao-h25: its legs model) and refuses any other in one
+    line naming both models and the model to make them with."""
+    refs = preview_refs(made_for)
+    if accepted:
+        refs.check_model(simulated_on)
+        return
+    with pytest.raises(ReferenceModelMismatch) as caught:
+        refs.check_model(simulated_on)
+    needed = "nao-h25-legs" if simulated_on == "nao-h25" else simulated_on
+    message = str(caught.value)
+    assert "\n" not in message
+    assert message.startswith(f"references made for '{made_for}', simulated on '{simulated_on}'")
+    assert f"model='{needed}'" in message
+
+
+def test_check_model_refuses_an_unknown_model():
+    with pytest.raises(InvalidChoice, match="nao-h26"):
+        preview_refs("thesis-legs").check_model("nao-h26")

@@ -14,7 +14,7 @@ re-exported here::
 
 from naodyn.gait.gait_parameters import TABLE_6_1, TABLE_7_1, TABLES, GaitParameters, load_parameters, parameters
 from naodyn.gait.laws import ADVANCE_LAWS, advance, bump, ramp
-from naodyn.gait.leg_references import References, joint_references, limit_report, references
+from naodyn.gait.leg_references import References, ik_model, joint_references, limit_report, references
 from naodyn.gait.walking_pattern import Pattern, Step, double_support, pattern, step_pattern, walk
 
 __all__ = [
@@ -29,6 +29,7 @@ __all__ = [
     "advance",
     "bump",
     "double_support",
+    "ik_model",
     "joint_references",
     "limit_report",
     "load_parameters",

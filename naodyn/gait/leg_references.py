@@ -12,8 +12,9 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from naodyn import kinematics, validation
+from naodyn.errors import ReferenceModelMismatch
 from naodyn.gait.walking_pattern import Pattern, pattern
-from naodyn.models import CHAIN_MODELS, nao_h25, to_naoqi_array
+from naodyn.models import CHAIN_MODELS, MODELS, nao_h25, to_naoqi_array
 
 if TYPE_CHECKING:
     from naodyn.gait.gait_parameters import GaitParameters
@@ -31,7 +32,8 @@ class References(Pattern):
     ``q_ref`` (rad), ``v_ref`` (rad/s), ``a_ref`` (rad/s²): θ1 … θ12 in thesis order, each row in the chain of
     that sample's support (``support``); ``q_naoqi`` (rad): the same positions by NAOqi name, columns
     ``naoqi_names`` (the order of :data:`naodyn.models.nao_h25.LEG_JOINTS`), through each sample's sign map.
-    ``model`` names the Pinocchio model they were computed with.
+    ``model`` names the chain model their IK and Jacobians ran on (``thesis-legs`` or ``nao-h25-legs``); a simulator
+    takes them only for that model (:meth:`check_model`).
     """
 
     q_ref: np.ndarray
@@ -46,10 +48,26 @@ class References(Pattern):
         validation.choice("NAOqi joint", name, self.naoqi_names)
         return self.q_naoqi[:, self.naoqi_names.index(name)]
 
+    def check_model(self, model: str) -> None:
+        """Refuse to simulate these references on ``model`` (a name of :data:`naodyn.models.MODELS`) unless their IK
+        ran on its chain model (:func:`ik_model`): :class:`~naodyn.errors.ReferenceModelMismatch`, one line naming
+        both models."""
+        needed = ik_model(model)
+        if needed != self.model:
+            raise ReferenceModelMismatch(self.model, model, needed)
+
     @property
     def switches(self) -> np.ndarray:
         """Indices of the first sample of every step after the first."""
         return np.flatnonzero(np.diff(self.step)) + 1
+
+
+def ik_model(model: str) -> str:
+    """The chain model whose IK makes the references of a walk simulated on ``model`` (:data:`naodyn.models.MODELS`):
+    the chain model itself, and for the whole robot ``nao-h25`` its legs model ``nao-h25-legs`` (the same leg
+    kinematics and masses)."""
+    validation.choice("model", model, MODELS)
+    return "nao-h25-legs" if model == "nao-h25" else model
 
 
 def joint_references(pat: Pattern, model: str = "thesis-legs") -> References:

@@ -11,7 +11,6 @@ from naodyn.errors import TooLarge
 from naodyn.gait import leg_references, preview
 from naodyn.gait.gait_parameters import GaitParameters, RawParameters, parameters
 from naodyn.gait.leg_references import References
-from naodyn.models import MODELS
 
 PATTERNS = ("cycloidal", "preview")
 
@@ -49,8 +48,7 @@ def reference_budget(params: RawParameters, pattern: str, dt: float, steps: int 
 def pattern_references(params: GaitParameters, pattern: str, model: str, dt: float = 1e-3) -> References:
     """:func:`references` for given gait parameters."""
     validation.choice("pattern", pattern, PATTERNS)
-    validation.choice("model", model, MODELS)
-    chain = "nao-h25-legs" if model == "nao-h25" else model
+    chain = leg_references.ik_model(model)
     if pattern == "cycloidal":
         return leg_references.references(params, dt, chain)
-    return preview.references(params, dt, chain)[0]
+    return preview.references(params, dt, chain)

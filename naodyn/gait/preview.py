@@ -181,7 +181,7 @@ def com_offset(params: gait.GaitParameters, model: str) -> np.ndarray:
 
 
 def pattern(
-    params: gait.GaitParameters, dt: float, model: str = "nao-h25-legs", settings: PreviewSettings = PreviewSettings()
+    params: gait.GaitParameters, dt: float, model: str = "thesis-legs", settings: PreviewSettings = PreviewSettings()
 ) -> PreviewPattern:
     """The preview-control walk on the footsteps of ``params`` sampled every ``dt`` (s); see the module docstring.
     ``params.h_c`` must be 0 (the LIPM keeps the CoM height) and ``params.T`` None (the double support is
@@ -282,9 +282,9 @@ def _sample(states: np.ndarray, h: float, t: np.ndarray) -> tuple[np.ndarray, np
 
 
 def references(
-    params: gait.GaitParameters, dt: float, model: str = "nao-h25-legs", settings: PreviewSettings = PreviewSettings()
-) -> tuple[gait.References, PreviewPattern]:
-    """Joint references of the preview walk (:func:`naodyn.gait.joint_references` on :func:`pattern`) and the
-    pattern itself. ``model``: ``thesis-legs`` or ``nao-h25-legs`` (the CoM offset δ uses its masses)."""
-    pat = pattern(params, dt, model, settings)
-    return gait.joint_references(pat.pattern, model), pat
+    params: gait.GaitParameters, dt: float, model: str = "thesis-legs", settings: PreviewSettings = PreviewSettings()
+) -> gait.References:
+    """Joint references of the preview walk: :func:`naodyn.gait.joint_references` on :func:`pattern`, with the
+    defaults of :func:`naodyn.gait.references`. ``model``: ``thesis-legs`` or ``nao-h25-legs`` (the CoM offset δ uses
+    its masses; the references carry it, :meth:`naodyn.gait.References.check_model`)."""
+    return gait.joint_references(pattern(params, dt, model, settings).pattern, model)
