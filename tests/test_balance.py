@@ -52,7 +52,7 @@ def test_standing_robot_weight_cop_and_rest(sides):
 def test_coupling_holds_and_initial_state_matches_references(short_walk):
     result = wholebody.simulate(short_walk)
     assert np.abs(result.hip_yaw_pitch_defect).max() <= 1e-12
-    assert np.abs(result.error).max() < 5e-3
+    assert np.abs(result.error_naoqi).max() < 5e-3
     in_contact = result.contact[:, 0]
     assert np.ptp(result.sole[in_contact, 0, 2, 3]) < 1e-3  # the right sole stays on the ground while it supports
     uncoupled = wholebody.simulate(short_walk, coupled=False)

@@ -169,3 +169,14 @@ def test_an_export_that_leaves_a_leg_motor_out_is_refused(short_walk, tmp_path, 
     assert cli.main(["verify", str(tmp_path / "cut.motion"), "--out", str(tmp_path / "v")]) == 2
     err = capsys.readouterr().err
     assert "drives no LKneePitch" in err and err.count("\n") == 1, err
+
+
+def test_the_soles_are_in_naodyns_order_right_then_left():
+    """Run rows follow validation.SUPPORTS (right, left), as every other sole array of naodyn: standing at the zero
+    posture, row 0 is the sole at y < 0 (world y points left) and row 1 the one at y > 0, each half the weight
+    (the robot is nearly symmetric: within 10 % of m g / 2, a bound far above the asymmetry of its arm posture and
+    far below the whole weight a swapped or duplicated row would show)."""
+    targets = _targets(np.zeros((201, len(NAMES))))
+    run = physics.simulate(targets, inputs.kinematic_walk(targets), 50.0)
+    assert run.sole_pos[0, -1, 1] < 0.0 < run.sole_pos[1, -1, 1]
+    assert np.abs(run.force[:, -1] - run.weight / 2).max() < 0.1 * run.weight / 2

@@ -64,9 +64,9 @@ def test_free_floating_torques_are_rnea_of_the_posture_acceleration():
     tau = pin.rnea(m, d, q, v, a)
     assert np.abs(sol.a - a).max() <= 1e-8
     assert np.abs(tau[:6]).max() <= 1e-9
-    applied = sol.tau + sol.coupling * body.coupling_row[body.leg_v]
+    applied = sol.tau_naoqi + sol.coupling * body.coupling_row[body.leg_v]
     assert np.abs(applied - tau[body.leg_v]).max() <= 1e-8
-    assert np.abs(sol.wrench).max() == 0.0  # no contact: both wrenches fixed at zero
+    assert np.abs(sol.sole_wrench).max() == 0.0  # no contact: both wrenches fixed at zero
 
 
 def test_standing_double_support_is_gravity_compensation_with_the_least_norm_split():
@@ -84,10 +84,10 @@ def test_standing_double_support_is_gravity_compensation_with_the_least_norm_spl
     sol = qp.solve(0.0, q, v, body.contact_placements(), rest, 0, 1e-3)
     weight = body.mass * params.GRAVITY
     assert np.abs(sol.a).max() <= 1e-6  # the τ regularisation (1e-6) and ProxQP's accuracy (1e-9): measured 2e-8
-    assert abs(sol.wrench[:, 2].sum() - weight) <= 1e-6 * weight
-    assert np.abs(sol.wrench[:, :2].sum(axis=0)).max() <= 1e-6 * weight
-    assert np.all((sol.wrench[:, 2] > 0.3 * weight) & (sol.wrench[:, 2] < 0.7 * weight))
-    assert np.abs(sol.wrench[:, :2]).max() <= 1e-5  # no internal tangential force between the feet
+    assert abs(sol.sole_wrench[:, 2].sum() - weight) <= 1e-6 * weight
+    assert np.abs(sol.sole_wrench[:, :2].sum(axis=0)).max() <= 1e-6 * weight
+    assert np.all((sol.sole_wrench[:, 2] > 0.3 * weight) & (sol.sole_wrench[:, 2] < 0.7 * weight))
+    assert np.abs(sol.sole_wrench[:, :2]).max() <= 1e-5  # no internal tangential force between the feet
     # the least-norm split, independently: minimise ‖W f‖ subject to J_baseᵀ f = g_base
     m, d = body.model, body.data
     g = pin.computeGeneralizedGravity(m, d, q)
@@ -104,7 +104,7 @@ def test_standing_double_support_is_gravity_compensation_with_the_least_norm_spl
     w_all[:6, :6], w_all[6:, 6:] = blocks
     w_inv = np.linalg.inv(w_all)
     best = w_inv @ np.linalg.lstsq(jac[:, :6].T @ w_inv, g[:6], rcond=None)[0]
-    assert np.abs(sol.wrench.reshape(-1) - best).max() <= 1e-5
+    assert np.abs(sol.sole_wrench.reshape(-1) - best).max() <= 1e-5
     # the motors hold the posture: τ_m = the motor sums of g_legs − J_legsᵀ f
     hold = g[body.leg_v] - jac[:, body.leg_v].T @ best
     i, j = nao_h25.LEG_JOINTS.index("LHipYawPitch"), nao_h25.LEG_JOINTS.index("RHipYawPitch")
@@ -143,7 +143,7 @@ def test_preview_walk_within_motor_limits_admissible_and_tracked(preview_walks, 
     foot = result.sole[rows, free, :3, 3]
     assert swing.sum() > 0.3 * len(rows)
     assert np.abs(foot - (np.asarray(refs.foot) - SOLE_BELOW_ANKLE))[swing].max() <= 2e-4
-    assert np.abs(result.error).max() <= 3e-3
+    assert np.abs(result.error_naoqi).max() <= 3e-3
     assert np.abs(result.hip_yaw_pitch_defect).max() <= 1e-9
 
 

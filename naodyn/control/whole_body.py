@@ -108,15 +108,15 @@ _TAU, _FZ = slice(0, len(nao_h25.MOTORS)), slice(len(nao_h25.MOTORS), len(nao_h2
 
 @dataclass
 class Solution:
-    """One control step: ``a`` (18), ``wrench`` (2, 6) right and left sole wrenches (zero off the ground),
-    ``motor`` (11) motor torques (N·m, :data:`naodyn.models.nao_h25.MOTORS`), ``tau`` (12) the joint torques T τ_m
-    (NAOqi order),
-    ``coupling`` λ_c (N·m), ``iterations`` and ``solve_time`` (s, ProxQP's own timing)."""
+    """One control step: ``a`` (18), ``sole_wrench`` (2, 6) the right and left sole wrenches (force then moment
+    about the sole origin, sole frame; zero off the ground), ``motor`` (11) motor torques (N·m,
+    :data:`naodyn.models.nao_h25.MOTORS`), ``tau_naoqi`` (12) the joint torques T τ_m (NAOqi order), ``coupling``
+    λ_c (N·m), ``iterations`` and ``solve_time`` (s, ProxQP's own timing)."""
 
     a: NDArray[np.float64]
-    wrench: NDArray[np.float64]
+    sole_wrench: NDArray[np.float64]
     motor: NDArray[np.float64]
-    tau: NDArray[np.float64]
+    tau_naoqi: NDArray[np.float64]
     coupling: float
     iterations: int
     solve_time: float
@@ -223,9 +223,9 @@ class WholeBodyQP:
         self.stats.step.append(time.perf_counter() - start)
         return Solution(
             a=x[:_NA],
-            wrench=x[_SF].reshape(2, 6),
+            sole_wrench=x[_SF].reshape(2, 6),
             motor=motor_lam[:-1],
-            tau=self.motor_map @ motor_lam[:-1],
+            tau_naoqi=self.motor_map @ motor_lam[:-1],
             coupling=float(motor_lam[-1]),
             iterations=int(info.iter),
             solve_time=info.solve_time * 1e-6,

@@ -79,7 +79,7 @@ def motor_torques(result: wholebody.WholeBodyResult) -> tuple[np.ndarray, np.nda
     """Motor torques (N, 11) and limits (11,) of a whole-body run, :data:`naodyn.models.nao_h25.MOTORS` order: the
     12 leg joints with the two hip yaw-pitch joints summed into their single motor (docs/sources.md#S-3f; S-1 effort
     limits)."""
-    return nao_h25.motor_torques(result.tau), nao_h25.efforts(nao_h25.MOTORS)
+    return nao_h25.motor_torques(result.tau_naoqi), nao_h25.efforts(nao_h25.MOTORS)
 
 
 def wholebody_row(gait_name: str, pattern: str, result: wholebody.WholeBodyResult) -> Row:
@@ -92,7 +92,7 @@ def wholebody_row(gait_name: str, pattern: str, result: wholebody.WholeBodyResul
         float(np.nanmin(result.zmp_margin)),
         float(np.nanmean(result.zmp_margin)),
         float((np.abs(tau) / limit).max()),
-        float(np.abs(result.error).max()),
+        float(np.abs(result.error_naoqi).max()),
         bool(result.admissible.all()),
         None if result.failure is None else str(result.failure),
     )
@@ -179,7 +179,7 @@ def wholebody_summary(
     to the support polygon, the contact admissibility and its first failure."""
     tau, limit = motor_torques(result)
     com_error, foot_error = wholebody.task_errors(result, refs)
-    err = result.error
+    err = result.error_naoqi
     duration = float(result.t[-1] - result.t[0])
     return {
         "settings": {**settings.__dict__, "controller_used": wholebody_controller(settings)},

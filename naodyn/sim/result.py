@@ -164,7 +164,7 @@ class Result:
         side = (support == "left").astype(int)  # column of the support sole in SUPPORTS order (right, left)
         support_sole = run.sole[np.arange(n), side]
         ankle = support_sole[:, :3, 3] + nao_h25.FOOT_HEIGHT * support_sole[:, :3, 2]
-        total = contact.world_wrench(run.wrench, run.sole).sum(axis=1)  # moment about the world origin
+        total = contact.world_wrench(run.sole_wrench, run.sole).sum(axis=1)  # moment about the world origin
         total[:, 3:] -= np.cross(ankle, total[:, :3])
         legs = leg_indices(load("nao-h25", coupled=False).model)[1]
         v, a = run.v[:, legs], run.a[:, legs]
@@ -179,7 +179,7 @@ class Result:
             q=from_naoqi_array(run.legs, support),
             v=from_naoqi_array(v, support),
             a=from_naoqi_array(a, support),
-            tau=from_naoqi_array(run.tau, support),
+            tau=from_naoqi_array(run.tau_naoqi, support),
             q_ref=np.array(refs.q_ref, dtype=float),
             v_ref=np.array(refs.v_ref, dtype=float),
             pelvis_ref=np.array(refs.pelvis, dtype=float),
@@ -191,7 +191,7 @@ class Result:
                 q=np.array(run.q, dtype=float),
                 v=np.array(run.v, dtype=float),
                 contact=np.array(run.contact, dtype=bool),
-                sole_wrench=np.array(run.wrench, dtype=float),
+                sole_wrench=np.array(run.sole_wrench, dtype=float),
                 sole=np.array(run.sole, dtype=float),
                 coupling_torque=np.array(run.coupling_torque, dtype=float),
             ),

@@ -58,9 +58,11 @@ class WholeBodyResult:
     """A whole-body walk, one row per sample (world frame of the references; soles order right, left).
 
     ``q`` (N, 19), ``v``/``a`` (N, 18): Pinocchio state of ``nao-h25`` (uncoupled); ``legs``, ``legs_ref``,
-    ``tau`` (N, 12): leg angles, their references (rad) and torques (N·m), NAOqi order ``joint_names``;
-    ``coupling_torque`` (N,): λ_c (N·m); ``contact`` (N, 2) bool: sole in contact; ``wrench`` (N, 2, 6): ground
-    wrench on each sole, sole frame, about its origin (zero when not in contact); ``sole`` (N, 2, 4, 4): sole
+    ``tau_naoqi`` (N, 12): leg angles, their references (rad) and torques (N·m), NAOqi order ``joint_names`` (not
+    the θ order of :attr:`naodyn.io.result.Result.tau`); ``coupling_torque`` (N,): λ_c (N·m); ``contact`` (N, 2)
+    bool: sole in contact; ``sole_wrench`` (N, 2, 6): ground wrench on each sole, right then left, force then moment
+    about the sole origin in the sole frame, zero when not in contact (not the total about the support ankle in world
+    axes of :attr:`naodyn.io.result.Result.wrench`); ``sole`` (N, 2, 4, 4): sole
     placements; ``cop`` (N, 2, 2): CoP in each sole frame (m); ``cop_margin`` (N, 2): its margin to the sole
     rectangle (m, > 0 inside); ``friction_ratio`` (N, 2): ‖f_t‖/f_z; ``zmp`` (N, 3): ZMP of the total ground
     reaction on the ground plane; ``zmp_margin`` (N,): its margin to the support polygon (the support sole, or the
@@ -76,10 +78,10 @@ class WholeBodyResult:
     a: NDArray[np.float64]
     legs: NDArray[np.float64]
     legs_ref: NDArray[np.float64]
-    tau: NDArray[np.float64]
+    tau_naoqi: NDArray[np.float64]
     coupling_torque: NDArray[np.float64]
     contact: NDArray[np.bool_]
-    wrench: NDArray[np.float64]
+    sole_wrench: NDArray[np.float64]
     sole: NDArray[np.float64]
     cop: NDArray[np.float64]
     cop_margin: NDArray[np.float64]
@@ -93,8 +95,9 @@ class WholeBodyResult:
     model: str = "nao-h25"
 
     @property
-    def error(self) -> NDArray[np.float64]:
-        """Leg tracking error q_ref − q (rad), NAOqi order."""
+    def error_naoqi(self) -> NDArray[np.float64]:
+        """Leg tracking error legs_ref − legs (rad), NAOqi order ``joint_names`` (not the θ order of
+        :attr:`naodyn.io.result.Result.error`)."""
         return self.legs_ref - self.legs
 
     @property
@@ -265,9 +268,9 @@ def _simulate_qp(
     for k in range(n):
         sides = run.contacts(k, q)
         sol = qp.solve(float(t[k]), q, v, body.contact_placements(), refs, k, dt)
-        a, forces, lam = body.dynamics(q, v, sol.tau, dt)
+        a, forces, lam = body.dynamics(q, v, sol.tau_naoqi, dt)
         mismatch = max(mismatch, float(np.abs(a - sol.a).max()))
-        run.store(k, q, v, a, sol.tau, lam, sides, forces)
+        run.store(k, q, v, a, sol.tau_naoqi, lam, sides, forces)
         q, v = step.advance(q, v, a)
         run.check(k, v, max_velocity, progress)
     qp.stats.plant_mismatch = max(qp.stats.plant_mismatch, mismatch)
@@ -396,10 +399,10 @@ def _result(
         a=a,
         legs=q[:, body.leg_q],
         legs_ref=legs_ref,
-        tau=tau,
+        tau_naoqi=tau,
         coupling_torque=lam,
         contact=in_contact,
-        wrench=wrench,
+        sole_wrench=wrench,
         sole=sole,
         cop=cop,
         cop_margin=margin,

@@ -46,7 +46,6 @@ LOAD_FRACTION = 0.25
 #: Memory of the recorded run per control tick (bytes), for :func:`naodyn.validation.sample_budget`.
 BYTES_PER_TICK = 400
 
-_SOLES = ("left", "right")  # the row order of Run.sole_pos, sole_zz and force (left first, unlike SUPPORTS)
 _SITES = {"left": "l_sole", "right": "r_sole"}
 
 
@@ -54,9 +53,10 @@ _SITES = {"left": "l_sole", "right": "r_sole"}
 class Run:
     """A MuJoCo run, one row per control tick: ``t`` (K,) s from the start (the targets start at ``settle``);
     ``torso`` (K, 7) position (m) and quaternion (w x y z); ``sole_pos`` (2, K, 3) m and ``sole_zz`` (2, K) the
-    z-z entry of each sole's rotation, left then right; ``force`` (2, K) the soles' normal forces (N); ``tau`` (K,
-    11) the servo torques (N·m), motors :data:`naodyn.models.nao_h25.MOTORS`; ``hyp`` (K,) LHipYawPitch −
-    RHipYawPitch (rad); ``stiffness`` (N·m/rad); ``weight`` m g (N)."""
+    z-z entry of each sole's rotation, right then left (:data:`naodyn.validation.SUPPORTS`, as everywhere in
+    naodyn); ``force`` (2, K) the soles' normal forces (N), same order; ``tau`` (K, 11) the servo torques (N·m),
+    motors :data:`naodyn.models.nao_h25.MOTORS`; ``hyp`` (K,) LHipYawPitch − RHipYawPitch (rad); ``stiffness``
+    (N·m/rad); ``weight`` m g (N)."""
 
     t: NDArray[np.float64]
     torso: NDArray[np.float64]
@@ -95,8 +95,8 @@ def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settl
     validation.sample_budget(
         f"the MuJoCo run ({settle:g} s settling + {len(targets.t)} control ticks)", ticks, BYTES_PER_TICK
     )
-    sites = [m.site(_SITES[s]).id for s in _SOLES]
-    touch = [m.sensor(f"{_SITES[s]}_force").adr[0] for s in _SOLES]
+    sites = [m.site(_SITES[s]).id for s in validation.SUPPORTS]
+    touch = [m.sensor(f"{_SITES[s]}_force").adr[0] for s in validation.SUPPORTS]
     hyp = (m.jnt_qposadr[m.joint("LHipYawPitch").id], m.jnt_qposadr[m.joint("RHipYawPitch").id])
     t = np.empty(ticks)
     torso = np.empty((ticks, 7))
@@ -131,7 +131,7 @@ def torso_tilt(run: Run) -> NDArray[np.float64]:
 
 
 def loaded(run: Run) -> NDArray[np.bool_]:
-    """(2, K): each sole (left, right) carries at least LOAD_FRACTION of the weight."""
+    """(2, K): each sole (right, left) carries at least LOAD_FRACTION of the weight."""
     return run.force >= LOAD_FRACTION * run.weight
 
 
