@@ -54,7 +54,7 @@ def figure(runs: Sequence[Run], kinematic: KinematicWalk, path: Path) -> None:
         axes[0].plot(run.t, np.degrees(physics.torso_tilt(run)), label=label)
         feet = np.degrees(physics.foot_tilt(run))
         axes[1].plot(run.t, np.fmax(feet[0], feet[1]), label=label)
-        axes[2].plot(run.t, (np.abs(run.tau) / limit).max(axis=1), label=label)
+        axes[2].plot(run.t, (np.abs(run.tau_motors) / limit).max(axis=1), label=label)
         axes[3].plot(run.t, run.torso[:, 0] - run.torso[0, 0], label=label)
     settle = runs[0].settle
     plan_t = settle + CONTROL_PERIOD * np.arange(1, len(kinematic.q) + 1)

@@ -54,8 +54,8 @@ class Run:
     """A MuJoCo run, one row per control tick: ``t`` (K,) s from the start (the targets start at ``settle``);
     ``torso`` (K, 7) position (m) and quaternion (w x y z); ``sole_pos`` (2, K, 3) m and ``sole_zz`` (2, K) the
     z-z entry of each sole's rotation, right then left (:data:`naodyn.validation.SUPPORTS`, as everywhere in
-    naodyn); ``force`` (2, K) the soles' normal forces (N), same order; ``tau`` (K, 11) the servo torques (N·m),
-    motors :data:`naodyn.models.nao_h25.MOTORS`; ``hyp`` (K,) LHipYawPitch − RHipYawPitch (rad); ``stiffness``
+    naodyn); ``force`` (2, K) the soles' normal forces (N), same order; ``tau_motors`` (K, 11) the servo torques
+    (N·m), motors :data:`naodyn.models.nao_h25.MOTORS`; ``hyp`` (K,) LHipYawPitch − RHipYawPitch (rad); ``stiffness``
     (N·m/rad); ``weight`` m g (N)."""
 
     t: NDArray[np.float64]
@@ -63,7 +63,7 @@ class Run:
     sole_pos: NDArray[np.float64]
     sole_zz: NDArray[np.float64]
     force: NDArray[np.float64]
-    tau: NDArray[np.float64]
+    tau_motors: NDArray[np.float64]
     hyp: NDArray[np.float64]
     settle: float
     stiffness: float
@@ -163,7 +163,7 @@ def measure(run: Run, kinematic: KinematicWalk) -> dict[str, Any]:
     slips = slip(run)
     n_settle = round(run.settle / CONTROL_PERIOD)  # whole ticks (simulate rounds the settling to them)
     x0 = float(run.torso[n_settle - 1, 0]) if n_settle else float(kinematic.q[0, 0])
-    peaks = np.abs(run.tau).max(axis=0) / nao_h25.efforts(nao_h25.MOTORS)
+    peaks = np.abs(run.tau_motors).max(axis=0) / nao_h25.efforts(nao_h25.MOTORS)
     any_loaded = loaded(run).any(axis=0)
 
     def nanmax(a: NDArray[np.float64]) -> float | None:
