@@ -51,7 +51,7 @@ def test_standing_robot_weight_cop_and_rest(sides):
 def test_coupling_holds_and_initial_state_matches_references(short_walk):
     result = wholebody.simulate(short_walk)
     assert np.abs(result.hip_yaw_pitch_defect).max() <= 1e-12
-    assert np.abs(result.error).max() < 5e-3
+    assert np.abs(result.error_naoqi).max() < 5e-3
     in_contact = result.contact[:, 0]
     assert np.ptp(result.sole[in_contact, 0, 2, 3]) < 1e-3  # the right sole stays on the ground while it supports
     uncoupled = wholebody.simulate(short_walk, coupled=False)
@@ -91,7 +91,7 @@ def test_unbalanced_walk_detected_at_the_start_on_the_support_foot():
 
 
 def test_preview_lipm_tracks_zmp_reference_within_5_mm():
-    pat = preview.pattern(gait.TABLE_6_1, 1e-3)
+    pat = preview.pattern(gait.TABLE_6_1, 1e-3, "nao-h25-legs")
     assert np.abs(pat.zmp_lipm - pat.zmp_ref).max() < 5e-3
     refs = gait.joint_references(pat.pattern, "nao-h25-legs")
     zmp = np.c_[pat.zmp_ref, np.zeros(len(pat.pattern.t))]
@@ -100,7 +100,7 @@ def test_preview_lipm_tracks_zmp_reference_within_5_mm():
 
 
 def test_preview_walk_is_admissible_on_the_whole_robot():
-    refs, _ = preview.references(replace(gait.TABLE_6_1, steps=1), 1e-3)
+    refs = preview.references(replace(gait.TABLE_6_1, steps=1), 1e-3, "nao-h25-legs")
     result = wholebody.simulate(refs)
     assert result.failure is None and result.admissible.all()
     assert np.nanmin(result.zmp_margin) > 0.01

@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from naodyn import gait
-from naodyn.control import whole_body
+from naodyn.control import whole_body, whole_body_contacts, whole_body_tasks
 from naodyn.dynamics.floating_base import WholeBody
 from naodyn.errors import InfeasibleControl, InvalidChoice, OutOfRange
 from naodyn.gait import patterns
@@ -26,10 +26,10 @@ def _walk(name: str, pattern: str, dt: float, steps: int | None = None) -> gait.
     return patterns.pattern_references(p if steps is None else replace(p, steps=steps), pattern, "nao-h25", dt)
 
 
-def _one_sample(com: np.ndarray, legs: np.ndarray, free: str = "left") -> whole_body.TaskReferences:
+def _one_sample(com: np.ndarray, legs: np.ndarray, free: str = "left") -> whole_body_tasks.TaskReferences:
     """Task references of one sample: the CoM at rest at ``com``, the legs at (q, v, a) = ``legs`` (3, 12)."""
     z = np.zeros(3)
-    return whole_body.TaskReferences(
+    return whole_body_tasks.TaskReferences(
         com=np.array([[com, z, z]]), foot=np.zeros((1, 3, 3)), free=np.array([free]), legs=np.array([legs])
     )
 
@@ -43,7 +43,7 @@ def _initial_configuration(refs: gait.References, body: WholeBody) -> np.ndarray
 def test_free_floating_torques_are_rnea_of_the_posture_acceleration():
     """No contact, only the posture task: the QP reaches a_legs = a_des exactly (the free-flyer rows then fix the
     base acceleration, the free fall) and its joint torques T τ_m + λ_c e are RNEA's, to 1e-8 N·m."""
-    weights = whole_body.Weights(com=0.0, foot=0.0, torso=0.0, torque=0.0)
+    weights = whole_body_tasks.Weights(com=0.0, foot=0.0, torso=0.0, torque=0.0)
     qp = whole_body.WholeBodyQP(weights=weights)
     body = WholeBody()
     m, d = body.model, body.data
@@ -64,9 +64,9 @@ def test_free_floating_torques_are_rnea_of_the_posture_acceleration():
     tau = pin.rnea(m, d, q, v, a)
     assert np.abs(sol.a - a).max() <= 1e-8
     assert np.abs(tau[:6]).max() <= 1e-9
-    applied = sol.tau + sol.coupling * body.coupling_row[body.leg_v]
+    applied = sol.tau_naoqi + sol.coupling * body.coupling_row[body.leg_v]
     assert np.abs(applied - tau[body.leg_v]).max() <= 1e-8
-    assert np.abs(sol.wrench).max() == 0.0  # no contact: both wrenches fixed at zero
+    assert np.abs(sol.sole_wrench).max() == 0.0  # no contact: both wrenches fixed at zero
 
 
 def test_standing_double_support_is_gravity_compensation_with_the_least_norm_split():
@@ -84,10 +84,10 @@ def test_standing_double_support_is_gravity_compensation_with_the_least_norm_spl
     sol = qp.solve(0.0, q, v, body.contact_placements(), rest, 0, 1e-3)
     weight = body.mass * params.GRAVITY
     assert np.abs(sol.a).max() <= 1e-6  # the τ regularisation (1e-6) and ProxQP's accuracy (1e-9): measured 2e-8
-    assert abs(sol.wrench[:, 2].sum() - weight) <= 1e-6 * weight
-    assert np.abs(sol.wrench[:, :2].sum(axis=0)).max() <= 1e-6 * weight
-    assert np.all((sol.wrench[:, 2] > 0.3 * weight) & (sol.wrench[:, 2] < 0.7 * weight))
-    assert np.abs(sol.wrench[:, :2]).max() <= 1e-5  # no internal tangential force between the feet
+    assert abs(sol.sole_wrench[:, 2].sum() - weight) <= 1e-6 * weight
+    assert np.abs(sol.sole_wrench[:, :2].sum(axis=0)).max() <= 1e-6 * weight
+    assert np.all((sol.sole_wrench[:, 2] > 0.3 * weight) & (sol.sole_wrench[:, 2] < 0.7 * weight))
+    assert np.abs(sol.sole_wrench[:, :2]).max() <= 1e-5  # no internal tangential force between the feet
     # the least-norm split, independently: minimise ‖W f‖ subject to J_baseᵀ f = g_base
     m, d = body.model, body.data
     g = pin.computeGeneralizedGravity(m, d, q)
@@ -98,13 +98,13 @@ def test_standing_double_support_is_gravity_compensation_with_the_least_norm_spl
         c = np.array([(x_lo + x_hi) / 2, (y_lo + y_hi) / 2, 0.0])
         w = np.eye(6)
         w[3:, :3] = -np.cross(np.eye(3), c)
-        w[3:] /= whole_body.WRENCH_LENGTH
+        w[3:] /= whole_body_contacts.WRENCH_LENGTH
         blocks.append(w)
     w_all = np.zeros((12, 12))
     w_all[:6, :6], w_all[6:, 6:] = blocks
     w_inv = np.linalg.inv(w_all)
     best = w_inv @ np.linalg.lstsq(jac[:, :6].T @ w_inv, g[:6], rcond=None)[0]
-    assert np.abs(sol.wrench.reshape(-1) - best).max() <= 1e-5
+    assert np.abs(sol.sole_wrench.reshape(-1) - best).max() <= 1e-5
     # the motors hold the posture: τ_m = the motor sums of g_legs − J_legsᵀ f
     hold = g[body.leg_v] - jac[:, body.leg_v].T @ best
     i, j = nao_h25.LEG_JOINTS.index("LHipYawPitch"), nao_h25.LEG_JOINTS.index("RHipYawPitch")
@@ -135,7 +135,7 @@ def test_preview_walk_within_motor_limits_admissible_and_tracked(preview_walks, 
     assert result.admissible.all(), result.failure
     body = WholeBody()
     com = np.array([pin.centerOfMass(body.model, body.data, q) for q in result.q])
-    com_ref = whole_body.task_references(refs).com[:, 0]
+    com_ref = whole_body_tasks.task_references(refs).com[:, 0]
     assert np.abs(com - com_ref).max() <= 2e-4
     rows = np.arange(len(result.t))
     free = np.array([1 if s == "right" else 0 for s in result.support])  # soles order right, left
@@ -143,7 +143,7 @@ def test_preview_walk_within_motor_limits_admissible_and_tracked(preview_walks, 
     foot = result.sole[rows, free, :3, 3]
     assert swing.sum() > 0.3 * len(rows)
     assert np.abs(foot - (np.asarray(refs.foot) - SOLE_BELOW_ANKLE))[swing].max() <= 2e-4
-    assert np.abs(result.error).max() <= 3e-3
+    assert np.abs(result.error_naoqi).max() <= 3e-3
     assert np.abs(result.hip_yaw_pitch_defect).max() <= 1e-9
 
 

@@ -42,7 +42,7 @@ from numpy.typing import NDArray
 
 from naodyn import gait, models, validation
 from naodyn.control import joint_space as control
-from naodyn.control import whole_body
+from naodyn.control import whole_body, whole_body_tasks
 from naodyn.control.base import Controller, ControllerFactory
 from naodyn.dynamics import contact
 from naodyn.dynamics.contact import Failure
@@ -58,9 +58,11 @@ class WholeBodyResult:
     """A whole-body walk, one row per sample (world frame of the references; soles order right, left).
 
     ``q`` (N, 19), ``v``/``a`` (N, 18): Pinocchio state of ``nao-h25`` (uncoupled); ``legs``, ``legs_ref``,
-    ``tau`` (N, 12): leg angles, their references (rad) and torques (N·m), NAOqi order ``joint_names``;
-    ``coupling_torque`` (N,): λ_c (N·m); ``contact`` (N, 2) bool: sole in contact; ``wrench`` (N, 2, 6): ground
-    wrench on each sole, sole frame, about its origin (zero when not in contact); ``sole`` (N, 2, 4, 4): sole
+    ``tau_naoqi`` (N, 12): leg angles, their references (rad) and torques (N·m), NAOqi order ``joint_names`` (not
+    the θ order of :attr:`naodyn.io.result.Result.tau`); ``coupling_torque`` (N,): λ_c (N·m); ``contact`` (N, 2)
+    bool: sole in contact; ``sole_wrench`` (N, 2, 6): ground wrench on each sole, right then left, force then moment
+    about the sole origin in the sole frame, zero when not in contact (not the total about the support ankle in world
+    axes of :attr:`naodyn.io.result.Result.wrench`); ``sole`` (N, 2, 4, 4): sole
     placements; ``cop`` (N, 2, 2): CoP in each sole frame (m); ``cop_margin`` (N, 2): its margin to the sole
     rectangle (m, > 0 inside); ``friction_ratio`` (N, 2): ‖f_t‖/f_z; ``zmp`` (N, 3): ZMP of the total ground
     reaction on the ground plane; ``zmp_margin`` (N,): its margin to the support polygon (the support sole, or the
@@ -76,10 +78,10 @@ class WholeBodyResult:
     a: NDArray[np.float64]
     legs: NDArray[np.float64]
     legs_ref: NDArray[np.float64]
-    tau: NDArray[np.float64]
+    tau_naoqi: NDArray[np.float64]
     coupling_torque: NDArray[np.float64]
     contact: NDArray[np.bool_]
-    wrench: NDArray[np.float64]
+    sole_wrench: NDArray[np.float64]
     sole: NDArray[np.float64]
     cop: NDArray[np.float64]
     cop_margin: NDArray[np.float64]
@@ -93,8 +95,9 @@ class WholeBodyResult:
     model: str = "nao-h25"
 
     @property
-    def error(self) -> NDArray[np.float64]:
-        """Leg tracking error q_ref − q (rad), NAOqi order."""
+    def error_naoqi(self) -> NDArray[np.float64]:
+        """Leg tracking error legs_ref − legs (rad), NAOqi order ``joint_names`` (not the θ order of
+        :attr:`naodyn.io.result.Result.error`)."""
         return self.legs_ref - self.legs
 
     @property
@@ -194,7 +197,7 @@ def simulate(
 
 
 _HYP = (nao_h25.LEG_JOINTS.index("LHipYawPitch"), nao_h25.LEG_JOINTS.index("RHipYawPitch"))
-_LEG_LIMITS = np.array([nao_h25.JOINT_BY_NAME[name].effort for name in nao_h25.LEG_JOINTS])
+_LEG_LIMITS = nao_h25.efforts(nao_h25.LEG_JOINTS)
 
 
 def _motor_clip(tau: NDArray[np.float64], coupled: bool) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
@@ -258,16 +261,16 @@ def _simulate_qp(
     n, dt = len(t), float(t[1] - t[0])
     body = WholeBody(baumgarte=qp.baumgarte)
     step = ImplicitPD(body.model, dt, body.leg_v)  # armature zero: the plain semi-implicit Euler step
-    refs = whole_body.task_references(references)
+    refs = whole_body_tasks.task_references(references)
     run = _Record(body, references)
     q, v = run.start(refs.legs[0, 0], refs.legs[0, 1])
     mismatch = 0.0
     for k in range(n):
         sides = run.contacts(k, q)
         sol = qp.solve(float(t[k]), q, v, body.contact_placements(), refs, k, dt)
-        a, forces, lam = body.dynamics(q, v, sol.tau, dt)
+        a, forces, lam = body.dynamics(q, v, sol.tau_naoqi, dt)
         mismatch = max(mismatch, float(np.abs(a - sol.a).max()))
-        run.store(k, q, v, a, sol.tau, lam, sides, forces)
+        run.store(k, q, v, a, sol.tau_naoqi, lam, sides, forces)
         q, v = step.advance(q, v, a)
         run.check(k, v, max_velocity, progress)
     qp.stats.plant_mismatch = max(qp.stats.plant_mismatch, mismatch)
@@ -396,10 +399,10 @@ def _result(
         a=a,
         legs=q[:, body.leg_q],
         legs_ref=legs_ref,
-        tau=tau,
+        tau_naoqi=tau,
         coupling_torque=lam,
         contact=in_contact,
-        wrench=wrench,
+        sole_wrench=wrench,
         sole=sole,
         cop=cop,
         cop_margin=margin,
@@ -415,13 +418,13 @@ def _result(
 def task_errors(result: WholeBodyResult, references: References) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The task-space tracking errors of a whole-body run of ``references``, one per sample (m): the distance of the
     CoM (``pin.centerOfMass``) from the CoM of the reference configuration
-    (:func:`naodyn.control.whole_body.task_references`, the CoM task of the QP), and the distance of the free sole
+    (:func:`naodyn.control.whole_body_tasks.task_references`, the CoM task of the QP), and the distance of the free sole
     from the pattern's free foot (FootHeight below the reference free ankle) while that sole is off the ground
     (NaN where it is in contact)."""
     body = WholeBody()
     m, d = body.model, body.data
     com = np.array([pin.centerOfMass(m, d, q) for q in result.q])
-    com_error = np.linalg.norm(com - whole_body.task_references(references).com[:, 0], axis=1)
+    com_error = np.linalg.norm(com - whole_body_tasks.task_references(references).com[:, 0], axis=1)
     rows = np.arange(len(result.t))
     free = np.where(np.asarray(result.support) == "right", 1, 0)  # soles order right, left
     foot = result.sole[rows, free, :3, 3]

@@ -48,13 +48,13 @@ def figure(runs: Sequence[Run], kinematic: KinematicWalk, path: Path) -> None:
     forward travel (with the planned one) against time, one line per stiffness."""
     fig = Figure(figsize=(9, 10), layout="constrained")
     axes = fig.subplots(4, 1, sharex=True)
-    limit = np.array([nao_h25.JOINT_BY_NAME[n].effort for n in mjcfgen.MOTORS])
+    limit = nao_h25.efforts(nao_h25.MOTORS)
     for run in runs:
         label = f"k_p = {run.stiffness:g} N m/rad"
         axes[0].plot(run.t, np.degrees(physics.torso_tilt(run)), label=label)
         feet = np.degrees(physics.foot_tilt(run))
         axes[1].plot(run.t, np.fmax(feet[0], feet[1]), label=label)
-        axes[2].plot(run.t, (np.abs(run.tau) / limit).max(axis=1), label=label)
+        axes[2].plot(run.t, (np.abs(run.tau_motors) / limit).max(axis=1), label=label)
         axes[3].plot(run.t, run.torso[:, 0] - run.torso[0, 0], label=label)
     settle = runs[0].settle
     plan_t = settle + CONTROL_PERIOD * np.arange(1, len(kinematic.q) + 1)

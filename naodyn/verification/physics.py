@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from naodyn import models, validation
 from naodyn.errors import PhysicsCheckDiverged
 from naodyn.io.motion import NAMES
-from naodyn.models import mjcfgen, nao_h25
+from naodyn.models import nao_h25
 from naodyn.models.params import GRAVITY
 from naodyn.verification.inputs import CONTROL_PERIOD, KinematicWalk, Targets
 
@@ -46,7 +46,6 @@ LOAD_FRACTION = 0.25
 #: Memory of the recorded run per control tick (bytes), for :func:`naodyn.validation.sample_budget`.
 BYTES_PER_TICK = 400
 
-_SOLES = ("left", "right")  # the row order of Run.sole_pos, sole_zz and force (left first, unlike SUPPORTS)
 _SITES = {"left": "l_sole", "right": "r_sole"}
 
 
@@ -54,16 +53,17 @@ _SITES = {"left": "l_sole", "right": "r_sole"}
 class Run:
     """A MuJoCo run, one row per control tick: ``t`` (K,) s from the start (the targets start at ``settle``);
     ``torso`` (K, 7) position (m) and quaternion (w x y z); ``sole_pos`` (2, K, 3) m and ``sole_zz`` (2, K) the
-    z-z entry of each sole's rotation, left then right; ``force`` (2, K) the soles' normal forces (N); ``tau`` (K,
-    11) the servo torques (N·m), motors :data:`naodyn.models.mjcfgen.MOTORS`; ``hyp`` (K,) LHipYawPitch −
-    RHipYawPitch (rad); ``stiffness`` (N·m/rad); ``weight`` m g (N)."""
+    z-z entry of each sole's rotation, right then left (:data:`naodyn.validation.SUPPORTS`, as everywhere in
+    naodyn); ``force`` (2, K) the soles' normal forces (N), same order; ``tau_motors`` (K, 11) the servo torques
+    (N·m), motors :data:`naodyn.models.nao_h25.MOTORS`; ``hyp`` (K,) LHipYawPitch − RHipYawPitch (rad); ``stiffness``
+    (N·m/rad); ``weight`` m g (N)."""
 
     t: NDArray[np.float64]
     torso: NDArray[np.float64]
     sole_pos: NDArray[np.float64]
     sole_zz: NDArray[np.float64]
     force: NDArray[np.float64]
-    tau: NDArray[np.float64]
+    tau_motors: NDArray[np.float64]
     hyp: NDArray[np.float64]
     settle: float
     stiffness: float
@@ -88,15 +88,15 @@ def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settl
     for j, name in enumerate(NAMES):
         d.qpos[m.jnt_qposadr[m.joint(name).id]] = targets.angles[0, j]
     mujoco.mj_forward(m, d)
-    columns = np.array([NAMES.index(name) for name in mjcfgen.MOTORS])
+    columns = np.array([NAMES.index(name) for name in nao_h25.MOTORS])
     substeps = round(CONTROL_PERIOD / m.opt.timestep)
     n_settle = round(settle / CONTROL_PERIOD)
     ticks = n_settle + len(targets.t)
     validation.sample_budget(
         f"the MuJoCo run ({settle:g} s settling + {len(targets.t)} control ticks)", ticks, BYTES_PER_TICK
     )
-    sites = [m.site(_SITES[s]).id for s in _SOLES]
-    touch = [m.sensor(f"{_SITES[s]}_force").adr[0] for s in _SOLES]
+    sites = [m.site(_SITES[s]).id for s in validation.SUPPORTS]
+    touch = [m.sensor(f"{_SITES[s]}_force").adr[0] for s in validation.SUPPORTS]
     hyp = (m.jnt_qposadr[m.joint("LHipYawPitch").id], m.jnt_qposadr[m.joint("RHipYawPitch").id])
     t = np.empty(ticks)
     torso = np.empty((ticks, 7))
@@ -131,7 +131,7 @@ def torso_tilt(run: Run) -> NDArray[np.float64]:
 
 
 def loaded(run: Run) -> NDArray[np.bool_]:
-    """(2, K): each sole (left, right) carries at least LOAD_FRACTION of the weight."""
+    """(2, K): each sole (right, left) carries at least LOAD_FRACTION of the weight."""
     return run.force >= LOAD_FRACTION * run.weight
 
 
@@ -163,7 +163,7 @@ def measure(run: Run, kinematic: KinematicWalk) -> dict[str, Any]:
     slips = slip(run)
     n_settle = round(run.settle / CONTROL_PERIOD)  # whole ticks (simulate rounds the settling to them)
     x0 = float(run.torso[n_settle - 1, 0]) if n_settle else float(kinematic.q[0, 0])
-    peaks = np.abs(run.tau).max(axis=0) / np.array([nao_h25.JOINT_BY_NAME[n].effort for n in mjcfgen.MOTORS])
+    peaks = np.abs(run.tau_motors).max(axis=0) / nao_h25.efforts(nao_h25.MOTORS)
     any_loaded = loaded(run).any(axis=0)
 
     def nanmax(a: NDArray[np.float64]) -> float | None:
@@ -182,5 +182,5 @@ def measure(run: Run, kinematic: KinematicWalk) -> dict[str, Any]:
         "planned_travel_m": kinematic.travel,
         "time_without_loaded_foot_s": float((~any_loaded).sum() * CONTROL_PERIOD),
         "hip_yaw_pitch_max_defect_rad": float(np.abs(run.hyp).max()),
-        "peak_servo_tau_to_limit": {name: float(p) for name, p in zip(mjcfgen.MOTORS, peaks)},
+        "peak_servo_tau_to_limit": {name: float(p) for name, p in zip(nao_h25.MOTORS, peaks)},
     }
