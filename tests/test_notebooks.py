@@ -88,6 +88,16 @@ def test_committed_notebook_holds_its_outputs(path: Path):
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=IDS)
+def test_proof_cell_asserts_no_figure_by_rounding(path: Path):
+    """A figure is asserted within a tolerance derived in the cell (its printed digit's half plus what rounding and
+    the supported versions move it by), not as ``round(value, n) == figure``: a value near a rounding edge would
+    flip with the last bit of a result on another CPU or version."""
+    source = proof_cell(nbformat.read(path, as_version=4)).source
+    assert "round(" not in source, f"{path.name}: the proof cell rounds a value to compare it"
+    assert "SPREAD" in source, f"{path.name}: the proof cell states no spread"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=IDS)
 def test_notebook_executes_and_its_figures_hold(path: Path):
     nb = run(nbformat.read(path, as_version=4), path.parent, path.name)
     assert PROOF_OUTPUT in stdout(proof_cell(nb))
