@@ -7,7 +7,9 @@ its JSON report without wall times and file lists.
 from __future__ import annotations
 
 import json
+import math
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 from naodyn import cli
@@ -41,9 +43,35 @@ def results_only(report: object) -> object:
     return report
 
 
-def produce(name: str, scratch: Path) -> object:
-    """Run case ``name`` with its outputs in ``scratch`` and return its report, results only."""
-    argv = [a.format(out=scratch) for a in CASES[name]]
+def deviations(new: object, ref: object, where: str = "") -> list[tuple[str, float, str]]:
+    """Every place where ``new`` and ``ref`` differ, as (where, deviation, how): a number by
+    |new - ref| / max(1, |ref|) (relative for large values, absolute below 1, so that a rounding-noise figure such
+    as a 1e-15 defect does not count as a large relative change), any other difference (a key or length missing,
+    another string, a number against a non-number) by ``inf``."""
+    if isinstance(ref, dict) and isinstance(new, dict):
+        keys = sorted(set(new) ^ set(ref))
+        found = [(where, math.inf, f"{where}: keys {keys} differ")] if keys else []
+        return found + [d for k in sorted(ref.keys() & new.keys()) for d in deviations(new[k], ref[k], f"{where}.{k}")]
+    if isinstance(ref, list) and isinstance(new, list):
+        if len(new) != len(ref):
+            return [(where, math.inf, f"{where}: length {len(new)} != {len(ref)}")]
+        return [d for i, (a, b) in enumerate(zip(new, ref)) for d in deviations(a, b, f"{where}[{i}]")]
+    numbers = (int, float)
+    if (
+        isinstance(ref, numbers)
+        and isinstance(new, numbers)
+        and not isinstance(ref, bool)
+        and not isinstance(new, bool)
+    ):
+        gap = abs(new - ref) / max(1.0, abs(ref))
+        gap = math.inf if math.isnan(gap) else gap  # NaN against a number: as far apart as a missing key
+        return [(where, gap, f"{where}: {new!r} != {ref!r}")] if gap > 0.0 else []
+    return [] if new == ref else [(where, math.inf, f"{where}: {new!r} != {ref!r}")]
+
+
+def produce(name: str, scratch: Path, extra: Sequence[str] = ()) -> object:
+    """Run case ``name`` (with the ``extra`` arguments) with its outputs in ``scratch``; its report, results only."""
+    argv = [a.format(out=scratch) for a in CASES[name]] + list(extra)
     if cli.main(argv) not in (0, 1):  # check exits 1 when a tolerance fails: its report is still a result
         raise RuntimeError(f"naodyn {' '.join(argv)} failed")
     report = scratch / ("check.json" if argv[0] == "check" else "summary.json")
