@@ -23,7 +23,7 @@ from regenerate import CASES, deviations, produce  # noqa: E402
 #: The largest deviation |x - x_ref| / max(1, |x_ref|) a number of each case may show (per case: every number of a
 #: run shares the run's amplification of rounding errors). ``python tests/golden/spread.py`` measures it: each case
 #: rerun with a 1e-15 rad offset of the initial posture (4 seeds; walks only), with NumPy's SIMD kernels off
-#: (NPY_DISABLE_CPU_FEATURES=X86_V3) and on 1 and 2 OpenMP/OpenBLAS threads (2-core AMD EPYC, Debian, the versions
+#: (NPY_DISABLE_CPU_FEATURES: X86_V3 here) and on 1 and 2 OpenMP/OpenBLAS threads (2-core AMD EPYC, Debian, the versions
 #: of constraints.txt but MuJoCo, which these cases do not use). The tolerance is ten times the largest deviation
 #: measured: the offset stands in for rounding differences that another CPU makes at every step, not only the
 #: first, and 4 seeds sample the spread's tail only thinly. The fresh machine of issue 18 (another CPU, the newest

@@ -1,7 +1,7 @@
 """How far notebook 05's MuJoCo figures move when the trajectory MuJoCo plays moves by rounding: the measurement
 behind the MuJoCo tolerances of that notebook's proof cell.
 
-Usage: ``python tests/golden/mujoco_spread.py`` from the repository root (about 10 minutes on 2 busy cores). The
+Usage: ``python tests/golden/mujoco_spread.py`` from the repository root (about 15 minutes on 2 busy cores). The
 notebook's three whole-body walks (Table 6.1: cycloidal PID, preview PID, preview QP) are played on MuJoCo at the
 three servo stiffnesses as recorded, then with every joint target scaled by 1 + U(-3e-12, 3e-12) (seeds 1-3):
 3e-12 is how far the rigid-contact walk itself moves under rounding (``tests/golden/spread.py``), so this is what

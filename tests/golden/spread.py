@@ -1,13 +1,14 @@
 """How far the golden results move under rounding-level changes: the measurement behind the tolerances of
 ``tests/test_golden.py``.
 
-Usage: ``python tests/golden/spread.py [CASE ...]`` from the repository root (all cases: about 15 minutes on 2 busy
+Usage: ``python tests/golden/spread.py [CASE ...]`` from the repository root (all cases: about 25 minutes on 2 busy
 cores). Each case of :data:`regenerate.CASES` runs again, each run in its own process, under
 
 * a random offset of the initial posture of at most 1e-15 rad (``--perturb 1e-15 --seed S``, walk cases only): about
   9 ulp of a 0.5 rad joint angle, the size of the rounding differences another CPU or library build makes in the
   first step (they then recur at every step: the offset is the stand-in for them);
-* ``NPY_DISABLE_CPU_FEATURES=X86_V3``: NumPy's AVX2/FMA kernels off, its baseline (x86-64-v2) paths instead;
+* ``NPY_DISABLE_CPU_FEATURES`` = every feature NumPy dispatches at run time (x86-64: X86_V3 X86_V4 AVX512_ICL
+  AVX512_SPR, those the CPU lacks ignored): its AVX2/FMA/AVX-512 kernels off, its baseline (x86-64-v2) paths instead;
 * ``OMP_NUM_THREADS`` and ``OPENBLAS_NUM_THREADS`` = 1, then 2;
 
 and the deviation of every number of its report from the committed reference, |x - x_ref| / max(1, |x_ref|)
@@ -25,6 +26,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from numpy._core._multiarray_umath import __cpu_dispatch__  # what .ci/run disables too
 from regenerate import CASES, deviations
 
 HERE = Path(__file__).resolve().parent
@@ -34,7 +36,7 @@ PERTURBATIONS = [["--perturb", "1e-15", "--seed", str(seed)] for seed in (1, 2, 
 
 #: The other SIMD and thread paths: environment variables of the run.
 ENVIRONMENTS = [
-    {"NPY_DISABLE_CPU_FEATURES": "X86_V3"},
+    {"NPY_DISABLE_CPU_FEATURES": " ".join(__cpu_dispatch__)},
     {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
     {"OMP_NUM_THREADS": "2", "OPENBLAS_NUM_THREADS": "2"},
 ]
