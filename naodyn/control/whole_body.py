@@ -107,6 +107,13 @@ WRENCH_LENGTH = 0.05
 #: Constraint families, as :class:`naodyn.errors.InfeasibleControl` names them.
 FAMILIES = ("torque-limit", "unilateral-contact", "friction", "centre-of-pressure")
 
+#: The family (index into :data:`FAMILIES`) of each inequality row of the QP: the 11 motors, f_z ≥ 0 of the right
+#: and the left sole, then per sole (right, left) its 4 friction and 4 CoP rows.
+ROW_FAMILIES = np.r_[np.zeros(len(MOTORS)), np.ones(2), np.tile([2, 2, 2, 2, 3, 3, 3, 3], 2)].astype(int)
+
+#: ProxQP's relative accuracy: none, every residual is held to the absolute accuracy ``eps`` of :class:`WholeBodyQP`.
+EPS_REL = 0.0
+
 _NA, _NF = 18, 12  # x = (a, f_R, f_L)
 _N = _NA + _NF
 _NEQ = 6 + _NF + 1  # free-flyer dynamics, contacts (or f_s = 0), coupling
@@ -253,7 +260,7 @@ class WholeBodyQP:
     def _new_qp(self) -> proxqp.dense.QP:
         qp = proxqp.dense.QP(_N, _NEQ, _NIN)
         qp.settings.eps_abs = self.eps
-        qp.settings.eps_rel = 0.0
+        qp.settings.eps_rel = EPS_REL
         qp.settings.max_iter = 1000
         qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         qp.settings.compute_timings = True
@@ -330,14 +337,28 @@ class WholeBodyQP:
             solve_time=info.solve_time * 1e-6,
         )
 
+    def problem(
+        self,
+        q: NDArray[np.float64],
+        v: NDArray[np.float64],
+        placements: dict[str, pin.SE3],
+        refs: TaskReferences,
+        k: int,
+        dt: float,
+    ) -> tuple[NDArray[np.float64], ...]:
+        """The QP (H, g, A, b, C, l, u) that :meth:`solve` solves at this state, as copies, in ProxQP's form:
+        min ½ xᵀH x + gᵀx subject to A x = b, l ≤ C x ≤ u, over x = (a, f_R, f_L) (module docstring); the family of
+        each row of C is :data:`ROW_FAMILIES`. For tests and diagnostics: re-solve it with a family relaxed."""
+        problem, _, _ = self._build(q, v, placements, refs, k, dt)
+        return tuple(x.copy() for x in problem)
+
     def _culprit(self, problem: tuple[NDArray[np.float64], ...]) -> str | None:
         """The first constraint family of :data:`FAMILIES` whose removal makes the QP solvable (None if none
         does alone)."""
         h, g, a_eq, b_eq, c_in, l_in, u_in = problem
-        kind = np.r_[np.zeros(len(MOTORS)), np.ones(2), np.tile([2, 2, 2, 2, 3, 3, 3, 3], 2)]
         for i, family in enumerate(FAMILIES):
             lo, hi = l_in.copy(), u_in.copy()
-            lo[kind == i], hi[kind == i] = -np.inf, np.inf
+            lo[ROW_FAMILIES == i], hi[ROW_FAMILIES == i] = -np.inf, np.inf
             qp = self._new_qp()
             qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
             qp.init(h, g, a_eq, b_eq, c_in, lo, hi)
