@@ -160,23 +160,37 @@ def _force_angle(state: State, side: str, f: np.ndarray) -> float:
     return float(np.arctan2(np.hypot(force[0], force[1]), force[2]))
 
 
-def test_friction_pyramid_at_its_bound_inside_the_cone(standing):
-    """A diagonal CoM acceleration (12, 8, −8) m/s² asks the lightly loaded left sole for a tangential force of
-    0.84 f_z with the friction relaxed, outside the cone μ = 0.7; the QP puts it on a corner of the pyramid
-    (|f_x| = |f_y| = μ' f_z, μ' = (1 − ε) μ/√2), inscribed in the cone: the force's angle from the floor normal is
-    arctan((1 − ε) μ), inside arctan μ."""
-    mu, eps_mu = nao_h25.SOLE_FRICTION, whole_body.FRICTION_MARGIN
-    task = _task(standing, (12.0, 8.0, -8.0))
+@pytest.mark.parametrize(
+    ("mu", "acceleration", "cornered"),
+    [
+        (nao_h25.SOLE_FRICTION, (12.0, 8.0, -8.0), ("left",)),
+        (0.2, (4.0, 4.0, 0.0), SIDES),
+        (0.2, (4.0, -4.0, 0.0), SIDES),
+        (0.2, (-4.0, 4.0, 0.0), SIDES),
+        (0.2, (-4.0, -4.0, 0.0), SIDES),
+    ],
+)
+def test_friction_pyramid_at_its_bound_inside_the_cone(standing, monkeypatch, mu, acceleration, cornered):
+    """A diagonal CoM acceleration asks a sole for more tangential force than the friction cone gives (NAO's
+    μ = 0.7: (12, 8, −8) m/s², the lightly loaded left sole 0.84 f_z with the friction relaxed; on a copy of the
+    sole friction lowered to μ = 0.2, ±4 m/s² in x and y, each quadrant); the QP puts the force on a corner of the
+    pyramid (|f_x| = |f_y| = μ' f_z, μ' = (1 − ε) μ/√2, signs those of the acceleration), inscribed in the cone:
+    the force's angle from the floor normal is arctan((1 − ε) μ), inside arctan μ."""
+    monkeypatch.setattr(nao_h25, "SOLE_FRICTION", mu)  # read by WholeBodyQP() when it builds its friction rows
+    eps_mu = whole_body.FRICTION_MARGIN
+    task = _task(standing, acceleration)
     _, free = _relaxed(standing, task, ("friction",))
-    assert np.tan(_force_angle(standing, "left", free[1])) > 1.1 * mu  # outside the cone by 10 %
+    assert max(np.tan(_force_angle(standing, s, free[SIDES.index(s)])) for s in cornered) > 1.1 * mu  # outside
     a, wrench = _solve(standing, task)
-    f = wrench[1]
-    tol = (OUTWARD + ROUNDING) / f[2]  # a friction row's eps_abs (N) over f_z
-    for component in f[:2]:
-        assert _on_bound(abs(component) / f[2], (1 - eps_mu) * mu / np.sqrt(2), tol)
-    angle = _force_angle(standing, "left", f)
-    assert angle <= np.arctan(mu)
-    assert _on_bound(np.tan(angle), (1 - eps_mu) * mu, 2 * tol)  # two components, each within tol
+    for side in cornered:
+        f = wrench[SIDES.index(side)]
+        tol = (OUTWARD + ROUNDING) / f[2]  # a friction row's eps_abs (N) over f_z
+        assert np.array_equal(np.sign(f[:2]), np.sign(acceleration[:2]))
+        for component in f[:2]:
+            assert _on_bound(abs(component) / f[2], (1 - eps_mu) * mu / np.sqrt(2), tol)
+        angle = _force_angle(standing, side, f)
+        assert angle <= np.arctan(mu)
+        assert _on_bound(np.tan(angle), (1 - eps_mu) * mu, 2 * tol)  # two components, each within tol
     assert np.abs(_motor_torques(standing, a, wrench) / whole_body.MOTOR_LIMITS).max() < 1.0  # not the motors
 
 
