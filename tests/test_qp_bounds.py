@@ -131,17 +131,18 @@ def _cop(state: State, side: str, f: np.ndarray) -> np.ndarray:
 
 def _on_bound(value: float, bound: float, outward: float) -> bool:
     """``value`` sits on ``bound`` (an upper bound): at most ``outward`` beyond it (ProxQP's primal tolerance) and at
-    most as far inside (an active row is held as an equality in ProxQP's last step, to the same residual; measured
-    for every bound of this file: 0 to 8e-10 outside, never inside by more than 1e-10)."""
+    most as far inside. ProxQP's augmented Lagrangian reaches an active row from its infeasible side, so the inside
+    holds only rounding; the same ``outward`` on both sides is the bound a solution within eps_abs of the optimum
+    can meet (measured on every bound of this file: from 2e-15 inside to 8.2e-10 outside)."""
     return -outward <= value - bound <= outward
 
 
 @pytest.mark.parametrize(("acceleration", "lifted"), [((0.0, 12.0, 0.0), "left"), ((0.0, -12.0, 0.0), "right")])
 def test_unilateral_contact_at_its_bound(standing, acceleration, lifted):
     """A lateral CoM acceleration of 12 m/s² tips the robot toward one foot: with the contact families relaxed the
-    other sole would pull on the floor (f_z = −12.6 N); the QP leaves it unloaded, f_z = 0 within eps_abs. The
-    friction and CoP rows imply f_z ≥ 0 too (|f_x| ≤ μ' f_z, x_lo f_z ≤ x_hi f_z); the unilateral row alone, with
-    them relaxed, holds the bound by itself."""
+    other sole would pull on the floor (f_z = −12.6 N left, −15.8 N right); the QP leaves it unloaded, f_z = 0
+    within eps_abs. The friction and CoP rows imply f_z ≥ 0 too (|f_x| ≤ μ' f_z, x_lo f_z ≤ x_hi f_z), so the
+    controller's solution cannot tell the unilateral row is there: with them relaxed, it holds the bound alone."""
     i = SIDES.index(lifted)
     task = _task(standing, acceleration)
     _, free = _relaxed(standing, task, ("unilateral-contact", "friction", "centre-of-pressure"))
@@ -232,7 +233,7 @@ def test_centre_of_pressure_at_its_bound(standing, acceleration, side, edge):
 
 def test_motor_limits_at_their_bound(standing):
     """A backward CoM acceleration of 12 m/s² asks the motors for 1.48× a limit with the limits relaxed; the QP's
-    torques, recomputed by RNEA, stay within every limit and reach one."""
+    torques, recomputed by RNEA, stay within NAO's limits and reach one (RAnklePitch)."""
     task = _task(standing, (-12.0, 0.0, 0.0))
     a, wrench = _relaxed(standing, task, ("torque-limit",))
     assert np.abs(_motor_torques(standing, a, wrench) / whole_body.MOTOR_LIMITS).max() > 1.2
