@@ -11,10 +11,11 @@ contacts or the motors give (a large CoM acceleration, a lowered motor limit) ma
   against the cone's own geometry (the force's angle from the floor normal against arctan μ).
 
 Tolerances follow from the QP's settings (read from naodyn.control.whole_body): ProxQP stops when every equality
-and inequality residual is within eps_abs (``WholeBodyQP.eps``, 1e-9) + eps_rel (``EPS_REL``, 0) times the data's
-norms, so a row is violated by at most eps_abs in its own unit (N·m for a motor row, N for f_z and friction, N·m for
-a CoP row, which moves the CoP by eps_abs / f_z); recomputing the torques with RNEA adds only rounding (the terms
-are O(10) N·m, 1e-13 relative: 1e-12 N·m).
+and inequality residual of the unscaled problem (after undoing its Ruiz equilibration) is within eps_abs
+(``WholeBodyQP.eps``, 1e-9) + eps_rel (``EPS_REL``, 0) times the data's norms, so a row is violated by at most
+eps_abs in its own unit (N·m for a motor row, N for f_z and friction, N·m for a CoP row, which moves the CoP by
+eps_abs / f_z); recomputing the torques with RNEA adds only rounding (the terms are O(10) N·m, 1e-13 relative:
+1e-12 N·m).
 """
 
 from __future__ import annotations
