@@ -1,0 +1,254 @@
+"""Every number of ``verify.json`` recomputed independently: MuJoCo stepped here on the same model, targets and
+control schedule as ``naodyn verify`` (the module docstring of naodyn.verify.physics), the measures taken from what
+MuJoCo itself reports — body and site rotation matrices (``xmat``), positions, the touch sensors, the actuator
+forces, the joint positions — with formulas written here; the planned travel by replaying the joint trajectory with
+Pinocchio's forward kinematics, each support sole flat on the floor.
+
+Two motions: standing still in NAO's zero posture (both soles flat: nothing may travel or tilt, nothing slips), and
+Table 6.1's walk, one step, from a naodyn walk result (a known motion: it travels forward, its torso rolls and
+pitches, its feet load and unload), at a servo stiffness of 50 N·m/rad and at 2 N·m/rad (too soft to stand: the
+other direction of the upright flag).
+
+Tolerances: the replay here steps MuJoCo with the same inputs in the same order, so its trajectory is the same
+floats (MuJoCo is deterministic on one machine); the measures then differ only by the formulas' round-off — an
+angle from arctan2 of a matrix column against arccos of a quaternion expression: ≤ 1e-7 deg near 0° (arccos'
+conditioning, √eps ≈ 1.5e-8 rad), 1e-12 relative elsewhere.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+from oracle_tools import EFFORT_LIMITS
+
+import naodyn
+from naodyn import verify
+from naodyn.io.motion import NAMES
+from naodyn.models import params
+from naodyn.sim import chain as sim
+from naodyn.studies import walk
+from naodyn.verify import inputs
+
+#: The control period (s) and the settling time (s) of ``naodyn verify`` (its report's settings say both).
+TICK, SETTLE = 1e-3, 0.5
+#: A foot is loaded from this fraction of the robot's weight; upright: tilt below 30° and height above 0.6 × the
+#: initial one (the report's ``settings``; naodyn.verify.physics).
+LOAD, UPRIGHT_DEG, UPRIGHT_HEIGHT = 0.25, 30.0, 0.6
+#: Stiffnesses (N·m/rad): the default one, and one too soft to carry the robot.
+STIFF, SOFT = 50.0, 2.0
+#: Angles (deg) near 0 from arccos lose half the digits: ≤ √eps rad ≈ 1e-6 deg; compare to 1e-6 deg.
+ANGLE_ATOL = 1e-6
+
+
+def _report(folder: Path) -> dict:
+    return json.loads((folder / "verify.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def standing(tmp_path_factory):
+    """0.3 s of NAO's zero posture (legs straight, both soles flat), right support: (report, targets)."""
+    t = TICK * np.arange(301)
+    targets = inputs.Targets(t, np.zeros((len(t), len(NAMES))), np.full(len(t), "right"), "zero posture", "test")
+    out = tmp_path_factory.mktemp("standing") / "verify"
+    report, _ = verify.verify_targets(targets, out, [STIFF])
+    return report, targets
+
+
+@pytest.fixture(scope="module")
+def walking(tmp_path_factory):
+    """Table 6.1's walk, one step every 5 ms, on the thesis chain, saved as a walk result and verified at both
+    stiffnesses: (report, targets)."""
+    folder = tmp_path_factory.mktemp("walking")
+    settings = walk.WalkSettings(steps=1, dt=0.005)
+    result = sim.simulate("thesis-legs", walk.references(settings), "pid")
+    path = result.save(folder / "result.npz")
+    report, _ = verify.verify(path, folder / "verify", [STIFF, SOFT])
+    return report, inputs.read(path)
+
+
+def replay(targets: inputs.Targets, stiffness: float) -> dict[str, np.ndarray]:
+    """MuJoCo on the targets: the start posture placed as the kinematic walk places it, at rest; the first targets
+    held for SETTLE s, then played, one target per 1 ms tick (two 0.5 ms steps); per tick the torso's and soles'
+    rotation matrices and positions, the touch sensors, the actuator forces and the hip yaw-pitch pair. The soles,
+    sensors and forces are as the step reports them (computed before its integration, as ``naodyn verify`` reads
+    them), the torso's frame and the joints at the state reached (``mj_kinematics``, which changes no state)."""
+    m = naodyn.models.mujoco_model(stiffness)
+    d = mujoco.MjData(m)
+    q0 = inputs.kinematic_walk(targets).q[0]  # the start placement: an input of the run (checked in its own test)
+    d.qpos[:3], d.qpos[3], d.qpos[4:7] = q0[:3], q0[6], q0[3:6]
+    for j, name in enumerate(NAMES):
+        d.qpos[m.jnt_qposadr[m.joint(name).id]] = targets.angles[0, j]
+    mujoco.mj_forward(m, d)
+    motors = [m.actuator(i).name for i in range(m.nu)]
+    columns = [NAMES.index(name) for name in motors]
+    settle = round(SETTLE / TICK)
+    ticks = settle + len(targets.t)
+    torso = m.body("torso").id
+    sites = [m.site(name).id for name in ("l_sole", "r_sole")]
+    touch = [m.sensor(name).adr[0] for name in ("l_sole_force", "r_sole_force")]
+    hyp = [m.jnt_qposadr[m.joint(name).id] for name in ("LHipYawPitch", "RHipYawPitch")]
+    rec = {key: [] for key in ("torso_z", "torso_pos", "sole_z", "sole_pos", "force", "tau", "hyp")}
+    for k in range(ticks):
+        d.ctrl[:] = targets.angles[max(k - settle, 0), columns]
+        mujoco.mj_step(m, d, round(TICK / m.opt.timestep))
+        # what the last step computed (sensors, forces, site frames: of the state before its integration) ...
+        rec["sole_z"].append([d.site_xmat[s].reshape(3, 3)[:, 2].copy() for s in sites])
+        rec["sole_pos"].append([d.site_xpos[s].copy() for s in sites])
+        rec["force"].append(d.sensordata[touch].copy())
+        rec["tau"].append(d.actuator_force.copy())
+        # ... and the torso's frame at the state reached (the joint positions are that state's)
+        mujoco.mj_kinematics(m, d)
+        rec["torso_z"].append(d.xmat[torso].reshape(3, 3)[:, 2].copy())
+        rec["torso_pos"].append(d.xpos[torso].copy())
+        rec["hyp"].append(d.qpos[hyp[0]] - d.qpos[hyp[1]])
+    out = {key: np.array(value) for key, value in rec.items()}
+    out["weight"] = np.array(m.body_mass.sum() * params.GRAVITY)
+    out["motors"] = np.array(motors)
+    out["settle"] = np.array(settle)
+    return out
+
+
+def tilt_deg(z_axis: np.ndarray) -> np.ndarray:
+    """The angle (deg) between a body's z axis (unit, world coordinates) and the vertical: atan2(‖z_xy‖, z_z)."""
+    return np.degrees(np.arctan2(np.hypot(z_axis[..., 0], z_axis[..., 1]), z_axis[..., 2]))
+
+
+def planned_travel(targets: inputs.Targets) -> tuple[float, np.ndarray]:
+    """The torso's forward travel (m) with ideal feet, and its start placement: the leg angles of each tick by
+    Pinocchio FK (torso at the origin: the soles in the torso frame), the support sole of each phase fixed, the torso
+    placed on it (W_torso = S · (torso_sole)⁻¹); at a support switch the new sole is fixed where the kinematics puts
+    it, flat on the floor (its x, y and yaw; z = 0)."""
+    model = naodyn.load("nao-h25", coupled=False).model
+    data = model.createData()
+    legs = [model.joints[model.getJointId(name)].idx_q for name in NAMES]
+    soles = {"left": model.getFrameId("l_sole"), "right": model.getFrameId("r_sole")}
+    side, sole, torso = str(targets.support[0]), np.eye(4), []
+    for k, angles in enumerate(targets.angles):
+        q = pin.neutral(model)
+        q[legs] = angles
+        pin.framesForwardKinematics(model, data, q)
+        local = {s: data.oMf[f].homogeneous for s, f in soles.items()}
+        base = sole @ np.linalg.inv(local[side])
+        if targets.support[k] != side:
+            landed = base @ local[str(targets.support[k])]
+            yaw = math.atan2(landed[1, 0], landed[0, 0])
+            sole = np.eye(4)
+            sole[:2, :2] = [[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]]
+            sole[:2, 3] = landed[:2, 3]
+            side = str(targets.support[k])
+            base = sole @ np.linalg.inv(local[side])
+        torso.append(base)
+    return float(torso[-1][0, 3] - torso[0][0, 3]), torso[0]
+
+
+def oracle(targets: inputs.Targets, stiffness: float) -> dict:
+    """The findings of one stiffness, as ``verify.json`` names them, from :func:`replay` and :func:`planned_travel`."""
+    r = replay(targets, stiffness)
+    travel, start = planned_travel(targets)
+    h0 = start[2, 3]
+    tilt = tilt_deg(r["torso_z"])
+    upright = (tilt < UPRIGHT_DEG) & (r["torso_pos"][:, 2] > UPRIGHT_HEIGHT * h0)
+    loaded = r["force"] >= LOAD * r["weight"]  # (ticks, 2): left, right
+    feet = np.where(loaded, tilt_deg(r["sole_z"]), np.nan)
+    slip = np.full(loaded.shape, np.nan)
+    for s in range(2):
+        k = 0
+        while k < len(loaded):
+            if not loaded[k, s]:
+                k += 1
+                continue
+            start_k = k
+            while k < len(loaded) and loaded[k, s]:
+                slip[k, s] = np.hypot(*(r["sole_pos"][k, s, :2] - r["sole_pos"][start_k, s, :2]))
+                k += 1
+    t = TICK * (1 + np.arange(len(tilt)))
+    limits = np.array([EFFORT_LIMITS[name] for name in r["motors"]])
+    x0 = r["torso_pos"][int(r["settle"]) - 1, 0]
+    return {
+        "stiffness_Nm_per_rad": stiffness,
+        "upright": bool(upright.all()),
+        "first_not_upright_s": None if upright.all() else float(t[np.argmin(upright)]),
+        "max_torso_tilt_deg": float(tilt.max()),
+        "min_torso_height_fraction": float(r["torso_pos"][:, 2].min() / h0),
+        "max_foot_tilt_deg": None if np.isnan(feet).all() else float(np.nanmax(feet)),
+        "max_foot_slip_mm": None if np.isnan(slip).all() else 1e3 * float(np.nanmax(slip)),
+        "travel_m": float(r["torso_pos"][-1, 0] - x0),
+        "planned_travel_m": travel,
+        "time_without_loaded_foot_s": float((~loaded.any(axis=1)).sum() * TICK),
+        "hip_yaw_pitch_max_defect_rad": float(np.abs(r["hyp"]).max()),
+        "peak_servo_tau_to_limit": dict(zip(r["motors"], np.abs(r["tau"]).max(axis=0) / limits)),
+        "start": start,
+    }
+
+
+def same_run(got: dict, want: dict) -> None:
+    """A run of ``verify.json`` against :func:`oracle`: angles to ANGLE_ATOL, the rest to 1e-12 relative (the same
+    floats through other formulas) or exactly (flags, counts, the first failing tick)."""
+    assert got["stiffness_Nm_per_rad"] == want["stiffness_Nm_per_rad"]
+    assert got["upright"] is want["upright"]
+    for key in ("first_not_upright_s", "time_without_loaded_foot_s"):
+        if want[key] is None:
+            assert got[key] is None, key
+        else:
+            assert math.isclose(got[key], want[key], rel_tol=1e-9), (key, got[key], want[key])
+    for key in ("max_torso_tilt_deg", "max_foot_tilt_deg"):
+        assert (got[key] is None) == (want[key] is None), key
+        if want[key] is not None:
+            assert abs(got[key] - want[key]) <= ANGLE_ATOL + 1e-12 * want[key], (key, got[key], want[key])
+    for key in ("min_torso_height_fraction", "max_foot_slip_mm", "travel_m", "hip_yaw_pitch_max_defect_rad"):
+        assert (got[key] is None) == (want[key] is None), key
+        if want[key] is not None:
+            assert math.isclose(got[key], want[key], rel_tol=1e-12, abs_tol=1e-15), (key, got[key], want[key])
+    # the planned travel: FK of the same angles in another order of products, 1e-12 m
+    assert math.isclose(got["planned_travel_m"], want["planned_travel_m"], rel_tol=0, abs_tol=1e-12)
+    assert set(got["peak_servo_tau_to_limit"]) == set(want["peak_servo_tau_to_limit"])
+    for name, ratio in want["peak_servo_tau_to_limit"].items():
+        assert math.isclose(got["peak_servo_tau_to_limit"][name], ratio, rel_tol=1e-12), name
+
+
+def test_standing_still(standing):
+    """Nothing travels, tilts or slips when the zero posture is held: the planned travel is 0 exactly, the measured
+    travel and slip are within the soft contacts' settling (< 1 mm), the torso and soles within 1° of level."""
+    report, targets = standing
+    assert report["duration_s"] == targets.t[-1] == 0.3
+    assert report["double_support_start"] is True
+    (run,) = report["runs"]
+    want = oracle(targets, STIFF)
+    same_run(run, want)
+    assert run["planned_travel_m"] == 0.0
+    assert run["upright"] and run["first_not_upright_s"] is None and run["time_without_loaded_foot_s"] == 0.0
+    assert abs(run["travel_m"]) < 1e-3 and run["max_foot_slip_mm"] < 1.0
+    assert run["max_torso_tilt_deg"] < 1.0 and run["max_foot_tilt_deg"] < 1.0
+    assert run["hip_yaw_pitch_max_defect_rad"] < 1e-3
+
+
+def test_start_placement(standing, walking):
+    """The start placement the replay takes from the kinematic walk is the Pinocchio FK replay's (1e-12 m, rad)."""
+    for _, targets in (standing, walking):
+        q0 = inputs.kinematic_walk(targets).q[0]
+        _, start = planned_travel(targets)
+        placement = pin.XYZQUATToSE3(q0[:7]).homogeneous
+        np.testing.assert_allclose(placement, start, rtol=0, atol=1e-12)
+
+
+def test_walking_at_both_stiffnesses(walking):
+    """The known motion: at 50 N·m/rad it stays upright and travels forward, its torso and feet tilt by measurable
+    angles (so a tilt formula that misreads roll or pitch shows); at 2 N·m/rad it falls (the flag's other
+    direction); no servo exceeds its motor's limit."""
+    report, targets = walking
+    assert report["support_phases"] == "from the result"
+    stiff, soft = report["runs"]
+    for run, k in ((stiff, STIFF), (soft, SOFT)):
+        same_run(run, oracle(targets, k))
+    assert stiff["upright"] and stiff["planned_travel_m"] > 0.04  # one step of Table 6.1 (45 mm planned)
+    assert 0.0 < stiff["travel_m"] < 1.5 * stiff["planned_travel_m"]
+    assert stiff["max_torso_tilt_deg"] > 1.0 and stiff["max_foot_tilt_deg"] > 0.5
+    assert not soft["upright"] and soft["first_not_upright_s"] is not None
+    for run in (stiff, soft):  # MuJoCo's force range is the motor limit (docs/sources.md S-1): never beyond
+        assert 0.0 < max(run["peak_servo_tau_to_limit"].values()) <= 1.0
