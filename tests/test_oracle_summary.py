@@ -40,6 +40,7 @@ from oracle_tools import (
 import naodyn
 from naodyn.io.result import Result
 from naodyn.models import params
+from naodyn.sim import chain as sim
 from naodyn.studies import walk
 from naodyn.viz import plots
 
@@ -287,6 +288,32 @@ def test_chain_balance_row(chain):
     assert oracle["double"].sum() >= 1  # the switch instant: the two-sole hull is used
     _same_balance(summary["balance"], oracle)
     assert summary["balance"]["model"] == "thesis-legs" and not summary["balance"]["admissible"]
+
+
+@pytest.mark.parametrize(
+    "gait, pattern, model",
+    [
+        (g, p, m)
+        for g, p in (("table6.1", "preview"), ("table7.1", "cycloidal"))
+        for m in ("thesis-legs", "nao-h25-legs")
+    ]
+    + [("table6.1", "cycloidal", "nao-h25-legs")],
+)
+def test_compare_chain_rows_are_their_walks(chain, gait, pattern, model):
+    """Every chain row of ``--compare`` is the balance row recomputed (:func:`chain_balance`) from that walk's arrays:
+    the gait, pattern and model the row names, the thesis PID, the comparison's dt and steps."""
+    summary, _, _ = chain
+    (row,) = [r for r in summary["comparison"] if (r["gait"], r["pattern"], r["model"]) == (gait, pattern, model)]
+    settings = walk.WalkSettings(gait=gait, model=model, pattern=pattern, steps=1, dt=DT)
+    refs = walk.references(settings)
+    _same_balance(row, chain_balance(sim.simulate(model, refs, "pid"), refs))
+
+
+def test_wall_time_and_real_time_factor(chain, body):
+    """The real-time factor is the simulated duration over the wall time, which is positive."""
+    for summary in (chain[0], body[0]):
+        assert summary["wall_time_s"] > 0
+        assert close(summary["real_time_factor"], summary["duration_s"] / summary["wall_time_s"])
 
 
 def test_compare_rows_are_the_walks_they_name(chain, body):
