@@ -228,6 +228,35 @@ def test_standing_still(standing):
     assert run["hip_yaw_pitch_max_defect_rad"] < 1e-3
 
 
+def starts_in_double_support(targets: inputs.Targets) -> bool:
+    """The first posture has both soles on the floor: with the support sole flat at the origin, the other sole
+    within 1 mm of the floor and 0.01 rad of level (the report's ``double_support_start``, naodyn.verify.inputs)."""
+    model = naodyn.load("nao-h25", coupled=False).model
+    data = model.createData()
+    q = pin.neutral(model)
+    q[[model.joints[model.getJointId(name)].idx_q for name in NAMES]] = targets.angles[0]
+    pin.framesForwardKinematics(model, data, q)
+    side = str(targets.support[0])
+    other = "left" if side == "right" else "right"
+    sole = {s: data.oMf[model.getFrameId(f"{s[0]}_sole")].homogeneous for s in ("left", "right")}
+    foot = np.linalg.inv(sole[side]) @ sole[other]
+    return bool(abs(foot[2, 3]) <= 1e-3 and math.radians(float(tilt_deg(foot[:3, 2]))) <= 1e-2)
+
+
+def test_durations_and_double_support_start(standing, walking):
+    """``duration_s`` is the targets' last time; the zero posture and the walk start on both soles (the cycloidal
+    walk starts with its feet side by side), and a posture with the left knee bent does not (the other direction,
+    by the kinematic walk of the same check)."""
+    for report, targets in (standing, walking):
+        assert report["duration_s"] == targets.t[-1]
+        assert report["double_support_start"] is starts_in_double_support(targets) is True
+    angles = np.zeros((2, len(NAMES)))
+    for name, value in (("LHipPitch", -0.4), ("LKneePitch", 0.8), ("LAnklePitch", -0.4)):
+        angles[:, NAMES.index(name)] = value
+    lifted = inputs.Targets(TICK * np.arange(2), angles, np.full(2, "right"), "left knee bent", "test")
+    assert inputs.kinematic_walk(lifted).double_start is starts_in_double_support(lifted) is False
+
+
 def test_start_placement(standing, walking):
     """The start placement the replay takes from the kinematic walk is the Pinocchio FK replay's (1e-12 m, rad)."""
     for _, targets in (standing, walking):
