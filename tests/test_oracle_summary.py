@@ -412,8 +412,10 @@ def test_body_motor_torques_against_the_nao_limits(body):
         assert close(row["peak_abs_tau_Nm"], np.abs(tau).max())  # the hip yaw-pitch motor: a sum of two torques
         assert row["motor_limit_Nm"] == EFFORT_LIMITS[name]
         assert close(row["peak_tau_to_limit"], np.abs(tau).max() / EFFORT_LIMITS[name])
-    if summary["settings"]["controller"] == "qp":  # the QP keeps every motor within its limit (solver tolerance)
-        assert max(m["peak_tau_to_limit"] for m in summary["motors"]) <= 1.0 + 1e-6
+    if summary["settings"]["controller"] == "qp":
+        # the QP keeps every motor within its limit: to ProxQP's absolute tolerance (eps_abs = 1e-9 N·m, over a
+        # 3 N·m limit: 3e-10 relative)
+        assert max(m["peak_tau_to_limit"] for m in summary["motors"]) <= 1.0 + 1e-9
 
 
 def test_body_task_errors(body):
