@@ -74,9 +74,13 @@ def chain(tmp_path_factory):
     return summary, result, walk.references(settings)
 
 
-@pytest.fixture(scope="module", params=[("pid", "cycloidal"), ("qp", "preview")], ids=["pid", "qp"])
+@pytest.fixture(
+    scope="module",
+    params=[("pid", "cycloidal"), ("pid", "preview"), ("qp", "preview")],
+    ids=["pid", "pid-preview", "qp"],
+)
 def body(request, tmp_path_factory):
-    """The whole robot's one-step walk: the cycloidal pattern with the PID, the preview pattern with the QP (on the
+    """The whole robot's one-step walk: both patterns with the PID, the preview pattern with the QP (on the
     cycloidal walk it finds no torques within the limits from 0.72 s, README): (summary, result, references)."""
     controller, pattern = request.param
     settings = walk.WalkSettings(model="nao-h25", controller=controller, steps=1, dt=DT, pattern=pattern)
@@ -317,15 +321,17 @@ def test_wall_time_and_real_time_factor(chain, body):
 
 
 def test_compare_rows_are_the_walks_they_name(chain, body):
-    """``--compare``'s rows for Table 6.1's cycloidal walk on the thesis chain and on the whole robot are the balance
-    rows recomputed from those walks' own arrays (the same gait, dt and steps as the comparison's)."""
+    """``--compare``'s rows for Table 6.1's cycloidal walk on the thesis chain, and for both patterns on the whole
+    robot, are the balance rows recomputed from those walks' own arrays (the same gait, dt and steps as the
+    comparison's)."""
     summary, result, refs = chain
     rows = {(r["gait"], r["pattern"], r["model"]): r for r in summary["comparison"]}
     assert len(rows) == 9 and set(m for *_, m in rows) == {"thesis-legs", "nao-h25-legs", "nao-h25"}
     _same_balance(rows["table6.1", "cycloidal", "thesis-legs"], chain_balance(result, refs))
     body_summary, body_result, _ = body
-    if body_summary["settings"]["controller"] == "pid":  # the comparison tracks the cycloidal walk with the PID
-        _same_balance(rows["table6.1", "cycloidal", "nao-h25"], body_balance(body_result))
+    settings = body_summary["settings"]
+    if settings["controller"] == "pid":  # the comparison tracks with the PID
+        _same_balance(rows["table6.1", settings["pattern"], "nao-h25"], body_balance(body_result))
 
 
 # ----------------------------------------------------------------------------------------------------------------
