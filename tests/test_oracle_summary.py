@@ -38,6 +38,7 @@ from oracle_tools import (
 )
 
 import naodyn
+from naodyn.control import whole_body
 from naodyn.io.result import Result
 from naodyn.models import params
 from naodyn.sim import chain as sim
@@ -427,8 +428,6 @@ def test_body_motor_torques_against_the_nao_limits(body):
 def test_body_task_errors(body):
     """The swing sole's distance from the planned free foot (FootHeight below the reference free ankle) while it is
     off the ground; the CoM's distance from the reference CoM of the QP's task references (the input)."""
-    from naodyn.control import whole_body
-
     summary, result, refs = body
     b = result.body
     rows = np.arange(len(result))
