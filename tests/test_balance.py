@@ -48,6 +48,7 @@ def test_standing_robot_weight_cop_and_rest(sides):
     assert abs(lam) <= 1e-9
 
 
+@pytest.mark.slow
 def test_coupling_holds_and_initial_state_matches_references(short_walk):
     result = wholebody.simulate(short_walk)
     assert np.abs(result.hip_yaw_pitch_defect).max() <= 1e-12
@@ -58,6 +59,7 @@ def test_coupling_holds_and_initial_state_matches_references(short_walk):
     assert np.abs(uncoupled.hip_yaw_pitch_defect).max() > 1e-6  # without the constraint the two joints drift apart
 
 
+@pytest.mark.slow
 def test_chain_zmp_agrees_with_whole_body(short_walk):
     # Same masses, same references, same PID: the fixed-base chain and the floating robot on a rigid sole are the
     # same mechanism in single support. They differ just after each switch (the chain changes support by IK, the
@@ -77,6 +79,7 @@ def test_chain_zmp_agrees_with_whole_body(short_walk):
     assert np.abs(chain.zmp[rows, :2] - body.zmp[rows, :2]).max() < 1e-3
 
 
+@pytest.mark.slow
 def test_unbalanced_walk_detected_at_the_start_on_the_support_foot():
     # the smallest lateral shift the gait accepts (12.1 mm: the pelvis just reaches the inner sole edge at mid-step)
     refs = gait.references(replace(gait.TABLE_6_1, steps=1, f_c=0.0121), 1e-3, "nao-h25-legs")
@@ -101,6 +104,7 @@ def test_preview_lipm_tracks_zmp_reference_within_5_mm():
     assert margin.min() > 0.03  # the reference itself stays well inside the support polygon
 
 
+@pytest.mark.slow
 def test_preview_walk_is_admissible_on_the_whole_robot():
     refs, _ = preview.references(replace(gait.TABLE_6_1, steps=1), 1e-3)
     result = wholebody.simulate(refs)
@@ -108,6 +112,7 @@ def test_preview_walk_is_admissible_on_the_whole_robot():
     assert np.nanmin(result.zmp_margin) > 0.01
 
 
+@pytest.mark.slow
 def test_comparison_end_to_end():
     rows = balance.compare(
         cases=(("table6.1", "cycloidal"), ("table6.1", "preview")), models=("nao-h25-legs", "nao-h25"), steps=1
@@ -123,6 +128,7 @@ def test_comparison_end_to_end():
     assert "preview" in balance.table(rows)
 
 
+@pytest.mark.slow
 def test_search_grid_and_start_margin():
     result = balance.search(f_c=np.linspace(0.0121, 0.05, 4), T1=np.array([0.8, 1.2]), processes=1)
     assert result.score.shape == (4, 2) and np.isfinite(result.best_score)
@@ -149,6 +155,7 @@ def test_bad_inputs_raise_naodyn_errors(short_walk):
         wholebody.simulate(short_walk, controller="bang-bang")
 
 
+@pytest.mark.slow
 def test_cli_walk_whole_body_preview(tmp_path, capsys):
     from naodyn import cli
 

@@ -235,6 +235,7 @@ def _same(row: dict[str, str], expected: dict[str, float | bool]) -> None:
             assert abs(float(row[key]) - value) <= 1e-12 * max(1.0, abs(value)), (key, row[key], value)
 
 
+@pytest.mark.slow
 def test_one_sample_sweep_of_the_default_walk_matches_naodyn_walk(tmp_path, engine, capsys):
     path = _spec(tmp_path, 'walk = { steps = 1 }\nsamples = { method = "random", count = 1 }\n')
     assert cli.main(["sweep", str(path), "--out", str(tmp_path / "sweep"), "--scheduler", "inline"]) == 0
@@ -250,6 +251,7 @@ def test_one_sample_sweep_of_the_default_walk_matches_naodyn_walk(tmp_path, engi
     assert len(engine.calls) == 1 and engine.calls[0][0] == "thesis-legs"
 
 
+@pytest.mark.slow
 def test_a_perturbed_sample_is_naodyn_walk_with_its_perturb_and_seed(tmp_path, engine):
     text = SHORT + 'samples = { count = 2, seed = 5 }\n[vary]\n"start.perturb" = [0.002, 0.01]\n'
     sweep.run(spec.load(_spec(tmp_path, text)), tmp_path / "sweep", "inline")
@@ -296,6 +298,7 @@ def test_gains_mass_and_com_offset_reach_the_engine(engine):
     assert all(nominal.metrics[k] != rows[0].metrics[k] for k in ("max_abs_error_rad", "peak_tau_to_limit"))
 
 
+@pytest.mark.slow
 def test_walks_of_one_gait_share_its_references_and_get_the_rows_of_their_own(engine):
     """A chunk of sixteen walks of two gaits computes each gait's references once and shares them (the initial
     perturbation copies them first); its rows equal those of each walk evaluated alone with references of its own."""
@@ -343,6 +346,7 @@ def _recording(monkeypatch: pytest.MonkeyPatch, fail_on: int | None = None) -> l
     return started
 
 
+@pytest.mark.slow
 def test_resume_runs_only_the_missing_chunks_and_gives_the_same_bytes(tmp_path, monkeypatch, engine):
     s = spec.load(_spec(tmp_path, SHORT + PERTURB_10))
     out = tmp_path / "interrupted"
@@ -381,6 +385,7 @@ def test_resume_runs_only_the_missing_chunks_and_gives_the_same_bytes(tmp_path, 
     ]
 
 
+@pytest.mark.slow
 def test_another_spec_in_the_same_folder_is_refused(tmp_path, engine, capsys):
     first = _spec(
         tmp_path, SHORT + 'samples = { count = 2, seed = 1 }\n[vary]\n"start.perturb" = [0, 0.01]\n', "a.toml"
@@ -415,6 +420,7 @@ def test_every_walk_is_checked_against_the_sample_cap_before_anything_runs(tmp_p
 # ----------------------------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_local_cluster_of_two_workers_gives_the_inline_rows(tmp_path, engine):
     from distributed import Client, LocalCluster
 
@@ -438,6 +444,7 @@ def test_a_local_cluster_of_two_workers_gives_the_inline_rows(tmp_path, engine):
     assert (tmp_path / "cluster" / "sweep.csv").read_bytes() == (tmp_path / "inline" / "sweep.csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_the_default_local_cluster_through_the_command(tmp_path, engine, capsys):
     text = SHORT + 'samples = { count = 4, seed = 9 }\n[vary]\n"start.perturb" = [0, 0.01]\n'
     path = _spec(tmp_path, text)

@@ -124,6 +124,7 @@ def preview_walks() -> dict[str, tuple[gait.References, whole_body.WholeBodyQP, 
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["table6.1", "table7.1"])
 def test_preview_walk_within_motor_limits_admissible_and_tracked(preview_walks, name):
     """Every motor ≤ its limit at every sample, every contact admissible; CoM within 0.2 mm of the reference
@@ -147,6 +148,7 @@ def test_preview_walk_within_motor_limits_admissible_and_tracked(preview_walks, 
     assert np.abs(result.hip_yaw_pitch_defect).max() <= 1e-9
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["table6.1", "table7.1"])
 def test_plant_acceleration_equals_the_qp_acceleration(preview_walks, name):
     """The plant (WholeBody.dynamics under the QP's torques) and the QP agree on a at every step to 1e-6 (ProxQP's
@@ -156,6 +158,7 @@ def test_plant_acceleration_equals_the_qp_acceleration(preview_walks, name):
     assert len(qp.stats.solve) == len(result.t)
 
 
+@pytest.mark.slow
 def test_cycloidal_walk_is_infeasible_within_the_torque_limits():
     """The cycloidal Table 6.1 walk is not balanced: from the first single-support sample the QP holds the CoP on
     the sole's edge (its margin at COP_MARGIN), the CoM falls behind its reference (3 mm at 0.1 s, 0.2 m at 0.7 s)
@@ -168,6 +171,7 @@ def test_cycloidal_walk_is_infeasible_within_the_torque_limits():
     assert "torque-limit" in str(info.value) and "t = 0.7" in str(info.value)
 
 
+@pytest.mark.slow
 def test_saturated_pid_whole_body_run_keeps_every_motor_within_its_limit():
     """The thesis PID on the whole robot asks for up to 2.4× the limits on the Table 6.1 preview walk; saturate=True
     clips every motor (the hip yaw-pitch sum included) at its limit."""
@@ -190,6 +194,7 @@ def test_bad_controller_choices_raise_naodyn_errors():
         wholebody.simulate(refs, "pid", saturate="yes")  # type: ignore[arg-type]
 
 
+@pytest.mark.slow
 def test_naodyn_walk_runs_the_qp_on_the_whole_robot_only(tmp_path, capsys):
     """``naodyn walk --model nao-h25 --controller qp`` writes a whole-body result that stays within the motor
     limits; the QP on a chain model, or with --saturate, is refused on one line (exit 2)."""
