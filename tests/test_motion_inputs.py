@@ -1,0 +1,29 @@
+"""naodyn.io.motion: a walk result's two signals as motions, and a motion too short to play, named."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from naodyn import gait
+from naodyn.errors import InvalidShape
+from naodyn.io import NAMES, Motion, Result
+
+
+def test_a_result_gives_its_simulated_and_its_reference_motion():
+    """A references-only result tracks its references exactly (q = q_ref), so both signals are the gait's motion;
+    the source says which signal it is."""
+    refs = gait.references(replace(gait.TABLE_6_1, steps=1), 0.01, "thesis-legs")
+    result = Result.from_references(refs)
+    expected = Motion.from_references(refs).angles
+    for signal in ("q", "q_ref"):
+        motion = Motion.from_result(result, signal)
+        np.testing.assert_array_equal(motion.angles, expected)
+        assert motion.source.endswith(f", {signal}")
+
+
+def test_a_motion_needs_two_samples():
+    with pytest.raises(InvalidShape, match=r"^t has shape \(1,\); expected shape \(2,\)"):
+        Motion(np.zeros(1), "right", np.zeros((1, len(NAMES))), "test")
