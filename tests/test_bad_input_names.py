@@ -40,3 +40,14 @@ def test_the_symbolic_gravity_names_its_configuration():
         model.gravity([0.0, 0.0])
     with pytest.raises(NonFiniteValue, match=r"^q\[0\] = inf is not finite"):
         model.gravity([np.inf])
+
+
+def test_the_symbolic_tau_and_mass_matrix_check_float_arrays_too():
+    """τ's fast path takes float64 arrays of the right length as they are; one of another length is named."""
+    rows = [dh.DHJoint(0.0, 0.0, 0.0, 0.0)]
+    chain = lagrange.dh_chain("names-test", rows, [lagrange.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01)])
+    model = lagrange_cache.load(chain, cache=False)
+    with pytest.raises(InvalidShape, match=r"^q has shape \(2,\); expected shape \(1,\)"):
+        model.tau(np.zeros(2), np.zeros(1), np.zeros(1))
+    with pytest.raises(InvalidShape, match=r"^q has shape \(2,\); expected shape \(1,\)"):
+        model.mass_matrix(np.zeros(2))
