@@ -8,11 +8,11 @@ import pinocchio as pin
 import pytest
 
 from naodyn.control import whole_body
+from naodyn.dynamics import floating_base
 from naodyn.dynamics.symbolic import cache as lagrange_cache
 from naodyn.dynamics.symbolic import lagrange
 from naodyn.errors import InvalidShape, NonFiniteValue, OutOfRange
 from naodyn.models import dh
-from naodyn.sim import floating_base
 
 
 def test_a_negative_task_gain_is_refused_and_a_zero_one_accepted():

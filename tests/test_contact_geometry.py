@@ -1,10 +1,10 @@
-"""naodyn.sim.contact.polygon_margin against distances worked out by hand on the unit square."""
+"""naodyn.dynamics.contact.polygon_margin against distances worked out by hand on the unit square."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from naodyn.sim import contact
+from naodyn.dynamics import contact
 
 SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
 

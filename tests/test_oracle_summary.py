@@ -38,10 +38,10 @@ from oracle_tools import (
 )
 
 import naodyn
+from naodyn import sim
 from naodyn.control import whole_body
-from naodyn.io.result import Result
 from naodyn.models import params
-from naodyn.sim import chain as sim
+from naodyn.sim.result import Result
 from naodyn.studies import walk
 from naodyn.viz import plots
 
@@ -311,7 +311,7 @@ def test_compare_chain_rows_are_their_walks(chain, gait, pattern, model):
     (row,) = [r for r in summary["comparison"] if (r["gait"], r["pattern"], r["model"]) == (gait, pattern, model)]
     settings = walk.WalkSettings(gait=gait, model=model, pattern=pattern, steps=1, dt=DT)
     refs = walk.references(settings)
-    _same_balance(row, chain_balance(sim.simulate(model, refs, "pid"), refs))
+    _same_balance(row, chain_balance(sim.simulate(refs, "pid", model=model), refs))
 
 
 def test_wall_time_and_real_time_factor(chain, body):

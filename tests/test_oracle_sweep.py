@@ -1,7 +1,7 @@
 """Every number of ``sweep.json`` and the metrics of ``sweep.csv`` recomputed independently: the counts, the best and
 the worst walk and the parameters' influence from the CSV rows (parsed here with :mod:`csv`), the spec's hash with
 :mod:`hashlib` over the canonical JSON the docstring of ``Spec.hash`` documents, and each row's metrics from a
-single walk of that sample (``naodyn.sim.chain.simulate``, not the sweep's batch) with NumPy.
+single walk of that sample (``naodyn.sim.simulate``, not the sweep's batch) with NumPy.
 
 The sweep: Table 6.1's walk, one step at 5 ms, on a grid of f_c (one value the gait refuses) × K_p factor, six
 walks in this process (``--scheduler inline``).
@@ -20,11 +20,10 @@ import pytest
 from oracle_tools import EFFORT_LIMITS, MU, box_margin, corners, hull_margin, level_placement, theta_names
 from scipy.stats import spearmanr
 
-from naodyn import gait
-from naodyn.sim import chain as sim
+from naodyn import gait, sim
 from naodyn.studies import walk
-from naodyn.sweep import run as sweep
-from naodyn.sweep import spec as sweep_spec
+from naodyn.sweeps import run as sweep
+from naodyn.sweeps import spec as sweep_spec
 from naodyn.viz import plots
 
 SPEC = """walk = { gait = "table6.1", model = "thesis-legs", controller = "pid", steps = 1, dt = 0.005 }
@@ -129,7 +128,7 @@ def _metrics(f_c: float, kp: float) -> dict[str, float | bool]:
     from dataclasses import replace
 
     refs = walk.references(settings, replace(params, f_c=f_c))
-    result = sim.simulate("thesis-legs", refs, "pid", gains=(kp, 1.0, 1.0))
+    result = sim.simulate(refs, "pid", model="thesis-legs", gains=(kp, 1.0, 1.0))
     err = result.q_ref - result.q
     limit = np.vectorize(EFFORT_LIMITS.get)(theta_names(result.support))
     foot = np.asarray(refs.foot)

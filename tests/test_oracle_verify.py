@@ -1,5 +1,5 @@
 """Every number of ``verify.json`` recomputed independently: MuJoCo stepped here on the same model, targets and
-control schedule as ``naodyn verify`` (the module docstring of naodyn.verify.physics), the measures taken from what
+control schedule as ``naodyn verify`` (the module docstring of naodyn.verification.physics), the measures taken from what
 MuJoCo itself reports — body and site rotation matrices (``xmat``), positions, the touch sensors, the actuator
 forces, the joint positions — with formulas written here; the planned travel by replaying the joint trajectory with
 Pinocchio's forward kinematics, each support sole flat on the floor.
@@ -28,17 +28,16 @@ import pytest
 from oracle_tools import EFFORT_LIMITS
 
 import naodyn
-from naodyn import verify
+from naodyn import sim, verification
 from naodyn.io.motion import NAMES
 from naodyn.models import params
-from naodyn.sim import chain as sim
 from naodyn.studies import walk
-from naodyn.verify import inputs
+from naodyn.verification import inputs
 
 #: The control period (s) and the settling time (s) of ``naodyn verify`` (its report's settings say both).
 TICK, SETTLE = 1e-3, 0.5
 #: A foot is loaded from this fraction of the robot's weight; upright: tilt below 30° and height above 0.6 × the
-#: initial one (the report's ``settings``; naodyn.verify.physics).
+#: initial one (the report's ``settings``; naodyn.verification.physics).
 LOAD, UPRIGHT_DEG, UPRIGHT_HEIGHT = 0.25, 30.0, 0.6
 #: Stiffnesses (N·m/rad): the default one, and one too soft to carry the robot.
 STIFF, SOFT = 50.0, 2.0
@@ -56,7 +55,7 @@ def standing(tmp_path_factory):
     t = TICK * np.arange(301)
     targets = inputs.Targets(t, np.zeros((len(t), len(NAMES))), np.full(len(t), "right"), "zero posture", "test")
     out = tmp_path_factory.mktemp("standing") / "verify"
-    report, _ = verify.verify_targets(targets, out, [STIFF])
+    report = verification.check(targets, [STIFF]).as_dict()
     return report, targets
 
 
@@ -66,9 +65,9 @@ def walking(tmp_path_factory):
     stiffnesses: (report, targets)."""
     folder = tmp_path_factory.mktemp("walking")
     settings = walk.WalkSettings(steps=1, dt=0.005)
-    result = sim.simulate("thesis-legs", walk.references(settings), "pid")
+    result = sim.simulate(walk.references(settings), "pid")
     path = result.save(folder / "result.npz")
-    report, _ = verify.verify(path, folder / "verify", [STIFF, SOFT])
+    report = verification.check(path, [STIFF, SOFT]).as_dict()
     return report, inputs.read(path)
 
 
@@ -230,7 +229,7 @@ def test_standing_still(standing):
 
 def starts_in_double_support(targets: inputs.Targets) -> bool:
     """The first posture has both soles on the floor: with the support sole flat at the origin, the other sole
-    within 1 mm of the floor and 0.01 rad of level (the report's ``double_support_start``, naodyn.verify.inputs)."""
+    within 1 mm of the floor and 0.01 rad of level (the report's ``double_support_start``, naodyn.verification.inputs)."""
     model = naodyn.load("nao-h25", coupled=False).model
     data = model.createData()
     q = pin.neutral(model)

@@ -29,9 +29,9 @@ from proxsuite import proxqp
 
 from naodyn import gait
 from naodyn.control import whole_body
+from naodyn.dynamics.floating_base import WholeBody
 from naodyn.models import nao_h25, params
-from naodyn.sim import contact, wholebody
-from naodyn.sim.floating_base import WholeBody
+from naodyn.sim import wholebody
 from naodyn.studies import balance
 
 SIDES = ("right", "left")  # the QP's sole order
@@ -109,13 +109,13 @@ def _generalised_forces(state: State, a: np.ndarray, wrench: np.ndarray) -> np.n
 
 
 def _motor_torques(state: State, a: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-    """The 11 motor torques (whole_body.MOTORS order) of a solution: the joint torques of RNEA, the hip yaw-pitch
+    """The 11 motor torques (nao_h25.MOTORS order) of a solution: the joint torques of RNEA, the hip yaw-pitch
     motor the sum of LHipYawPitch's and RHipYawPitch's (the coupling force λ_c acts ±λ_c on them and cancels)."""
     tau = _generalised_forces(state, a, wrench)
     assert np.abs(tau[:6]).max() <= OUTWARD + ROUNDING  # the free-flyer equalities: within eps_abs
     joints = dict(zip(nao_h25.LEG_JOINTS, tau[state.body.leg_v]))
     joints["LHipYawPitch"] += joints.pop("RHipYawPitch")
-    return np.array([joints[name] for name in whole_body.MOTORS])
+    return np.array([joints[name] for name in nao_h25.MOTORS])
 
 
 def _cop(state: State, side: str, f: np.ndarray) -> np.ndarray:
@@ -209,7 +209,7 @@ def test_centre_of_pressure_at_its_bound(standing, acceleration, side, edge):
     """A CoM acceleration forward (backward, sideways) moves the CoP to the heel (the toe, the inner edge): with the
     CoP rows relaxed it would leave the sole rectangle by more than 5 mm; the QP holds it on the rectangle shrunk by
     COP_MARGIN."""
-    x_lo, x_hi, y_lo, y_hi = contact.sole_rectangle(side)
+    x_lo, x_hi, y_lo, y_hi = nao_h25.sole_rectangle(side)
     margin = whole_body.COP_MARGIN
     axis, limit, sign = {
         "heel": (0, x_lo + margin, -1.0),
@@ -226,7 +226,7 @@ def test_centre_of_pressure_at_its_bound(standing, acceleration, side, edge):
     assert _on_bound(sign * cop[axis], sign * limit, tol)
     for s, w in zip(SIDES, wrench):
         c = _cop(standing, s, w)
-        rect = contact.sole_rectangle(s)
+        rect = nao_h25.sole_rectangle(s)
         assert rect[0] + margin - tol <= c[0] <= rect[1] - margin + tol
         assert rect[2] + margin - tol <= c[1] <= rect[3] - margin + tol
     assert np.abs(_motor_torques(standing, a, wrench) / whole_body.MOTOR_LIMITS).max() < 1.0  # not the motors
@@ -244,14 +244,14 @@ def test_motor_limits_at_their_bound(standing):
     assert _on_bound(load.max(), 0.0, OUTWARD + ROUNDING)
 
 
-@pytest.mark.parametrize("motor", whole_body.MOTORS)
+@pytest.mark.parametrize("motor", nao_h25.MOTORS)
 def test_each_motor_at_a_lowered_limit(standing, motor, monkeypatch):
     """Standing on both soles, one motor's limit lowered (on a copy of MOTOR_LIMITS) to half the torque the QP gives
     it with NAO's limits: the QP finds another solution (the weight shared otherwise between the soles, the
     internal force) with that motor on its lowered bound, the hip yaw-pitch motor read as the sum of its two
     joints' torques, and every other motor within its limit."""
     task = _task(standing, (0.0, 0.0, 0.0))
-    i = whole_body.MOTORS.index(motor)
+    i = nao_h25.MOTORS.index(motor)
     a, wrench = _solve(standing, task)
     held = _motor_torques(standing, a, wrench)[i]
     assert abs(held) > 1e-3  # the motor carries a torque at all (measured: 0.019 N·m for the least, LHipYawPitch)

@@ -8,7 +8,7 @@ import pytest
 
 import naodyn
 from naodyn.studies import walk
-from naodyn.sweep import evaluate, figure, spec
+from naodyn.sweeps import evaluate, figure, spec
 
 
 def _spec(vary: dict[str, tuple[float, float]], perturb: float = 0.0) -> spec.Spec:

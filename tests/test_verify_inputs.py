@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from naodyn.io import DEFAULT_TOLERANCE, NAMES, Motion, export_naoqi, export_webots
-from naodyn.verify import inputs
+from naodyn.verification import inputs
 
 KNEES = [NAMES.index("LKneePitch"), NAMES.index("RKneePitch")]
 T = np.linspace(0.0, 0.5, 501)

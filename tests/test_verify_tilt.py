@@ -4,7 +4,7 @@ rotation reads the angle between the body's z axis and the world's, arccos R[2, 
 
 First on runs made here (the measures alone), then through MuJoCo: the robot released in the air with a rotated
 torso, one control tick of free fall (no contact, the servos at their targets: nothing turns it), its recorded torso
-quaternion and sole rotations read back by :func:`naodyn.verify.physics.simulate` and compared with the rotation it
+quaternion and sole rotations read back by :func:`naodyn.verification.physics.simulate` and compared with the rotation it
 started from and with Pinocchio's sole frames (another engine's kinematics).
 
 Tolerance: the tilt is arccos of R_zz, and R_zz carries the rounding of the quaternion (unit to an ulp) and of
@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from naodyn.dynamics.floating_base import WholeBody
 from naodyn.io.motion import NAMES
-from naodyn.sim.floating_base import WholeBody
-from naodyn.verify import inputs, physics
+from naodyn.verification import inputs, physics
 
 DELTA = 10 * np.finfo(float).eps  # rounding of R_zz (module docstring)
 TOL = np.sqrt(2 * DELTA)  # rad: its effect on arccos at worst

@@ -93,7 +93,7 @@ CONTROLLERS = ("qp",)
 #: per-step statistics, four Python lists, about 130; rounded up), for :func:`naodyn.validation.sample_budget`.
 BYTES_PER_SAMPLE = 700
 
-_MOTOR_LIMITS = nao_h25.efforts(nao_h25.MOTORS)  # N·m, docs/sources.md#S-1
+MOTOR_LIMITS = nao_h25.efforts(nao_h25.MOTORS)  # N·m, docs/sources.md#S-1
 
 #: Constraint families, as :class:`naodyn.errors.InfeasibleControl` names them.
 FAMILIES = ("torque-limit", "unilateral-contact", "friction", "centre-of-pressure")
@@ -334,7 +334,7 @@ class WholeBodyQP:
         b_eq[_NEQ - 1] = -(self.e @ v) / dt - (q[self._hyp_q[0]] - q[self._hyp_q[1]]) / dt**2
         motor_rows = torque_map[:-1]
         c_in[_TAU] = motor_rows
-        l_in[_TAU], u_in[_TAU] = -_MOTOR_LIMITS - torque_offset[:-1], _MOTOR_LIMITS - torque_offset[:-1]
+        l_in[_TAU], u_in[_TAU] = -MOTOR_LIMITS - torque_offset[:-1], MOTOR_LIMITS - torque_offset[:-1]
 
         h += w.torque * (motor_rows.T @ motor_rows)
         g += w.torque * (motor_rows.T @ torque_offset[:-1])
