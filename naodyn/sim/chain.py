@@ -25,7 +25,7 @@ ankle, docs/sources.md#S-3a) and its signed margin to the sole rectangle (docs/s
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import cast
 
 import numpy as np
@@ -36,6 +36,7 @@ from naodyn import kinematics, validation
 from naodyn.control import joint_space as control
 from naodyn.control.base import Controller, ControllerFactory, Reference
 from naodyn.dynamics import contact
+from naodyn.errors import NaodynError
 from naodyn.gait import References
 from naodyn.models import nao_h25, params
 from naodyn.sim.result import Result
@@ -131,6 +132,27 @@ def ankle(model: pin.Model) -> NDArray[np.float64]:
 #: Memory of a chain simulation per step (bytes: q, v, a, τ, the world placements, the contact wrench and ZMP; the
 #: peak measured at 1 kHz, rounded up), for the estimate of :func:`naodyn.validation.sample_budget`.
 BYTES_PER_SAMPLE = 1_200
+
+
+@dataclass(eq=False)
+class Plan:
+    """One walk: its references, its chains of both sides (:func:`build`), its support phases
+    (k0, k1) — steps k0 … k1−1, sample k1 the next phase's first —, the world placements of its phases and what
+    stopped it (a divergence, or a support switch that failed)."""
+
+    refs: References
+    chains: dict[str, Chain]
+    phases: list[tuple[int, int]] = field(init=False)
+    n: int = field(init=False)
+    world: NDArray[np.float64] = field(default_factory=lambda: np.eye(4))
+    worlds: list[tuple[int, NDArray[np.float64]]] = field(default_factory=list)
+    error: NaodynError | None = None
+    active: bool = True
+
+    def __post_init__(self) -> None:
+        self.n = len(self.refs.t)
+        bounds = np.flatnonzero(np.diff(self.refs.step)) + 1
+        self.phases = [(int(a), int(b)) for a, b in zip(np.r_[0, bounds], np.r_[bounds, self.n - 1])]
 
 
 def end_of_step_reference(references: References, k1: int, model: str) -> Reference:

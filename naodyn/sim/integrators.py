@@ -32,7 +32,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
-from naodyn.control.base import Controller
+from naodyn.control.base import Controller, Reference
 
 
 class ImplicitPD:
@@ -163,3 +163,13 @@ class ImplicitPD:
         v += work
         np.multiply(v, self.dt, work)
         q += work
+
+
+def hermite_midpoint(here: Reference, nxt: Reference, dt: float) -> Reference:
+    """The reference at the half step by quintic Hermite interpolation of (θ_d, θ̇_d, θ̈_d) between the two samples:
+    errors O(dt⁶), O(dt⁵), O(dt⁴) in θ_d, θ̇_d, θ̈_d, so RK4 keeps its fourth order on sampled references."""
+    (q0, v0, a0), (q1, v1, a1) = here, nxt
+    q = 0.5 * (q0 + q1) + 5 * dt / 32 * (v0 - v1) + dt**2 / 64 * (a0 + a1)
+    v = 15 / 8 * (q1 - q0) / dt - 7 / 16 * (v0 + v1) + dt / 32 * (a1 - a0)
+    a = 1.5 * (v1 - v0) / dt - 0.25 * (a0 + a1)
+    return q, v, a

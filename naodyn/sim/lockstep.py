@@ -12,8 +12,8 @@ once element-wise; other controllers (computed torque, a user's) are called walk
 and θ_d(t_{k+1}), D = dt·K_v + dt²·K_p in the armature, applied τ − D·a, v⁺ = v + dt·a, q⁺ = q + dt·v⁺),
 ``semi-implicit`` (τ at (q, v) and θ_d(t_k), D = 0, the same update), ``explicit-euler`` (q⁺ = q + dt·v,
 v⁺ = v + dt·a) and ``rk4`` (classical Runge–Kutta on (q, v), the half-step reference by quintic Hermite
-interpolation of the two samples, :func:`hermite_midpoint`). ``saturate`` clips τ at the effort limits
-(:meth:`ImplicitPD.clip`) and, with implicit PD, keeps the applied torque τ − D·a within them
+interpolation of the two samples, :func:`naodyn.sim.integrators.hermite_midpoint`). ``saturate`` clips τ at the
+effort limits (:meth:`ImplicitPD.clip`) and, with implicit PD, keeps the applied torque τ − D·a within them
 (:meth:`ImplicitPD.settle`: a joint beyond its limit is held at it without D and the dynamics solved again).
 
 **Per-walk models.** ``pin.abaInParallel`` evaluates column i with the model of the OpenMP *thread* that runs it
@@ -36,7 +36,7 @@ until the batch ends — cheaper than reshaping it — and its samples are dropp
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
@@ -47,10 +47,9 @@ from naodyn import kinematics
 from naodyn.control import joint_space as control
 from naodyn.control.base import Controller, Reference, TorqueWriter, torque_writer
 from naodyn.errors import NaodynError, diverged
-from naodyn.gait import References
 from naodyn.models import load
 from naodyn.sim import chain
-from naodyn.sim.integrators import ImplicitPD
+from naodyn.sim.integrators import ImplicitPD, hermite_midpoint
 
 INTEGRATORS = ("implicit-pd", "semi-implicit", "explicit-euler", "rk4")
 #: Calls of ``progress`` every this many steps.
@@ -80,37 +79,6 @@ def _thread_map_ok(threads: int) -> bool:
     return True
 
 
-def hermite_midpoint(here: Reference, nxt: Reference, dt: float) -> Reference:
-    """The reference at the half step by quintic Hermite interpolation of (θ_d, θ̇_d, θ̈_d) between the two samples:
-    errors O(dt⁶), O(dt⁵), O(dt⁴) in θ_d, θ̇_d, θ̈_d, so RK4 keeps its fourth order on sampled references."""
-    (q0, v0, a0), (q1, v1, a1) = here, nxt
-    q = 0.5 * (q0 + q1) + 5 * dt / 32 * (v0 - v1) + dt**2 / 64 * (a0 + a1)
-    v = 15 / 8 * (q1 - q0) / dt - 7 / 16 * (v0 + v1) + dt / 32 * (a1 - a0)
-    a = 1.5 * (v1 - v0) / dt - 0.25 * (a0 + a1)
-    return q, v, a
-
-
-@dataclass(eq=False)
-class Plan:
-    """One walk: its references, its chains of both sides (:func:`naodyn.sim.chain.build`), its support phases
-    (k0, k1) — steps k0 … k1−1, sample k1 the next phase's first —, the world placements of its phases and what
-    stopped it (a divergence, or a support switch that failed)."""
-
-    refs: References
-    chains: dict[str, chain.Chain]
-    phases: list[tuple[int, int]] = field(init=False)
-    n: int = field(init=False)
-    world: NDArray[np.float64] = field(default_factory=lambda: np.eye(4))
-    worlds: list[tuple[int, NDArray[np.float64]]] = field(default_factory=list)
-    error: NaodynError | None = None
-    active: bool = True
-
-    def __post_init__(self) -> None:
-        self.n = len(self.refs.t)
-        bounds = np.flatnonzero(np.diff(self.refs.step)) + 1
-        self.phases = [(int(a), int(b)) for a, b in zip(np.r_[0, bounds], np.r_[bounds, self.n - 1])]
-
-
 @dataclass(eq=False)
 class _Group:
     """Columns ``lo`` … ``hi``−1 and the pools whose entry j holds walk lo+j's current models."""
@@ -126,7 +94,7 @@ class Lockstep:
 
     def __init__(
         self,
-        plans: list[Plan],
+        plans: list[chain.Plan],
         model: str,
         integrator: str,
         saturate: bool,

@@ -210,7 +210,7 @@ def _run(
     perturbations = [chain.perturbation(w.gains, w.mass_factor, w.com_offset) for w in walks]
     factory = control.controller_factory(controller) if isinstance(controller, str) else controller
     nominal = {side: load(model, side).model for side in validation.SUPPORTS}
-    plans = [lockstep.Plan(w.references, chain.build(nominal, factory, p)) for w, p in zip(walks, perturbations)]
+    plans = [chain.Plan(w.references, chain.build(nominal, factory, p)) for w, p in zip(walks, perturbations)]
     first = plans[0].chains[str(walks[0].references.support[0])].controller
     integrator, limit = _options(integrator, saturate, max_velocity, first)
     t = walks[0].references.t
