@@ -282,6 +282,7 @@ class Lockstep:
         block, record = self.block, self.record
         aba, events, rk4 = pin.abaInParallel, self.events, self.rk4
         groups = [(g.hi - g.lo, g.sim, *g.views) for g in self.groups]
+        one = groups[0] if len(groups) == 1 else None  # one group (one walk, or one per thread): no loop
         steps = self.n_max - 1
         for k, tk, target, nxt in zip(range(steps), times, self._targets, self._nexts):
             if rk4:
@@ -293,8 +294,11 @@ class Lockstep:
                 torque(taur, tk, xr, vr, target)
                 if saturate:
                     clip(tau, effort)
-                for size, pool, gq, gv, gtau, ga in groups:
-                    aba(size, pool, gq, gv, gtau, ga)
+                if one:
+                    aba(*one)
+                else:
+                    for size, pool, gq, gv, gtau, ga in groups:
+                        aba(size, pool, gq, gv, gtau, ga)
                 if implicit and saturate:
                     settle(tau, a, effort, solve, work)
                 elif implicit:
