@@ -238,7 +238,7 @@ class Lockstep:
         for w, write in enumerate(self.writers):
             write(out[w], t, q[w], v[w], tuple(x[w] for x in ref))
 
-    def _advance(self, dt: float, q: NDArray[np.float64], ref: tuple) -> None:
+    def _advance(self, dt: float, q: NDArray[np.float64], ref: Reference) -> None:
         """The controllers' state after a step of ``dt`` to positions q (the PID's error integral)."""
         if self.law is not None:
             self.law.advance(dt, q, ref)
@@ -325,18 +325,34 @@ class Lockstep:
                 break
 
     def _rk4(self, k: int, t: float, here: tuple, nxt: tuple) -> None:
-        """Classical RK4 on (q, v) for step k of every walk (the torque clipped at each stage when saturating)."""
-        dt, q, v = self.dt, self.q, self.v
-        if self.single:  # the references as rows of the one walk
-            here, nxt = tuple(x[None] for x in here), tuple(x[None] for x in nxt)
+        """Classical RK4 on (q, v) for step k of every walk (the torque clipped at each stage when saturating); one
+        walk on its rows, with its own controller."""
+        dt, saturate = self.dt, self.saturate
+        advance: Callable[[float, NDArray[np.float64], Reference], None]
+        if self.single:
+            q, v, effort = self.q[0], self.v[0], self.effort[0]
+            torque, advance = self.writers[0], self.controllers[0].advance
+
+            pool = self.groups[0].sim
+
+            def dynamics(
+                q: NDArray[np.float64], v: NDArray[np.float64], tau: NDArray[np.float64]
+            ) -> NDArray[np.float64]:
+                a = np.empty(q.shape)
+                pin.abaInParallel(1, pool, q[:, None], v[:, None], tau[:, None], a[:, None])
+                return a
+
+        else:
+            q, v, effort, dynamics = self.q, self.v, self.effort, self._dynamics
+            torque, advance = self._torque, self._advance
         mid = hermite_midpoint(here, nxt, dt)
 
         def accel(time: float, q: NDArray[np.float64], v: NDArray[np.float64], ref: tuple) -> tuple:
             tau = np.empty(q.shape)
-            self._torque(tau, time, q, v, ref)
-            if self.saturate:
-                np.clip(tau, -self.effort, self.effort, tau)
-            return self._dynamics(q, v, tau), tau
+            torque(tau, time, q, v, ref)
+            if saturate:
+                np.clip(tau, -effort, effort, tau)
+            return dynamics(q, v, tau), tau
 
         a1, tau = accel(t, q, v, here)
         a2, _ = accel(t + dt / 2, q + dt / 2 * v, v + dt / 2 * a1, mid)
@@ -344,7 +360,7 @@ class Lockstep:
         a4, _ = accel(t + dt, q + dt * (v + dt / 2 * a2), v + dt * a3, nxt)
         q[...] = q + dt * v + dt**2 / 6 * (a1 + a2 + a3)
         v[...] = v + dt / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-        self._advance(dt, q, nxt)
+        advance(dt, q, nxt)
         self.out["a"][k], self.out["tau"][k] = a1, tau
 
     def _stop(self, w: int, k: int, error: NaodynError | None, rest: bool = True) -> None:
