@@ -9,7 +9,8 @@ import pytest
 
 from naodyn import gait
 from naodyn.errors import InvalidShape, OutOfRange
-from naodyn.io import NAMES, Motion, Result
+from naodyn.io import NAMES, Motion
+from naodyn.sim.result import Result
 
 
 def test_a_result_gives_its_simulated_and_its_reference_motion():

@@ -1,6 +1,6 @@
 """Every number of ``verify.json`` recomputed independently: MuJoCo stepped here on the same model, targets and
-control schedule as ``naodyn verify`` (the module docstring of naodyn.verification.physics), the measures taken from what
-MuJoCo itself reports — body and site rotation matrices (``xmat``), positions, the touch sensors, the actuator
+control schedule as ``naodyn verify`` (the module docstring of naodyn.verification.physics), the measures taken from
+what MuJoCo itself reports — body and site rotation matrices (``xmat``), positions, the touch sensors, the actuator
 forces, the joint positions — with formulas written here; the planned travel by replaying the joint trajectory with
 Pinocchio's forward kinematics, each support sole flat on the floor.
 
@@ -54,7 +54,6 @@ def standing(tmp_path_factory):
     """0.3 s of NAO's zero posture (legs straight, both soles flat), right support: (report, targets)."""
     t = TICK * np.arange(301)
     targets = inputs.Targets(t, np.zeros((len(t), len(NAMES))), np.full(len(t), "right"), "zero posture", "test")
-    out = tmp_path_factory.mktemp("standing") / "verify"
     report = verification.check(targets, [STIFF]).as_dict()
     return report, targets
 
@@ -229,7 +228,8 @@ def test_standing_still(standing):
 
 def starts_in_double_support(targets: inputs.Targets) -> bool:
     """The first posture has both soles on the floor: with the support sole flat at the origin, the other sole
-    within 1 mm of the floor and 0.01 rad of level (the report's ``double_support_start``, naodyn.verification.inputs)."""
+    within 1 mm of the floor and 0.01 rad of level (the report's ``double_support_start``,
+    naodyn.verification.inputs)."""
     model = naodyn.load("nao-h25", coupled=False).model
     data = model.createData()
     q = pin.neutral(model)

@@ -4,8 +4,8 @@ rotation reads the angle between the body's z axis and the world's, arccos R[2, 
 
 First on runs made here (the measures alone), then through MuJoCo: the robot released in the air with a rotated
 torso, one control tick of free fall (no contact, the servos at their targets: nothing turns it), its recorded torso
-quaternion and sole rotations read back by :func:`naodyn.verification.physics.simulate` and compared with the rotation it
-started from and with Pinocchio's sole frames (another engine's kinematics).
+quaternion and sole rotations read back by :func:`naodyn.verification.physics.simulate` and compared with the rotation
+it started from and with Pinocchio's sole frames (another engine's kinematics).
 
 Tolerance: the tilt is arccos of R_zz, and R_zz carries the rounding of the quaternion (unit to an ulp) and of
 1 − 2(x² + y²) or of MuJoCo's rotation products: δ ≤ 10 ulps = 2.2e-15. arccos moves by at most arccos(1 − δ) ≈
