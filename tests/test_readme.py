@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import ast
 import re
+import tomllib
 
 import numpy as np
 import pytest
-import tomllib
 from conftest import REPO
 from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name

@@ -9,7 +9,7 @@ the pelvis over the support sole (:func:`_validate_lateral`), and the legs' reac
 
 from __future__ import annotations
 
-import sys
+import tomllib
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -19,11 +19,6 @@ from naodyn.errors import InvalidChoice, InvalidGaitFile, MissingParameter, Naod
 from naodyn.gait.reach import validate_reach
 from naodyn.gait.walking_pattern import start_kind
 from naodyn.models import nao_h25, params
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 
 @dataclass(frozen=True)

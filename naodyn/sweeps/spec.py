@@ -33,7 +33,7 @@ import hashlib
 import itertools
 import json
 import math
-import sys
+import tomllib
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -48,11 +48,6 @@ from naodyn.gait.patterns import PATTERNS
 from naodyn.models import CHAIN_MODELS
 from naodyn.sim.run import BATCH_CONTROLLERS, BATCH_INTEGRATORS
 from naodyn.sim.settings import DT_RANGE, MAX_PERTURB, WalkSettings
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 #: The sampling methods.
 METHODS = ("random", "latin", "grid")
