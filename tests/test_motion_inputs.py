@@ -33,3 +33,11 @@ def test_a_motion_needs_two_samples():
 def test_a_repeated_or_earlier_time_is_named(t, bad):
     with pytest.raises(OutOfRange, match=rf"^{bad} is out of range; valid: > t\[1\]"):
         Motion(np.array(t), "right", np.zeros((3, len(NAMES))), "test")
+
+
+def test_angles_or_theta_of_the_wrong_shape_are_named():
+    t = np.array([0.0, 0.1])
+    with pytest.raises(InvalidShape, match=r"^angles has shape \(2, 11\); expected shape \(2, 12\)"):
+        Motion(t, "right", np.zeros((2, 11)), "test")
+    with pytest.raises(InvalidShape, match=r"^theta has shape \(2, 11\); expected shape \(2, 12\)"):
+        Motion.from_theta(t, np.zeros((2, 11)), "right", "test")
