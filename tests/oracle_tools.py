@@ -31,7 +31,7 @@ EFFORT_SOURCE = "the effort limits: 3.348 N·m (ratio A), 3.023 N·m (left ratio
 SOLE = {"front": 0.11, "back": 0.047, "inner": 0.038, "outer": 0.050}
 SOLE_SOURCE = "front 0.11 m, back 0.047 m, inner 0.038 m, outer 0.050 m"
 FOOT_HEIGHT = 0.04519
-#: Coulomb friction of the sole, docs/sources.md#S-11.
+#: Coulomb friction of the sole (docs/sources.md#S-11)
 MU = 0.7
 
 #: NAOqi leg joints in naodyn's order (right-first supports, left-first joint names of nao-h25's configuration).

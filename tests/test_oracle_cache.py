@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from naodyn.dynamics.symbolic import cache as lagrange_cache
-from naodyn.dynamics.symbolic import lagrange
+from naodyn.dynamics.symbolic import serial_chain
 from naodyn.errors import UnusableCacheWarning
 from naodyn.models import dh
 
@@ -34,13 +34,13 @@ EDITS = {
 OUTPUTS = [("tau", 0), ("tau", 1), ("mass", 1), ("gravity", 1), ("coriolis", 0), ("energy", 1)]
 
 
-def _chain(name: str = "oracle-cache") -> lagrange.SerialChain:
+def _chain(name: str = "oracle-cache") -> serial_chain.SerialChain:
     rows = [dh.DHJoint(np.pi / 2, 0.0, 0.0, 0.0), dh.DHJoint(0.0, 0.3, 0.0, 0.0)]  # a planar arm in a vertical plane
     bodies = [
-        lagrange.Body(1, 1.0, np.array([0.1, 0.0, 0.0]), np.eye(3) * 0.01),
-        lagrange.Body(2, 0.5, np.array([0.1, 0.02, 0.0]), np.eye(3) * 0.005),
+        serial_chain.Body(1, 1.0, np.array([0.1, 0.0, 0.0]), np.eye(3) * 0.01),
+        serial_chain.Body(2, 0.5, np.array([0.1, 0.02, 0.0]), np.eye(3) * 0.005),
     ]
-    return lagrange.dh_chain(name, rows, bodies)
+    return serial_chain.dh_chain(name, rows, bodies)
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +58,7 @@ def entry(tmp_path, monkeypatch):
     return chain, path, json.loads(path.read_text())
 
 
-def _load(chain: lagrange.SerialChain) -> tuple[lagrange_cache.LagrangianModel, list[str]]:
+def _load(chain: serial_chain.SerialChain) -> tuple[lagrange_cache.LagrangianModel, list[str]]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         model = lagrange_cache.load(chain)

@@ -39,7 +39,7 @@ from oracle_tools import (
 
 import naodyn
 from naodyn import sim
-from naodyn.control import whole_body
+from naodyn.control import whole_body_tasks
 from naodyn.models import params
 from naodyn.sim.result import Result
 from naodyn.studies import walk
@@ -440,7 +440,7 @@ def test_body_task_errors(body):
     model = _body_model()
     data = model.createData()
     com = np.array([pin.centerOfMass(model, data, q) for q in b.q])
-    error = np.linalg.norm(com - whole_body.task_references(refs).com[:, 0], axis=1)
+    error = np.linalg.norm(com - whole_body_tasks.task_references(refs).com[:, 0], axis=1)
     assert close(summary["tasks"]["com_max_error_mm"], 1e3 * error.max(), rtol=1e-12)
     assert close(summary["tasks"]["com_rms_error_mm"], 1e3 * np.sqrt(np.mean(error**2)), rtol=1e-12)
 
