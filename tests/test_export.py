@@ -24,6 +24,7 @@ from naodyn import errors, gait
 from naodyn import io as export  # the export API (naodyn.io re-exports it)
 from naodyn.cli import export as export_command
 from naodyn.models import nao_h25
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.sim.result import Result
 
 TOL = export.DEFAULT_TOLERANCE
@@ -124,16 +125,16 @@ def test_naoqi_keys_reproduce_the_reference(walk71):
 def test_webots_round_trip(walk71):
     motion, pb, _, report = walk71
     text = report.path.read_text().splitlines()
-    assert text[0] == "#WEBOTS_MOTION,V1.0," + ",".join(export.NAMES)
+    assert text[0] == "#WEBOTS_MOTION,V1.0," + ",".join(LEG_JOINTS)
     assert all(re.fullmatch(r"\d{2}:\d{2}:\d{3},[^,]+(,-?\d+\.\d{9}){12}", row) for row in text[1:])
     wb = export.read_webots(report.path)
-    assert wb.names == export.NAMES and len(wb.times) == report.key_counts["all"]
+    assert wb.names == LEG_JOINTS and len(wb.times) == report.key_counts["all"]
     assert wb.times[0] == 0 and np.all(wb.values[0] == 0) and np.all(np.diff(wb.times) > 0)
     assert wb.pose_names[list(wb.times).index(report.lead_in)] == "WalkStart"
     assert wb.meta == {"time_scale": 1.0, "lead_in_s": report.lead_in, "tolerance_rad": TOL}
     rows = np.round(wb.times * 1000).astype(int)
     assert np.max(np.abs(wb.values - pb.commanded()[rows])) <= 5e-10  # 9 decimals
-    hyp = [export.NAMES.index(n) for n in ("LHipYawPitch", "RHipYawPitch")]
+    hyp = [LEG_JOINTS.index(n) for n in ("LHipYawPitch", "RHipYawPitch")]
     assert np.array_equal(wb.values[:, hyp[0]], wb.values[:, hyp[1]])
     played = wb.sample(reference_playback_times(motion, report.lead_in, 1.0))
     assert np.max(np.abs(played - motion.angles)) <= TOL + 1e-9
@@ -197,7 +198,7 @@ POSTURES = [
 
 def expected_angles(wanted: dict[str, float]) -> dict[str, float]:
     """Every leg joint: the hand-checked value (by full name, or by joint type on both legs), else 0."""
-    return {n: wanted.get(n, wanted.get(n[1:], 0.0)) for n in export.NAMES}
+    return {n: wanted.get(n, wanted.get(n[1:], 0.0)) for n in LEG_JOINTS}
 
 
 @pytest.mark.parametrize(("support", "theta", "wanted"), POSTURES)
@@ -206,7 +207,7 @@ def test_naoqi_names_and_signs(tmp_path, support, theta, wanted):
     motion = motion_from_result(make_result(t, np.tile(theta, (3, 1)), support))
     keys = export.read_naoqi(export.export_naoqi(motion, tmp_path / "pose.json").path)
     expected = expected_angles(wanted)
-    assert keys.names == tuple(n for n in export.NAMES if n != "RHipYawPitch")
+    assert keys.names == tuple(n for n in LEG_JOINTS if n != "RHipYawPitch")
     for name, angles in zip(keys.names, keys.angles):
         assert angles[0] == pytest.approx(expected[name], abs=1e-15), name
     wb = export.read_webots(export.export_webots(motion, tmp_path / "pose.motion").path)
@@ -238,9 +239,7 @@ def test_joint_limit_violation(refs61, tmp_path, writer):
     e = info.value
     side = refs61.support[2000][0].upper()
     assert e.joint == f"{side}KneePitch" and e.time == pytest.approx(refs61.t[2000])
-    assert (
-        e.value == pytest.approx(theta[2000, 2]) and e.limit == e.valid[1] == export.UPPER[export.NAMES.index(e.joint)]
-    )
+    assert e.value == pytest.approx(theta[2000, 2]) and e.limit == e.valid[1] == export.UPPER[LEG_JOINTS.index(e.joint)]
     assert f"{e.joint} = {e.value:.6f} rad at t = {e.time:.3f} s" in str(e) and f"{e.valid[1]:.6f}]" in str(e)
     assert not (tmp_path / "out").exists()
 
@@ -281,9 +280,9 @@ def test_fast_gait_needs_auto_time_scale(tmp_path):
     assert keys.meta["time_scale"] == report.time_scale and keys.meta["time_scale_mode"] == "auto"
     for name, t, a in zip(keys.names, keys.times, keys.angles):
         chord = np.abs(np.diff([0.0, *a])) / np.diff([0.0, *t])  # piecewise-linear playback, from StandZero
-        assert chord.max() <= export.VELOCITY[export.NAMES.index(name)] * (1 + 1e-9), name
+        assert chord.max() <= export.VELOCITY[LEG_JOINTS.index(name)] * (1 + 1e-9), name
     tau = reference_playback_times(fast, report.lead_in, report.time_scale)
-    assert np.max(np.abs(keys.sample(tau) - fast.angles[:, [export.NAMES.index(n) for n in keys.names]])) <= TOL + 1e-9
+    assert np.max(np.abs(keys.sample(tau) - fast.angles[:, [LEG_JOINTS.index(n) for n in keys.names]])) <= TOL + 1e-9
     wb = export.read_webots(export.export_webots(fast, tmp_path / "auto.motion", time_scale="auto").path)
     assert wb.meta["time_scale"] == report.time_scale
 

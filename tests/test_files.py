@@ -26,6 +26,7 @@ from naodyn import io as export
 from naodyn.errors import NaodynError
 from naodyn.fileio.files import read_arrays
 from naodyn.models import nao_h25
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.sim.result import InvalidResultFile, Result
 
 #: Examples per fuzz test: 100 by default (the whole set runs in seconds); NAODYN_FUZZ_EXAMPLES=5000 for a long hunt.
@@ -355,7 +356,7 @@ def test_a_damaged_csv_table_names_the_line_and_column(files, tmp_path, edit, sa
     [
         ("format", None, "not a naodyn joint table"),
         ("names", np.array("LKneePitch"), "field 'names'"),
-        ("names", np.array(export.NAMES[::-1]), "in this order"),
+        ("names", np.array(LEG_JOINTS[::-1]), "in this order"),
         ("version", np.array(2.0), "field 'version' must be an integer scalar"),
         ("units", np.array(["t: ms", "angles: rad"]), "field 'units'"),
         ("source", np.array([1, 2]), "field 'source' must be a text scalar"),

@@ -9,7 +9,8 @@ import pytest
 
 from naodyn import gait
 from naodyn.errors import InvalidShape, OutOfRange
-from naodyn.io import NAMES, Motion
+from naodyn.io import Motion
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.sim.result import Result
 
 
@@ -27,13 +28,13 @@ def test_a_result_gives_its_simulated_and_its_reference_motion():
 
 def test_a_motion_needs_two_samples():
     with pytest.raises(InvalidShape, match=r"^t has shape \(1,\); expected shape \(2,\)"):
-        Motion(np.zeros(1), "right", np.zeros((1, len(NAMES))), "test")
+        Motion(np.zeros(1), "right", np.zeros((1, len(LEG_JOINTS))), "test")
 
 
 @pytest.mark.parametrize("t, bad", [([0.0, 0.1, 0.1], r"t\[2\] = 0.1"), ([0.0, 0.2, 0.1], r"t\[2\] = 0.1")])
 def test_a_repeated_or_earlier_time_is_named(t, bad):
     with pytest.raises(OutOfRange, match=rf"^{bad} is out of range; valid: > t\[1\]"):
-        Motion(np.array(t), "right", np.zeros((3, len(NAMES))), "test")
+        Motion(np.array(t), "right", np.zeros((3, len(LEG_JOINTS))), "test")
 
 
 def test_angles_or_theta_of_the_wrong_shape_are_named():

@@ -29,8 +29,8 @@ from oracle_tools import EFFORT_LIMITS
 
 import naodyn
 from naodyn import sim, verification
-from naodyn.io.motion import NAMES
 from naodyn.models import params
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.studies import walk
 from naodyn.verification import inputs
 
@@ -53,7 +53,7 @@ def _report(folder: Path) -> dict:
 def standing(tmp_path_factory):
     """0.3 s of NAO's zero posture (legs straight, both soles flat), right support: (report, targets)."""
     t = TICK * np.arange(301)
-    targets = inputs.Targets(t, np.zeros((len(t), len(NAMES))), np.full(len(t), "right"), "zero posture", "test")
+    targets = inputs.Targets(t, np.zeros((len(t), len(LEG_JOINTS))), np.full(len(t), "right"), "zero posture", "test")
     report = verification.check(targets, [STIFF]).as_dict()
     return report, targets
 
@@ -80,11 +80,11 @@ def replay(targets: inputs.Targets, stiffness: float) -> dict[str, np.ndarray]:
     d = mujoco.MjData(m)
     q0 = inputs.kinematic_walk(targets).q[0]  # the start placement: an input of the run (checked in its own test)
     d.qpos[:3], d.qpos[3], d.qpos[4:7] = q0[:3], q0[6], q0[3:6]
-    for j, name in enumerate(NAMES):
+    for j, name in enumerate(LEG_JOINTS):
         d.qpos[m.jnt_qposadr[m.joint(name).id]] = targets.angles[0, j]
     mujoco.mj_forward(m, d)
     motors = [m.actuator(i).name for i in range(m.nu)]
-    columns = [NAMES.index(name) for name in motors]
+    columns = [LEG_JOINTS.index(name) for name in motors]
     settle = round(SETTLE / TICK)
     ticks = settle + len(targets.t)
     torso = m.body("torso").id
@@ -124,7 +124,7 @@ def planned_travel(targets: inputs.Targets) -> tuple[float, np.ndarray]:
     it, flat on the floor (its x, y and yaw; z = 0)."""
     model = naodyn.load("nao-h25", coupled=False).model
     data = model.createData()
-    legs = [model.joints[model.getJointId(name)].idx_q for name in NAMES]
+    legs = [model.joints[model.getJointId(name)].idx_q for name in LEG_JOINTS]
     soles = {"left": model.getFrameId("l_sole"), "right": model.getFrameId("r_sole")}
     side, sole, torso = str(targets.support[0]), np.eye(4), []
     for k, angles in enumerate(targets.angles):
@@ -233,7 +233,7 @@ def starts_in_double_support(targets: inputs.Targets) -> bool:
     model = naodyn.load("nao-h25", coupled=False).model
     data = model.createData()
     q = pin.neutral(model)
-    q[[model.joints[model.getJointId(name)].idx_q for name in NAMES]] = targets.angles[0]
+    q[[model.joints[model.getJointId(name)].idx_q for name in LEG_JOINTS]] = targets.angles[0]
     pin.framesForwardKinematics(model, data, q)
     side = str(targets.support[0])
     other = "left" if side == "right" else "right"
@@ -249,9 +249,9 @@ def test_durations_and_double_support_start(standing, walking):
     for report, targets in (standing, walking):
         assert report["duration_s"] == targets.t[-1]
         assert report["double_support_start"] is starts_in_double_support(targets) is True
-    angles = np.zeros((2, len(NAMES)))
+    angles = np.zeros((2, len(LEG_JOINTS)))
     for name, value in (("LHipPitch", -0.4), ("LKneePitch", 0.8), ("LAnklePitch", -0.4)):
-        angles[:, NAMES.index(name)] = value
+        angles[:, LEG_JOINTS.index(name)] = value
     lifted = inputs.Targets(TICK * np.arange(2), angles, np.full(2, "right"), "left knee bent", "test")
     assert inputs.kinematic_walk(lifted).double_start is starts_in_double_support(lifted) is False
 

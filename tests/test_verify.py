@@ -13,7 +13,8 @@ import pytest
 from naodyn import cli, gait
 from naodyn.errors import PhysicsCheckDiverged
 from naodyn.io import export_naoqi
-from naodyn.io.motion import NAMES, Motion
+from naodyn.io.motion import Motion
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.sim.result import Result
 from naodyn.verification import inputs, physics
 
@@ -28,10 +29,10 @@ def _lean(duration: float, pitch: float) -> np.ndarray:
     """Stand at the zero posture, then tilt the legs about both ankles by ``pitch`` (rad; < 0 leans forward in NAOqi
     AnklePitch) over ``duration`` s (quasi-static: 0.25 rad/s at most)."""
     n = round(duration / inputs.CONTROL_PERIOD) + 1
-    angles = np.zeros((n, len(NAMES)))
+    angles = np.zeros((n, len(LEG_JOINTS)))
     ramp = pitch * np.clip(np.linspace(-0.2, 1.0, n), 0.0, 1.0)
     for name in ("LAnklePitch", "RAnklePitch"):
-        angles[:, NAMES.index(name)] = ramp
+        angles[:, LEG_JOINTS.index(name)] = ramp
     return angles
 
 
@@ -42,7 +43,7 @@ def _check(angles: np.ndarray, stiffness: float = 50.0) -> dict:
 
 
 def test_standing_still_stays_upright_without_travel_or_slip():
-    report = _check(np.zeros((1001, len(NAMES))))
+    report = _check(np.zeros((1001, len(LEG_JOINTS))))
     assert report["upright"] and report["first_not_upright_s"] is None
     assert report["max_torso_tilt_deg"] < 2.0 and report["max_foot_tilt_deg"] < 1.0
     assert abs(report["travel_m"]) < 1e-3 and abs(report["planned_travel_m"]) < 1e-12
@@ -75,7 +76,7 @@ def test_a_diverging_run_is_an_error(monkeypatch):
 
     monkeypatch.setattr(physics.mujoco, "mj_step", poisoned)
     with pytest.raises(PhysicsCheckDiverged, match=r"t = 0\.10\d+ s .*non-finite"):
-        _check(np.zeros((200, len(NAMES))))
+        _check(np.zeros((200, len(LEG_JOINTS))))
 
 
 @pytest.fixture(scope="module")
@@ -97,7 +98,7 @@ def test_cli_on_a_result_sweeps_stiffness(short_walk, tmp_path, capsys):
     assert report["kind"] == "naodyn walk result" and report["double_support_start"]
     for r in report["runs"]:
         assert r["upright"], r
-        assert set(r["peak_servo_tau_to_limit"]) == set(NAMES) - {"RHipYawPitch"}
+        assert set(r["peak_servo_tau_to_limit"]) == set(LEG_JOINTS) - {"RHipYawPitch"}
         assert 0.5 * r["planned_travel_m"] < r["travel_m"] < 1.2 * r["planned_travel_m"]
     assert report["runs"][0]["planned_travel_m"] == pytest.approx(0.1, abs=0.03)
     out_text = capsys.readouterr().out
@@ -176,7 +177,7 @@ def test_the_soles_are_in_naodyns_order_right_then_left():
     posture, row 0 is the sole at y < 0 (world y points left) and row 1 the one at y > 0, each half the weight
     (the robot is nearly symmetric: within 10 % of m g / 2, a bound far above the asymmetry of its arm posture and
     far below the whole weight a swapped or duplicated row would show)."""
-    targets = _targets(np.zeros((201, len(NAMES))))
+    targets = _targets(np.zeros((201, len(LEG_JOINTS))))
     run = physics.simulate(targets, inputs.kinematic_walk(targets), 50.0)
     assert run.sole_pos[0, -1, 1] < 0.0 < run.sole_pos[1, -1, 1]
     assert np.abs(run.force[:, -1] - run.weight / 2).max() < 0.1 * run.weight / 2

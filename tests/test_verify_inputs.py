@@ -13,16 +13,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from naodyn.io import DEFAULT_TOLERANCE, NAMES, Motion, export_naoqi, export_webots
+from naodyn.io import DEFAULT_TOLERANCE, Motion, export_naoqi, export_webots
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.verification import inputs
 
-KNEES = [NAMES.index("LKneePitch"), NAMES.index("RKneePitch")]
+KNEES = [LEG_JOINTS.index("LKneePitch"), LEG_JOINTS.index("RKneePitch")]
 T = np.linspace(0.0, 0.5, 501)
 
 
 def _motion() -> Motion:
     bend = 0.1 * (1 - np.cos(2 * np.pi * T / 0.5))
-    angles = np.repeat(0.5 * bend[:, None], len(NAMES), axis=1)
+    angles = np.repeat(0.5 * bend[:, None], len(LEG_JOINTS), axis=1)
     angles[:, KNEES] = bend[:, None]
     return Motion(T, np.where(T < 0.25, "right", "left"), angles, "test")
 

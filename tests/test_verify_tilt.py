@@ -21,7 +21,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from naodyn.dynamics.floating_base import WholeBody
-from naodyn.io.motion import NAMES
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.verification import inputs, physics
 
 DELTA = 10 * np.finfo(float).eps  # rounding of R_zz (module docstring)
@@ -96,7 +96,7 @@ def _released(rotation: Rotation) -> tuple[physics.Run, np.ndarray]:
     q = np.zeros(19)
     q[:3] = 0.0, 0.0, 2.0
     q[3:7] = rotation.as_quat()  # Pinocchio: x, y, z, w
-    targets = inputs.Targets(np.zeros(1), np.zeros((1, len(NAMES))), np.array(["right"]), "test", "test")
+    targets = inputs.Targets(np.zeros(1), np.zeros((1, len(LEG_JOINTS))), np.array(["right"]), "test", "test")
     walk = inputs.KinematicWalk(q=q[None], support=np.array(["right"]), double_start=True)
     run = physics.simulate(targets, walk, 50.0, settle=0.0)
     body = WholeBody(coupled=False)

@@ -30,9 +30,6 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn import models, validation
 from naodyn.errors import OutOfRange
 
-#: The sole frames of ``nao-h25`` by side.
-SOLES = {"right": "r_sole", "left": "l_sole"}
-
 #: Baumgarte gains of the sole contacts (1/s², 1/s): a critically damped placement error, ω = 100 rad/s.
 BAUMGARTE = (1e4, 2e2)
 
@@ -59,7 +56,7 @@ class WholeBody:
         self.coupling_row = np.zeros(m.nv)  # e: e·v = v_LHipYawPitch − v_RHipYawPitch
         self.coupling_row[hyp[0].idx_v], self.coupling_row[hyp[1].idx_v] = 1.0, -1.0
         self._hyp_q = (hyp[0].idx_q, hyp[1].idx_q)
-        self.sole_id = {side: m.getFrameId(name) for side, name in SOLES.items()}
+        self.sole_id = {side: m.getFrameId(name) for side, name in models.nao_h25.SOLE_FRAMES.items()}
         self._bp = pin.BaumgarteCorrectorParameters(*baumgarte)
         self._proximal = pin.ProximalSettings(*PROXIMAL)  # per instance: constraintDynamics writes its residuals here
         self.sides: tuple[str, ...] = ()

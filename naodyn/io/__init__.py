@@ -3,7 +3,6 @@
 from naodyn.io.motion import (
     HYP_TOLERANCE,
     LOWER,
-    NAMES,
     UPPER,
     VELOCITY,
     Motion,
@@ -38,7 +37,6 @@ __all__ = [
     "LEAD_IN_SAFETY",
     "LOWER",
     "MIN_LEAD_IN",
-    "NAMES",
     "NAOQI_FORMAT",
     "START_POSTURE",
     "TABLE_FORMAT",

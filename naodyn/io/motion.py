@@ -26,27 +26,27 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn import validation
 from naodyn.errors import HipYawPitchConflict, InvalidShape, JointLimitViolation, OutOfRange
 from naodyn.models import nao_h25, to_naoqi_array
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.sim.result import Result
 
 if TYPE_CHECKING:
     from naodyn.gait import References
 
-#: The 12 leg joints by NAOqi name, the column order of every joint array of :mod:`naodyn.io`.
-NAMES = nao_h25.LEG_JOINTS
-#: Position limits (rad) and velocity limits (rad/s) by column (nao_h25.JOINTS: S-10 ranges, S-1 velocities).
-LOWER = np.array([nao_h25.JOINT_BY_NAME[n].lower for n in NAMES])
-UPPER = np.array([nao_h25.JOINT_BY_NAME[n].upper for n in NAMES])
-VELOCITY = np.array([nao_h25.JOINT_BY_NAME[n].velocity for n in NAMES])
+#: Position limits (rad) and velocity limits (rad/s) of the columns of every joint array of :mod:`naodyn.io`, the
+#: leg joints in NAOqi order (:data:`naodyn.models.nao_h25.LEG_JOINTS`; nao_h25.JOINTS: S-10 ranges, S-1 velocities).
+LOWER = np.array([nao_h25.JOINT_BY_NAME[n].lower for n in LEG_JOINTS])
+UPPER = np.array([nao_h25.JOINT_BY_NAME[n].upper for n in LEG_JOINTS])
+VELOCITY = np.array([nao_h25.JOINT_BY_NAME[n].velocity for n in LEG_JOINTS])
 #: Largest accepted |LHipYawPitch − RHipYawPitch| of a motion (rad).
 HYP_TOLERANCE = 1e-3
 
-_HYP = NAMES.index("LHipYawPitch"), NAMES.index("RHipYawPitch")
+_HYP = LEG_JOINTS.index("LHipYawPitch"), LEG_JOINTS.index("RHipYawPitch")
 
 
 @dataclass(frozen=True, eq=False)
 class Motion:
     """A joint trajectory of NAO's legs: ``t`` (N,) s, strictly increasing; ``support`` (N,) "right"/"left";
-    ``angles`` (N, 12) rad, columns :data:`NAMES` (NAOqi names and signs); ``source`` says where it came from."""
+    ``angles`` (N, 12) rad, columns :data:`LEG_JOINTS` (NAOqi names and signs); ``source`` says where it came from."""
 
     t: NDArray[np.float64]
     support: NDArray[np.str_]
@@ -62,8 +62,8 @@ class Motion:
             i = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
             raise OutOfRange(f"t[{i}]", float(t[i]), f"> t[{i - 1}] = {t[i - 1]!r} s (strictly increasing times)")
         angles = np.asarray(self.angles, dtype=float)
-        if angles.shape != (len(t), len(NAMES)):
-            raise InvalidShape("angles", angles.shape, (len(t), len(NAMES)))
+        if angles.shape != (len(t), len(LEG_JOINTS)):
+            raise InvalidShape("angles", angles.shape, (len(t), len(LEG_JOINTS)))
         validation.vector("angles", angles.ravel(), angles.size)  # a bad entry is named by its flat index
         support = np.broadcast_to(np.asarray(self.support, dtype=str), t.shape)
         for side in np.unique(support):
@@ -78,8 +78,8 @@ class Motion:
         to NAOqi angles by :func:`naodyn.joint_map` of that side (q_NAOqi = s_j · θ_j, docs/conventions.md#naoqi)."""
         theta = np.asarray(theta, dtype=float)
         t = np.asarray(t, dtype=float)
-        if theta.shape != (len(t), len(NAMES)):
-            raise InvalidShape("theta", theta.shape, (len(t), len(NAMES)))
+        if theta.shape != (len(t), len(LEG_JOINTS)):
+            raise InvalidShape("theta", theta.shape, (len(t), len(LEG_JOINTS)))
         sides = np.broadcast_to(np.asarray(support, dtype=str), t.shape)
         return cls(t, sides, to_naoqi_array(theta, sides), source)
 
@@ -96,12 +96,12 @@ class Motion:
 
     def joint(self, name: str) -> NDArray[np.float64]:
         """The angle of one NAOqi leg joint over time (rad)."""
-        validation.choice("NAOqi leg joint", name, NAMES)
-        return self.angles[:, NAMES.index(name)]
+        validation.choice("NAOqi leg joint", name, LEG_JOINTS)
+        return self.angles[:, LEG_JOINTS.index(name)]
 
 
 def commanded(angles: ArrayLike) -> NDArray[np.float64]:
-    """The angles the motors receive (a copy of ``angles``, (N, 12), columns :data:`NAMES`): RHipYawPitch replaced
+    """The angles the motors receive (a copy of ``angles``, (N, 12), columns :data:`LEG_JOINTS`): RHipYawPitch replaced
     by LHipYawPitch (one motor, docs/sources.md#S-3f)."""
     out = np.array(angles, dtype=float)
     out[:, _HYP[1]] = out[:, _HYP[0]]
@@ -126,13 +126,12 @@ def check_positions(motion: Motion) -> None:
     if rows.size:
         i = int(rows[0])
         j = int(np.argmax(over[i]))
-        raise JointLimitViolation(NAMES[j], float(motion.t[i]), float(motion.angles[i, j]), (LOWER[j], UPPER[j]))
+        raise JointLimitViolation(LEG_JOINTS[j], float(motion.t[i]), float(motion.angles[i, j]), (LOWER[j], UPPER[j]))
 
 
 __all__ = [
     "HYP_TOLERANCE",
     "LOWER",
-    "NAMES",
     "UPPER",
     "VELOCITY",
     "Motion",

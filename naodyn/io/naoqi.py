@@ -18,11 +18,12 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn.errors import InvalidExportFile, NaodynError
 from naodyn.fileio.files import read_text
 from naodyn.fileio.outputs import write_text
-from naodyn.io.motion import HYP_TOLERANCE, NAMES, Motion
+from naodyn.io.motion import HYP_TOLERANCE, Motion
 from naodyn.io.playback import GRID_PER_S, START_POSTURE, Playback, check_key_limits, check_keys, play
 from naodyn.io.report import ExportReport
 from naodyn.io.thinning import DEFAULT_TOLERANCE, thin
 from naodyn.models import nao_h25
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.version import __version__
 
 #: The ``format`` field of a NAOqi export.
@@ -34,7 +35,7 @@ def naoqi_document(pb: Playback, tolerance: float = DEFAULT_TOLERANCE) -> dict[s
     angle_lists, time_lists, counts = [], [], {}
     budget = pb.key_tolerance(tolerance)
     for name in nao_h25.MOTORS:
-        col = pb.angles[:, NAMES.index(name)]
+        col = pb.angles[:, LEG_JOINTS.index(name)]
         idx = thin(pb.tau, col, budget, breaks=(pb.lead_index,))[1:]  # τ = 0 is the start posture, not a key
         angle_lists.append([float(col[i]) for i in idx])
         time_lists.append([int(i) / GRID_PER_S for i in idx])

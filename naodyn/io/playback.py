@@ -39,7 +39,6 @@ from naodyn.errors import JointLimitViolation, OutOfRange, VelocityLimitViolatio
 from naodyn.io.motion import (
     HYP_TOLERANCE,
     LOWER,
-    NAMES,
     UPPER,
     VELOCITY,
     Motion,
@@ -48,6 +47,7 @@ from naodyn.io.motion import (
     commanded,
 )
 from naodyn.io.thinning import DEFAULT_TOLERANCE, check_tolerance, interpolation_error
+from naodyn.models.nao_h25 import LEG_JOINTS
 
 #: The lead-in moves at most 1/LEAD_IN_SAFETY of each joint's velocity limit.
 LEAD_IN_SAFETY = 10.0
@@ -76,7 +76,7 @@ def required_time_scale(motion: Motion) -> float:
 def lead_in_time(posture: ArrayLike) -> float:
     """Lead-in (s) from the standing zero to ``posture`` (12 NAOqi angles, rad): LEAD_IN_SAFETY · max_j |q_j| / v_j,
     at least MIN_LEAD_IN, rounded up to 10 ms."""
-    q = validation.vector("posture", posture, len(NAMES))
+    q = validation.vector("posture", posture, len(LEG_JOINTS))
     fastest = LEAD_IN_SAFETY * float(np.max(np.abs(q) / VELOCITY))
     return max(MIN_LEAD_IN, math.ceil(round(fastest * 100, 9)) / 100)
 
@@ -125,7 +125,8 @@ class Playback:
         """Largest |linear playback − motion| at the motion's own samples (rad; 0 when they fall on the grid)."""
         tau = self.reference_tau
         return max(
-            interpolation_error(self.tau, self.angles[:, j], tau, self.motion.angles[:, j]) for j in range(len(NAMES))
+            interpolation_error(self.tau, self.angles[:, j], tau, self.motion.angles[:, j])
+            for j in range(len(LEG_JOINTS))
         )
 
     def key_tolerance(self, tolerance: float) -> float:
@@ -198,9 +199,9 @@ def play(
     n_walk = round(scale * span * GRID_PER_S)
     steps = np.arange(n_lead + n_walk + 1)
     walk_t = motion.t[0] + np.maximum(steps - n_lead, 0) / GRID_PER_S / scale
-    angles = np.empty((len(steps), len(NAMES)))
+    angles = np.empty((len(steps), len(LEG_JOINTS)))
     angles[: n_lead + 1] = (steps[: n_lead + 1] / n_lead)[:, None] * q0
-    for j in range(len(NAMES)):
+    for j in range(len(LEG_JOINTS)):
         angles[n_lead:, j] = np.interp(walk_t[n_lead:], motion.t, motion.angles[:, j])
     pb = Playback(steps / GRID_PER_S, angles, n_lead, scale, mode, motion)
     _check_velocities(pb)
@@ -239,7 +240,7 @@ def _check_dense_velocities(motion: Motion, scale: float, lead_in: float) -> Non
     ratio = float(needed[k, j]) / scale
     if ratio > 1 + 1e-12:
         raise VelocityLimitViolation(
-            NAMES[j],
+            LEG_JOINTS[j],
             float(lead_in + scale * (motion.t[k + 1] - motion.t[0])),
             ratio * float(VELOCITY[j]),
             float(VELOCITY[j]),
@@ -263,7 +264,7 @@ def check_key_limits(
     :class:`~naodyn.errors.VelocityLimitViolation`, with the time scale that would fit, ``time_scale`` × the
     excess). ``precision`` (rad) is how far a written angle may be from the computed one (Webots files round to
     1e-9 rad: 5e-10); the checks allow it."""
-    j = NAMES.index(name)
+    j = LEG_JOINTS.index(name)
     t = np.asarray(times, dtype=float)
     a = np.asarray(angles, dtype=float)
     over = np.maximum(a - UPPER[j], LOWER[j] - a)
@@ -302,12 +303,12 @@ def check_keys(
       tolerance and the largest one that keeps the joint's motion.
     """
     grid, ref, ref_tau = pb.commanded(), pb.commanded_reference(), pb.reference_tau
-    walk = ref[:, [NAMES.index(name) for name in keys]]
+    walk = ref[:, [LEG_JOINTS.index(name) for name in keys]]
     excursion = np.ptp(walk, axis=0)
     largest = float(np.max(excursion))
     worst = 0.0
     for (name, (times, angles)), moved in zip(keys.items(), excursion):
-        j = NAMES.index(name)
+        j = LEG_JOINTS.index(name)
         check_key_limits(name, times, angles, pb.time_scale, precision)
         tk, ak = np.r_[0.0, np.asarray(times, dtype=float)], np.r_[0.0, np.asarray(angles, dtype=float)]
         error = max(interpolation_error(tk, ak, pb.tau, grid[:, j]), interpolation_error(tk, ak, ref_tau, ref[:, j]))
@@ -338,7 +339,7 @@ def _check_velocities(pb: Playback) -> None:
     if ratio[k, j] > 1 + 1e-12:
         i = pb.lead_index + int(k) + 1
         raise VelocityLimitViolation(
-            NAMES[j],
+            LEG_JOINTS[j],
             float(pb.tau[i]),
             float(ratio[k, j] * VELOCITY[j]),
             float(VELOCITY[j]),

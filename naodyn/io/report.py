@@ -5,8 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from naodyn.io.motion import NAMES, Motion
+from naodyn.io.motion import Motion
 from naodyn.io.playback import START_POSTURE, Playback
+from naodyn.models.nao_h25 import LEG_JOINTS
 
 #: The export formats: NAOqi JSON, Webots ``.motion``, and the dense motion as a CSV or NPZ table.
 FORMATS = ("naoqi", "webots", "csv", "npz")
@@ -59,7 +60,7 @@ class ExportReport:
         if self.key_counts:
             counts = list(self.key_counts.values())
             keys = (
-                f"{counts[0]} poses for all {len(NAMES)} joints"
+                f"{counts[0]} poses for all {len(LEG_JOINTS)} joints"
                 if self.format == "webots"
                 else f"{sum(counts)} keys ({min(counts)}-{max(counts)} per joint, {len(counts)} joints)"
             )

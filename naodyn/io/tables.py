@@ -13,14 +13,15 @@ import numpy as np
 from naodyn.errors import InvalidExportFile, NaodynError
 from naodyn.fileio.files import NpzFields, read_arrays, read_lines
 from naodyn.fileio.outputs import atomic_file
-from naodyn.io.motion import NAMES, Motion
+from naodyn.io.motion import Motion
 from naodyn.io.report import ExportReport
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.validation import SUPPORTS
 
 #: The ``format`` of an ``.npz`` table and the tag of a CSV table's first comment line.
 TABLE_FORMAT = "naodyn-joint-table"
 
-_CSV_COLUMNS = ["t [s]", "support", *(f"{n} [rad]" for n in NAMES)]
+_CSV_COLUMNS = ["t [s]", "support", *(f"{n} [rad]" for n in LEG_JOINTS)]
 _UNITS = ("t: s", "angles: rad")
 
 
@@ -120,7 +121,7 @@ def export_npz(motion: Motion, path: str | Path) -> ExportReport:
             version=1,
             t=motion.t,
             angles=motion.angles,
-            names=np.array(NAMES),
+            names=np.array(LEG_JOINTS),
             support=motion.support.astype(str),
             units=np.array(_UNITS),
             source=motion.source,
@@ -142,16 +143,16 @@ def read_npz(path: str | Path) -> Motion:
     version = f.integer("version", " (the table version, 1)")
     if version != 1:
         raise f.fail("version", f"= {version}: this naodyn reads joint tables of version 1")
-    names = f.texts("names", (len(NAMES),), NAMES, "the 12 leg joints")
-    if tuple(names) != NAMES:
-        raise f.fail("names", f"must be {', '.join(NAMES)} in this order")
+    names = f.texts("names", (len(LEG_JOINTS),), LEG_JOINTS, "the 12 leg joints")
+    if tuple(names) != LEG_JOINTS:
+        raise f.fail("names", f"must be {', '.join(LEG_JOINTS)} in this order")
     units = f.texts("units", (len(_UNITS),), _UNITS, "the units of t and angles")
     if tuple(units) != _UNITS:
         raise f.fail("units", f"must be {', '.join(map(repr, _UNITS))}")
     source = f.text("source")
     t = f.times()
     n = t.shape[0]
-    angles = f.reals("angles", (n, len(NAMES)), f"N = {n} samples of t, 12 leg joint angles, rad")
+    angles = f.reals("angles", (n, len(LEG_JOINTS)), f"N = {n} samples of t, 12 leg joint angles, rad")
     support = f.texts("support", (n,), SUPPORTS, "support foot, one per sample of t")
     return _motion(path, t, support, angles, source)
 

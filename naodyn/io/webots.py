@@ -12,10 +12,11 @@ from numpy.typing import ArrayLike, NDArray
 from naodyn.errors import InvalidExportFile, NaodynError
 from naodyn.fileio.files import read_lines
 from naodyn.fileio.outputs import write_text
-from naodyn.io.motion import HYP_TOLERANCE, NAMES, Motion
+from naodyn.io.motion import HYP_TOLERANCE, Motion
 from naodyn.io.playback import GRID_PER_S, START_POSTURE, check_key_limits, check_keys, play
 from naodyn.io.report import ExportReport
 from naodyn.io.thinning import DEFAULT_TOLERANCE, thin
+from naodyn.models.nao_h25 import LEG_JOINTS
 
 #: The first fields of a ``.motion`` file's header line (the joint names follow).
 WEBOTS_HEADER = "#WEBOTS_MOTION,V1.0"
@@ -65,13 +66,13 @@ def export_webots(
     cmd = pb.commanded()
     idx = thin(pb.tau, cmd, pb.key_tolerance(tolerance), breaks=(pb.lead_index,))
     first = f"{START_POSTURE};time_scale={pb.time_scale!r};lead_in_s={pb.lead_in!r};tolerance_rad={tolerance!r}"
-    lines = [",".join([WEBOTS_HEADER, *NAMES])]
+    lines = [",".join([WEBOTS_HEADER, *LEG_JOINTS])]
     written = np.array([[float(f"{x:.9f}") for x in cmd[i]] for i in idx])  # the values as the file holds them
     for k, i in enumerate(idx):
         label = first if k == 0 else "WalkStart" if i == pb.lead_index else f"Pose{k + 1}"
         lines.append(",".join([_stamp(int(i)), label, *(f"{x:.9f}" for x in written[k])]))
     # the first pose is the standing zero at τ = 0, the start the keys are checked from
-    keys = {name: (idx[1:] / GRID_PER_S, written[1:, j]) for j, name in enumerate(NAMES)}
+    keys = {name: (idx[1:] / GRID_PER_S, written[1:, j]) for j, name in enumerate(LEG_JOINTS)}
     worst = check_keys(pb, tolerance, keys, precision=WRITTEN_PRECISION)
     path = write_text(path, "\n".join(lines) + "\n")
     return ExportReport.of_playback(path, "webots", pb, {"all": len(idx)}, worst, tolerance)
@@ -108,7 +109,7 @@ def read_webots(path: str | Path) -> WebotsMotion:
     one value per joint) and naodyn's; ``*`` (undefined) values are not accepted. Errors raise
     :class:`InvalidExportFile` naming the file and the line.
 
-    Checked: UTF-8 text; the header ``#WEBOTS_MOTION,V1.0`` and distinct leg joint names (:data:`NAMES`); per pose
+    Checked: UTF-8 text; the header ``#WEBOTS_MOTION,V1.0`` and distinct leg joint names (:data:`LEG_JOINTS`); per pose
     a time stamp [[MM:]SS:]mmm, strictly increasing, and one finite angle (rad) per joint; at least one pose; the
     parameters in the first pose name (``time_scale``, ``lead_in_s``, ``tolerance_rad``, if present) finite and
     > 0; each joint's poses within NAO's position and velocity limits as Webots interpolates them
@@ -121,8 +122,8 @@ def read_webots(path: str | Path) -> WebotsMotion:
         raise InvalidExportFile(f"{path}: first line must be '{WEBOTS_HEADER},<joint names>'")
     names = tuple(header[2:])
     for k, name in enumerate(names):
-        if name not in NAMES:
-            raise InvalidExportFile(f"{path}, line 1: unknown joint {name!r}; valid: {', '.join(NAMES)}")
+        if name not in LEG_JOINTS:
+            raise InvalidExportFile(f"{path}, line 1: unknown joint {name!r}; valid: {', '.join(LEG_JOINTS)}")
         if names.index(name) != k:
             raise InvalidExportFile(f"{path}, line 1: joint {name} appears twice")
     times: list[int] = []

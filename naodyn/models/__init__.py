@@ -7,7 +7,7 @@ hip yaw-pitch mimic joint and its uncoupled twin) and ``naoqi_map`` (θ ↔ NAOq
 """
 
 from naodyn.models.coupling import Coupling
-from naodyn.models.loader import CHAIN_MODELS, MODELS, load, mujoco_model, set_stiffness, urdf_path
+from naodyn.models.loader import CHAIN_MODELS, MODELS, effort_limits, load, mujoco_model, set_stiffness, urdf_path
 from naodyn.models.naoqi_map import (
     JointMap,
     from_naoqi_array,
@@ -25,6 +25,7 @@ __all__ = [
     "MODELS",
     "Coupling",
     "JointMap",
+    "effort_limits",
     "from_naoqi_array",
     "joint_map",
     "leg_indices",

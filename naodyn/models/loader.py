@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import NDArray
 from pinocchio.robot_wrapper import RobotWrapper
 
 from naodyn import validation
@@ -80,6 +81,12 @@ def load(name: str, support: str = "right", coupled: bool | None = None) -> Robo
     validation.choice("coupled", coupled, (True, False))
     parsed = _parsed(path, name == "nao-h25", bool(coupled))
     return RobotWrapper(parsed.model.copy(), parsed.collision_model.copy(), parsed.visual_model.copy())
+
+
+def effort_limits(name: str, support: str = "right") -> NDArray[np.float64]:
+    """The joints' continuous torque limits (N·m) of model ``name`` rooted at ``support``, in its joint order (θ for
+    the chains): the URDF's ``effort``, NAO's motor ratings (docs/sources.md#S-1); a copy."""
+    return _parsed(urdf_path(name, support), name == "nao-h25", False).model.upperEffortLimit.copy()
 
 
 @cache

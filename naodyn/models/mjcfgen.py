@@ -76,7 +76,7 @@ SOLE_THICKNESS = 0.01
 TORSO_BODIES = ("torso",) + tuple(j.child for j in nao_h25.JOINTS if j.name in nao_h25.ARM_HEAD_POSTURE)
 
 #: The sole sites by foot body.
-SOLE_SITES = {"l_ankle": "l_sole", "r_ankle": "r_sole"}
+SOLE_SITES = {"l_ankle": nao_h25.SOLE_FRAMES["left"], "r_ankle": nao_h25.SOLE_FRAMES["right"]}
 
 
 def torso_inertia() -> pin.Inertia:

@@ -41,6 +41,10 @@ SOLE_FRONT, SOLE_BACK, SOLE_INNER, SOLE_OUTER = 0.11, 0.047, 0.038, 0.050
 #: Published whole-robot mass of the V5 (sum of S-1's links, 5.30535 kg; team-nust S-7 "totalMassH25 = 5.3053").
 PUBLISHED_TOTAL_MASS = 5.30535
 
+#: The sole frame of each foot, by support side: a frame of the URDFs and a site of the MuJoCo model (urdfgen,
+#: mjcfgen), on the floor below the ankle (FootHeight), axes as the foot's.
+SOLE_FRAMES = {"right": "r_sole", "left": "l_sole"}
+
 #: Coulomb friction coefficient of the sole used by B-Human (S-11 ``soleFriction 0.7``).
 SOLE_FRICTION = 0.7
 

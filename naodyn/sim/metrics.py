@@ -8,10 +8,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from naodyn import gait, kinematics, validation
 from naodyn.dynamics import contact
-from naodyn.models import load, nao_h25
+from naodyn.models import effort_limits, nao_h25
 from naodyn.sim import wholebody
 from naodyn.sim.result import Result
 from naodyn.sim.settings import WalkSettings
@@ -45,13 +46,19 @@ class Row:
         }
 
 
+def sample_limits(result: Result) -> NDArray[np.float64]:
+    """(N, 12) the torque limit (N·m) of each joint of a chain walk at each sample, in θ order of that sample's
+    support chain (:func:`naodyn.models.effort_limits`)."""
+    limits = {side: effort_limits(result.model, side) for side in validation.SUPPORTS}
+    return np.where((result.support == "right")[:, None], limits["right"], limits["left"])
+
+
 def chain_row(gait_name: str, pattern: str, refs: gait.References, result: Result) -> Row:
     """The :class:`Row` of a chain run (:func:`naodyn.sim.simulate` on ``refs``)."""
     model = result.model
     double = gait.double_support(refs)
     margin = contact.support_polygon_margin(result.zmp, refs.support, refs.support_ankle, refs.foot, double)
-    limits = {side: load(model, side).model.upperEffortLimit for side in validation.SUPPORTS}
-    limit = np.where((result.support == "right")[:, None], limits["right"], limits["left"])
+    limit = sample_limits(result)
     force = result.wrench[:, :3]
     fz = force[:, 2]
     bad = np.logical_or.reduce(list(contact.violations(fz, contact.tangential_force(force), margin).values()))
@@ -100,8 +107,8 @@ def wholebody_row(gait_name: str, pattern: str, result: wholebody.WholeBodyResul
 
 def summary(result: Result, settings: WalkSettings, wall_seconds: float) -> dict:
     """The numbers of ``summary.json`` (SI units, angles in rad; margins also in mm)."""
-    limits = {side: load(result.model, side).model.upperEffortLimit for side in validation.SUPPORTS}
-    limit = np.where((result.support == "right")[:, None], limits["right"], limits["left"])
+    limits = {side: effort_limits(result.model, side) for side in validation.SUPPORTS}
+    limit = sample_limits(result)
     ratio = np.abs(result.tau) / limit
     err = result.error
     margin = result.zmp_margin

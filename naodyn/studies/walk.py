@@ -33,7 +33,7 @@ from typing import Any, cast
 
 from naodyn import gait, validation
 from naodyn.fileio.outputs import MARKER, atomic_folder, write_text
-from naodyn.models import MODELS, load
+from naodyn.models import MODELS, effort_limits
 from naodyn.sim import run as sim
 from naodyn.sim import wholebody
 from naodyn.sim.metrics import chain_report, wholebody_controller, wholebody_summary
@@ -144,7 +144,7 @@ def write_result_files(
     result.to_csv(folder / "result.csv")
     names = ["result.npz", "result.csv"]
     chain = "nao-h25-legs" if result.model == "nao-h25" else result.model
-    limits = load(chain, "right").model.upperEffortLimit
+    limits = effort_limits(chain, "right")
     for kind in plots.RESULT_FIGURES:
         plots.result_figure(result, kind, limits if kind == "torque" else None, folder / f"{kind}.png")
         names.append(f"{kind}.png")

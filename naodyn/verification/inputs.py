@@ -31,12 +31,13 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from naodyn import validation
-from naodyn.dynamics.floating_base import SOLES, WholeBody
+from naodyn.dynamics.floating_base import WholeBody
 from naodyn.errors import InvalidExportFile
-from naodyn.io.motion import NAMES, Motion, commanded
+from naodyn.io.motion import Motion, commanded
 from naodyn.io.naoqi import read_naoqi
 from naodyn.io.webots import read_webots
 from naodyn.models import nao_h25
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.sim.result import Result
 
 #: Control period (s): the servo targets change every 1 ms (1 kHz), the grid of naodyn's playback and of Webots
@@ -77,7 +78,7 @@ def from_motion(motion: Motion, source: str, kind: str = KINDS[".npz"]) -> Targe
     """The targets of a :class:`~naodyn.io.motion.Motion`: linear between its samples, each grid time with the
     support of the last sample at or before it."""
     t = _grid(float(motion.t[0]), float(motion.t[-1]))
-    angles = np.column_stack([np.interp(t, motion.t, motion.angles[:, j]) for j in range(len(NAMES))])
+    angles = np.column_stack([np.interp(t, motion.t, motion.angles[:, j]) for j in range(len(LEG_JOINTS))])
     rows = np.searchsorted(motion.t, t + 1e-9, side="right") - 1
     return Targets(t - t[0], commanded(angles), motion.support[rows], source, kind)
 
@@ -94,17 +95,17 @@ def read(path: str | Path) -> Targets:
         _every_motor(path, keys.names)
         t = _grid(0.0, float(max(times[-1] for times in keys.times)))
         sent = keys.sample(t)
-        angles = np.zeros((len(t), len(NAMES)))
+        angles = np.zeros((len(t), len(LEG_JOINTS)))
         for k, name in enumerate(keys.names):
-            angles[:, NAMES.index(name)] = sent[:, k]
+            angles[:, LEG_JOINTS.index(name)] = sent[:, k]
     else:
         webots = read_webots(path)
         _every_motor(path, webots.names)
         t = _grid(float(webots.times[0]), float(webots.times[-1]))
         sent = webots.sample(t)
-        angles = np.zeros((len(t), len(NAMES)))
+        angles = np.zeros((len(t), len(LEG_JOINTS)))
         for k, name in enumerate(webots.names):
-            angles[:, NAMES.index(name)] = sent[:, k]
+            angles[:, LEG_JOINTS.index(name)] = sent[:, k]
         t = t - t[0]
     return Targets(t, commanded(angles), None, str(path), KINDS[kind])
 
@@ -154,7 +155,7 @@ def kinematic_walk(targets: Targets) -> KinematicWalk:
     side = "right" if targets.support is None else str(targets.support[0])
     sole = pin.SE3.Identity()
     q = pin.neutral(m)  # the torso at the identity: FK gives the soles in the torso frame
-    sole_ids = {s: m.getFrameId(name) for s, name in SOLES.items()}
+    sole_ids = {s: m.getFrameId(name) for s, name in nao_h25.SOLE_FRAMES.items()}
     double_start = False
     for k in range(n):
         q[wb.leg_q] = targets.angles[k]

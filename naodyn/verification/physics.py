@@ -32,8 +32,8 @@ from numpy.typing import NDArray
 
 from naodyn import models, validation
 from naodyn.errors import PhysicsCheckDiverged
-from naodyn.io.motion import NAMES
 from naodyn.models import nao_h25
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.models.params import GRAVITY
 from naodyn.verification.inputs import CONTROL_PERIOD, KinematicWalk, Targets
 
@@ -45,8 +45,6 @@ UPRIGHT_TILT_DEG, UPRIGHT_HEIGHT_FRACTION = 30.0, 0.6
 LOAD_FRACTION = 0.25
 #: Memory of the recorded run per control tick (bytes), for :func:`naodyn.validation.sample_budget`.
 BYTES_PER_TICK = 400
-
-_SITES = {"left": "l_sole", "right": "r_sole"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -85,18 +83,18 @@ def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settl
     d = mujoco.MjData(m)
     q0 = kinematic.q[0]
     d.qpos[:3], d.qpos[3], d.qpos[4:7] = q0[:3], q0[6], q0[3:6]  # Pinocchio xyzw → MuJoCo wxyz
-    for j, name in enumerate(NAMES):
+    for j, name in enumerate(LEG_JOINTS):
         d.qpos[m.jnt_qposadr[m.joint(name).id]] = targets.angles[0, j]
     mujoco.mj_forward(m, d)
-    columns = np.array([NAMES.index(name) for name in nao_h25.MOTORS])
+    columns = np.array([LEG_JOINTS.index(name) for name in nao_h25.MOTORS])
     substeps = round(CONTROL_PERIOD / m.opt.timestep)
     n_settle = round(settle / CONTROL_PERIOD)
     ticks = n_settle + len(targets.t)
     validation.sample_budget(
         f"the MuJoCo run ({settle:g} s settling + {len(targets.t)} control ticks)", ticks, BYTES_PER_TICK
     )
-    sites = [m.site(_SITES[s]).id for s in validation.SUPPORTS]
-    touch = [m.sensor(f"{_SITES[s]}_force").adr[0] for s in validation.SUPPORTS]
+    sites = [m.site(nao_h25.SOLE_FRAMES[s]).id for s in validation.SUPPORTS]
+    touch = [m.sensor(f"{nao_h25.SOLE_FRAMES[s]}_force").adr[0] for s in validation.SUPPORTS]
     hyp = (m.jnt_qposadr[m.joint("LHipYawPitch").id], m.jnt_qposadr[m.joint("RHipYawPitch").id])
     t = np.empty(ticks)
     torso = np.empty((ticks, 7))
