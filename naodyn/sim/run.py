@@ -186,7 +186,7 @@ def simulate_batch(
         raise OutOfRange("dt", dt, f"the references' sampling step, {float(grid[1] - grid[0]):g} s")
     for i, w in enumerate(walks):  # each walk's arrays are allocated apart: the cap applies to each, as to one run
         check_references(w.references, model)
-        n = validation.integer(f"walks[{i}]: reference samples", len(w.references.t), low=3)
+        n = validation.integer(f"walks[{i}]: reference samples", len(w.references.t), low=2)
         validation.sample_budget(f"walk {i} of the batch ({model})", n, chain.BYTES_PER_SAMPLE)
         step = float(w.references.t[1] - w.references.t[0])
         if abs(step - float(grid[1] - grid[0])) > 1e-12:
