@@ -28,11 +28,11 @@ import pytest
 from proxsuite import proxqp
 
 from naodyn import gait
-from naodyn.control import whole_body
+from naodyn.control import whole_body, whole_body_contacts
 from naodyn.dynamics.floating_base import WholeBody
+from naodyn.gait import patterns
 from naodyn.models import nao_h25, params
 from naodyn.sim import wholebody
-from naodyn.studies import balance
 
 SIDES = ("right", "left")  # the QP's sole order
 #: A row's largest residual (module docstring): ProxQP's eps_abs; the eps_rel term vanishes (EPS_REL = 0).
@@ -54,7 +54,7 @@ class State:
 @pytest.fixture(scope="module")
 def standing() -> State:
     """The first posture of the Table 6.1 preview walk, both soles flat on the floor, at rest."""
-    refs = balance.pattern_references(replace(gait.parameters("table6.1"), steps=1), "preview", "nao-h25", 1e-3)
+    refs = patterns.pattern_references(replace(gait.parameters("table6.1"), steps=1), "preview", "nao-h25", 1e-3)
     body = WholeBody()
     legs = wholebody.naoqi_references(refs)[0][0]
     sole = pin.SE3(np.eye(3), np.asarray(refs.support_ankle[0]) - np.array([0.0, 0.0, nao_h25.FOOT_HEIGHT]))
@@ -80,7 +80,7 @@ def _task(state: State, acceleration: tuple[float, float, float]) -> whole_body.
 def _solve(state: State, task: whole_body.TaskReferences) -> tuple[np.ndarray, np.ndarray]:
     """The controller's solution (a, wrench (2, 6)) of the sample."""
     sol = whole_body.WholeBodyQP().solve(0.0, state.q, state.v, state.placements, task, 0, 1e-3)
-    return sol.a, sol.wrench
+    return sol.a, sol.sole_wrench
 
 
 def _relaxed(state: State, task: whole_body.TaskReferences, families: tuple[str, ...]) -> tuple[np.ndarray, ...]:
@@ -179,7 +179,7 @@ def test_friction_pyramid_at_its_bound_inside_the_cone(standing, monkeypatch, mu
     pyramid (|f_x| = |f_y| = μ' f_z, μ' = (1 − ε) μ/√2, signs those of the acceleration), inscribed in the cone:
     the force's angle from the floor normal is arctan((1 − ε) μ), inside arctan μ."""
     monkeypatch.setattr(nao_h25, "SOLE_FRICTION", mu)  # read by WholeBodyQP() when it builds its friction rows
-    eps_mu = whole_body.FRICTION_MARGIN
+    eps_mu = whole_body_contacts.FRICTION_MARGIN
     task = _task(standing, acceleration)
     _, free = _relaxed(standing, task, ("friction",))
     assert max(np.tan(_force_angle(standing, s, free[SIDES.index(s)])) for s in cornered) > 1.1 * mu  # outside
@@ -210,7 +210,7 @@ def test_centre_of_pressure_at_its_bound(standing, acceleration, side, edge):
     CoP rows relaxed it would leave the sole rectangle by more than 5 mm; the QP holds it on the rectangle shrunk by
     COP_MARGIN."""
     x_lo, x_hi, y_lo, y_hi = nao_h25.sole_rectangle(side)
-    margin = whole_body.COP_MARGIN
+    margin = whole_body_contacts.COP_MARGIN
     axis, limit, sign = {
         "heel": (0, x_lo + margin, -1.0),
         "toe": (0, x_hi - margin, 1.0),
