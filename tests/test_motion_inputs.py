@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -30,7 +31,9 @@ def test_a_motion_needs_two_samples():
         Motion(np.zeros(1), "right", np.zeros((1, len(NAMES))), "test")
 
 
-@pytest.mark.parametrize("t, bad", [([0.0, 0.1, 0.1], r"t\[2\] = 0.1"), ([0.0, 0.2, 0.1], r"t\[2\] = 0.1")])
-def test_a_repeated_or_earlier_time_is_named(t, bad):
-    with pytest.raises(OutOfRange, match=rf"^{bad} is out of range; valid: > t\[1\]"):
+@pytest.mark.parametrize(("t", "before"), [([0.0, 0.1, 0.1], "0.1"), ([0.0, 0.2, 0.1], "0.2")])
+def test_a_repeated_or_earlier_time_is_named(t, before):
+    """The whole line: both times printed as plain numbers (not numpy's ``np.float64(0.1)``)."""
+    line = f"t[2] = 0.1 is out of range; valid: > t[1] = {before} s (strictly increasing times)"
+    with pytest.raises(OutOfRange, match=f"^{re.escape(line)}$"):
         Motion(np.array(t), "right", np.zeros((3, len(NAMES))), "test")

@@ -60,7 +60,8 @@ class Motion:
         validation.vector("t", t, len(t))
         if np.any(np.diff(t) <= 0):
             i = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
-            raise OutOfRange(f"t[{i}]", float(t[i]), f"> t[{i - 1}] = {t[i - 1]!r} s (strictly increasing times)")
+            before = float(t[i - 1])
+            raise OutOfRange(f"t[{i}]", float(t[i]), f"> t[{i - 1}] = {before!r} s (strictly increasing times)")
         angles = np.asarray(self.angles, dtype=float)
         if angles.shape != (len(t), len(NAMES)):
             raise InvalidShape("angles", angles.shape, (len(t), len(NAMES)))
