@@ -49,9 +49,8 @@ def _matrix(a: np.ndarray) -> sp.Matrix:
     return sp.Matrix(a.shape[0], a.shape[1] if a.ndim > 1 else 1, [_exact_number(x) for x in np.ravel(a)])
 
 
-def _rotation(axis: np.ndarray, c: sp.Expr, s: sp.Expr) -> sp.Matrix:
-    """Rodrigues' rotation about a unit axis given cos and sin symbols."""
-    u = _matrix(np.asarray(axis, dtype=float) / np.linalg.norm(axis))
+def _rotation(u: sp.Matrix, c: sp.Expr, s: sp.Expr) -> sp.Matrix:
+    """Rodrigues' rotation I + s K + (1 − c) K² about the unit axis u (K = [u]×) given cos and sin symbols."""
     k = sp.Matrix([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
     return sp.eye(3) + s * k + (1 - c) * (k * k)
 
@@ -98,7 +97,7 @@ def derive(chain: SerialChain) -> Derivation:
         axes_w.append(sp.Matrix(prog.vector(rot * axis)))
         if chain.kinds[j] == "revolute":
             c, s = prog.let(sp.cos(q[j])), prog.let(sp.sin(q[j]))
-            rot = rot * _rotation(chain.axes[j], c, s)
+            rot = rot * _rotation(axis, c, s)
         else:
             pos = sp.Matrix(prog.vector(pos + q[j] * axes_w[j]))
         rot = sp.Matrix(3, 3, prog.vector(rot))

@@ -12,6 +12,7 @@ from typing import TypeAlias
 import numpy as np
 import pinocchio as pin
 
+from naodyn import validation
 from naodyn.errors import NaodynError
 from naodyn.models import dh, params
 
@@ -35,7 +36,9 @@ class Body:
 
 @dataclass(frozen=True, eq=False)
 class SerialChain:
-    """A fixed-base serial chain: frame j = frame j−1 · ``placements[j−1]`` · motion of joint j about/along ``axes``.
+    """A fixed-base serial chain: frame j = frame j−1 · ``placements[j−1]`` · motion of joint j about/along ``axes``
+    (each a non-zero 3-vector in frame j's placement; only its direction counts: Rot(axis/|axis|, θ_j), eq. 3.4, and
+    the shift θ_j·axis/|axis| of a prismatic joint — a zero or non-finite axis is refused).
 
     ``kinds[j]`` is "revolute" or "prismatic"; ``base`` is the pose of frame 0 in the world; gravity (m/s²) is a
     world vector. ``height_axis`` (world vector or None) replaces the height h_c = −gᵀp/|g| by p·height_axis —
@@ -55,6 +58,11 @@ class SerialChain:
     gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -params.GRAVITY]))
     height_axis: np.ndarray | None = None
     free: tuple[Slot, ...] = ()
+
+    def __post_init__(self) -> None:
+        for j, axis in enumerate(self.axes):
+            norm = float(np.linalg.norm(validation.vector(f"axes[{j}]", axis, 3)))
+            validation.real(f"|axes[{j}]| (the direction of joint {j + 1})", norm, low=0.0, low_open=True)
 
     @property
     def dof(self) -> int:
