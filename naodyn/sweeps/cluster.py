@@ -38,13 +38,21 @@ def workers_for(workers: int | None, chunks: int) -> int:
     return max(1, min(n, chunks))
 
 
+def check_workers(scheduler: str, workers: int | None) -> None:
+    """Refuse ``workers`` for any scheduler but ``local`` (inline runs in this process; an address has its own)."""
+    if workers is not None and scheduler == "inline":
+        raise OutOfRange("workers", workers, "omitted for the inline scheduler (it runs in this process)")
+    if workers is not None and scheduler not in LOCAL:
+        raise OutOfRange("workers", workers, "omitted with a scheduler address (its workers run the sweep)")
+
+
 @contextlib.contextmanager
 def connect(scheduler: str, workers: int | None = None, chunks: int = 1) -> Iterator[Any]:
     """None for ``inline``; else a :class:`distributed.Client` of the ``local`` cluster (:func:`workers_for`
-    processes) or of a scheduler address, closed (and the local cluster stopped) when the block ends."""
+    processes) or of a scheduler address, closed (and the local cluster stopped) when the block ends; ``workers``
+    checked by :func:`check_workers`."""
+    check_workers(scheduler, workers)
     if scheduler == "inline":
-        if workers is not None:
-            raise OutOfRange("workers", workers, "omitted for the inline scheduler (it runs in this process)")
         yield None
         return
     from distributed import Client, LocalCluster
@@ -63,8 +71,6 @@ def connect(scheduler: str, workers: int | None = None, chunks: int = 1) -> Iter
         ):
             yield c
         return
-    if workers is not None:
-        raise OutOfRange("workers", workers, "omitted with a scheduler address (its workers run the sweep)")
     try:
         c = Client(scheduler, timeout=CONNECT_TIMEOUT)
     except (OSError, TimeoutError, ValueError, TypeError) as exc:

@@ -162,6 +162,7 @@ def run(
     ``inline`` or an address); ``progress(done, total)`` is called with the walks done (reused included)
     after each chunk."""
     out = check_folder(out, "--out", marker=MARKER)
+    cluster.check_workers(scheduler, workers)  # also when nothing is left to run (then no cluster starts)
     cases = spec.cases()
     check_budget(spec, cases)
     _check_marker(out, spec)
