@@ -45,5 +45,6 @@ def test_workers_stay_refused_where_they_mean_nothing_even_with_nothing_to_run(t
     s = spec.load(path)
     out = tmp_path / "sweep"
     sweep.run(s, out, "inline")
-    with pytest.raises(OutOfRange, match=r"^workers = 2 is out of range; valid: omitted (for the inline scheduler|with a scheduler address)"):
+    refused = r"^workers = 2 is out of range; valid: omitted (for the inline scheduler|with a scheduler address)"
+    with pytest.raises(OutOfRange, match=refused):
         sweep.run(s, out, scheduler, workers=2)
