@@ -10,7 +10,7 @@ import pytest
 from naodyn.control import whole_body
 from naodyn.dynamics import floating_base
 from naodyn.dynamics.symbolic import cache as lagrange_cache
-from naodyn.dynamics.symbolic import lagrange
+from naodyn.dynamics.symbolic import serial_chain
 from naodyn.errors import InvalidShape, NonFiniteValue, OutOfRange
 from naodyn.models import dh
 
@@ -34,7 +34,9 @@ def test_the_whole_body_leg_velocities_are_named():
 
 def test_the_symbolic_gravity_names_its_configuration():
     rows = [dh.DHJoint(0.0, 0.0, 0.0, 0.0)]
-    chain = lagrange.dh_chain("names-test", rows, [lagrange.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01)])
+    chain = serial_chain.dh_chain(
+        "names-test", rows, [serial_chain.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01)]
+    )
     model = lagrange_cache.load(chain, cache=False)
     with pytest.raises(InvalidShape, match=r"^q has shape \(2,\); expected shape \(1,\)"):
         model.gravity([0.0, 0.0])
@@ -45,7 +47,9 @@ def test_the_symbolic_gravity_names_its_configuration():
 def test_the_symbolic_tau_and_mass_matrix_check_float_arrays_too():
     """τ's fast path takes float64 arrays of the right length as they are; one of another length is named."""
     rows = [dh.DHJoint(0.0, 0.0, 0.0, 0.0)]
-    chain = lagrange.dh_chain("names-test", rows, [lagrange.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01)])
+    chain = serial_chain.dh_chain(
+        "names-test", rows, [serial_chain.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01)]
+    )
     model = lagrange_cache.load(chain, cache=False)
     with pytest.raises(InvalidShape, match=r"^q has shape \(2,\); expected shape \(1,\)"):
         model.tau(np.zeros(2), np.zeros(1), np.zeros(1))
