@@ -292,8 +292,8 @@ def test_references_made_for_another_model_are_refused():
     """The preview walk's references of thesis-legs and nao-h25-legs differ by tens of mrad (their CoM offsets use
     their own masses), so a simulation refuses the other model's, single or batched, chain or whole body."""
     params = replace(gait.TABLE_6_1, steps=1)
-    thesis, _ = preview.references(params, 1e-3, "thesis-legs")
-    real, _ = preview.references(params, 1e-3, "nao-h25-legs")
+    thesis = preview.references(params, 1e-3, "thesis-legs")
+    real = preview.references(params, 1e-3, "nao-h25-legs")
     assert np.abs(thesis.q_ref - real.q_ref).max() > 0.03  # rad
     message = "the references' model (for a nao-h25-legs simulation) = 'thesis-legs' is out of range"
     with pytest.raises(OutOfRange, match=re.escape(message)):
