@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 
 from naodyn import models
-from naodyn.io.motion import NAMES
+from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.verification import inputs, physics
 
 #: Relative tolerance of sums and norms of a dozen float64 terms: n·ε ≈ 13 × 2.2e-16 ≈ 3e-15, with margin.
@@ -19,7 +19,7 @@ FLOAT_SUM = 1e-12
 def _still(ticks: int) -> tuple[inputs.Targets, inputs.KinematicWalk]:
     """Standing at the zero posture for ``ticks`` control ticks, right support."""
     t = inputs.CONTROL_PERIOD * np.arange(ticks)
-    targets = inputs.Targets(t, np.zeros((ticks, len(NAMES))), np.full(ticks, "right"), "test", "test")
+    targets = inputs.Targets(t, np.zeros((ticks, len(LEG_JOINTS))), np.full(ticks, "right"), "test", "test")
     return targets, inputs.kinematic_walk(targets)
 
 
