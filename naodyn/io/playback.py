@@ -102,7 +102,7 @@ def _time_scale(motion: Motion, time_scale: float | str) -> tuple[float, str]:
 class Playback:
     """The motion as the robot plays it, sampled every GRID seconds from the call (τ = 0, standing zero).
 
-    ``tau`` (M,) s; ``angles`` (M, 12) rad, columns :data:`~naodyn.models.nao_h25.LEG_JOINTS`; ``lead_index``: the sample at
+    ``tau`` (M,) s; ``angles`` (M, 12) rad, columns ``LEG_JOINTS``; ``lead_index``: the sample at
     the end of the lead-in (the walk's initial posture, τ = ``lead_in``); ``time_scale``: walk time × factor =
     played time, and ``time_scale_mode`` "auto" or "fixed"; ``motion``: the walk it plays. Between grid samples
     the playback is linear, which reproduces the motion's own samples within :attr:`resampling_error`.

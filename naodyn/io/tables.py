@@ -27,7 +27,7 @@ _UNITS = ("t: s", "angles: rad")
 
 def export_csv(motion: Motion, path: str | Path) -> ExportReport:
     """Write the dense motion as CSV: comment lines (``#``: source, units), then the header ``t [s],support,
-    <NAME> [rad] …`` (:data:`~naodyn.models.nao_h25.LEG_JOINTS` order) and one row per sample (t to 1 µs, angles to 1 nrad).
+    <NAME> [rad] …`` (``LEG_JOINTS`` order) and one row per sample (t to 1 µs, angles to 1 nrad).
     No limit check: the table is for analysis."""
     path = Path(path)
     with atomic_file(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as f:
@@ -111,7 +111,7 @@ def _motion(path: Path, t: np.ndarray, support: np.ndarray, angles: np.ndarray, 
 
 def export_npz(motion: Motion, path: str | Path) -> ExportReport:
     """Write the dense motion as ``.npz`` (exactly at ``path``): ``t`` (N,) s, ``angles`` (N, 12) rad, ``names``
-    (:data:`~naodyn.models.nao_h25.LEG_JOINTS`), ``support`` (N,), ``units``, ``source``, ``format``, ``version``. No limit
+    (``LEG_JOINTS``), ``support`` (N,), ``units``, ``source``, ``format``, ``version``. No limit
     check."""
     path = Path(path)
     with atomic_file(path) as tmp, tmp.open("wb") as f:
@@ -131,7 +131,7 @@ def export_npz(motion: Motion, path: str | Path) -> ExportReport:
 
 def read_npz(path: str | Path) -> Motion:
     """Parse an ``.npz`` written by :func:`export_npz` into a :class:`~naodyn.io.motion.Motion`. Every field is
-    checked: ``format`` and ``version`` (1), ``names`` (:data:`~naodyn.models.nao_h25.LEG_JOINTS`), ``units``, ``source``
+    checked: ``format`` and ``version`` (1), ``names`` (``LEG_JOINTS``), ``units``, ``source``
     (text), ``t`` (N,) finite and strictly increasing with N >= 2, ``angles`` (N, 12) finite, ``support`` (N,)
     "right"/"left"; an error names the file and the field."""
     path = Path(path)

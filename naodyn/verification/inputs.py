@@ -58,7 +58,7 @@ DOUBLE_SUPPORT_HEIGHT, DOUBLE_SUPPORT_TILT = 1e-3, 1e-2
 @dataclass(frozen=True, eq=False)
 class Targets:
     """Servo targets on the control grid: ``t`` (N,) s from 0, every :data:`CONTROL_PERIOD`; ``angles`` (N, 12)
-    rad, columns :data:`naodyn.models.nao_h25.LEG_JOINTS` (RHipYawPitch = LHipYawPitch); ``support`` (N,) "right"/"left", or
+    rad, columns ``LEG_JOINTS`` (RHipYawPitch = LHipYawPitch); ``support`` (N,) "right"/"left", or
     None (to infer); ``source`` the file and ``kind`` its kind (:data:`KINDS`)."""
 
     t: NDArray[np.float64]
