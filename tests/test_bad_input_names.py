@@ -32,12 +32,17 @@ def test_the_whole_body_leg_velocities_are_named():
         body.velocity(q, np.r_[np.zeros(11), np.nan], "right")
 
 
-def test_the_symbolic_gravity_names_its_configuration():
+def _one_joint_model() -> lagrange_cache.LagrangianModel:
+    """The symbolic model of one revolute joint carrying one body (not cached)."""
     rows = [dh.DHJoint(0.0, 0.0, 0.0, 0.0)]
     chain = serial_chain.dh_chain(
         "names-test", rows, [serial_chain.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01)]
     )
-    model = lagrange_cache.load(chain, cache=False)
+    return lagrange_cache.load(chain, cache=False)
+
+
+def test_the_symbolic_gravity_names_its_configuration():
+    model = _one_joint_model()
     with pytest.raises(InvalidShape, match=r"^q has shape \(2,\); expected shape \(1,\)"):
         model.gravity([0.0, 0.0])
     with pytest.raises(NonFiniteValue, match=r"^q\[0\] = inf is not finite"):
@@ -46,11 +51,7 @@ def test_the_symbolic_gravity_names_its_configuration():
 
 def test_the_symbolic_tau_and_mass_matrix_check_float_arrays_too():
     """τ's fast path takes float64 arrays of the right length as they are; one of another length is named."""
-    rows = [dh.DHJoint(0.0, 0.0, 0.0, 0.0)]
-    chain = serial_chain.dh_chain(
-        "names-test", rows, [serial_chain.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01)]
-    )
-    model = lagrange_cache.load(chain, cache=False)
+    model = _one_joint_model()
     with pytest.raises(InvalidShape, match=r"^q has shape \(2,\); expected shape \(1,\)"):
         model.tau(np.zeros(2), np.zeros(1), np.zeros(1))
     with pytest.raises(InvalidShape, match=r"^q has shape \(2,\); expected shape \(1,\)"):
