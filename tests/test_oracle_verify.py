@@ -17,9 +17,7 @@ conditioning, √eps ≈ 1.5e-8 rad), 1e-12 relative elsewhere.
 
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -43,10 +41,6 @@ LOAD, UPRIGHT_DEG, UPRIGHT_HEIGHT = 0.25, 30.0, 0.6
 STIFF, SOFT = 50.0, 2.0
 #: Angles (deg) near 0 from arccos lose half the digits: ≤ √eps rad ≈ 1e-6 deg; compare to 1e-6 deg.
 ANGLE_ATOL = 1e-6
-
-
-def _report(folder: Path) -> dict:
-    return json.loads((folder / "verify.json").read_text())
 
 
 @pytest.fixture(scope="module")
