@@ -323,7 +323,7 @@ class InvalidHost(NaodynError, ValueError):
 
 class InvalidStraightLine(NaodynError, ValueError):
     """Straight-line code data (a cached entry of the symbolic model) outside the closed grammar of
-    :mod:`naodyn.dynamics.symbolic.program`: it is refused, never compiled."""
+    :mod:`naodyn.dynamics.symbolic.straight_line`: it is refused, never compiled."""
 
 
 class UnusableCacheWarning(UserWarning):

@@ -23,8 +23,8 @@ from conftest import robot
 from naodyn import dynamics
 from naodyn.dynamics.symbolic import cache as lagrange_cache
 from naodyn.dynamics.symbolic import entry_files, generated, lagrange, serial_chain, thesis
-from naodyn.dynamics.symbolic.program import MAX_DEPTH, StraightLine
 from naodyn.dynamics.symbolic.reference import reference_errors
+from naodyn.dynamics.symbolic.straight_line import MAX_DEPTH, StraightLine
 from naodyn.errors import InvalidStraightLine, UnusableCacheWarning
 from naodyn.models import dh
 

@@ -9,8 +9,8 @@ erratum variants, one support side) share one derivation per process, and :func:
 families (the two sides) in parallel processes.
 
 **What is trusted, and why.** A cache entry is *data*, never code. It holds each function as a
-:class:`~naodyn.dynamics.symbolic.program.StraightLine` — numbered registers, float constants and the closed set of
-operations of :mod:`naodyn.dynamics.symbolic.program` (``+ - * /``, unary minus, a constant power, ``sin``,
+:class:`~naodyn.dynamics.symbolic.straight_line.StraightLine` — numbered registers, float constants and the closed set
+of operations of :mod:`naodyn.dynamics.symbolic.straight_line` (``+ - * /``, unary minus, a constant power, ``sin``,
 ``cos``, ``sqrt``) — read with :func:`json.loads` (no NaN or infinity). The Python text that is compiled is
 written in this process by naodyn's own printer (:meth:`StraightLine.source`), which refuses every node outside that
 grammar and every register read before it is defined; function and argument names come from naodyn
@@ -62,8 +62,8 @@ from naodyn.dynamics.symbolic import entry_files, reference
 from naodyn.dynamics.symbolic.entry_files import Unusable, UnusableFolder
 from naodyn.dynamics.symbolic.generated import FUNCTIONS, SIGNATURES, LagrangianModel, compile_functions, outputs
 from naodyn.dynamics.symbolic.lagrange import derive
-from naodyn.dynamics.symbolic.program import StraightLine
 from naodyn.dynamics.symbolic.serial_chain import SerialChain
+from naodyn.dynamics.symbolic.straight_line import StraightLine
 from naodyn.errors import UnusableCacheWarning
 from naodyn.version import __version__
 
@@ -76,7 +76,7 @@ FORMAT = "naodyn-lagrange-straight-line"
 #: SHA-256 of the derivation's own source code (symbolic engine, chain description, thesis chain, Lagrangian,
 #: generated functions, this module): any change to how the model is derived makes every older cache entry stale,
 #: whether or not the version was bumped.
-_SOURCES = ("program.py", "serial_chain.py", "thesis.py", "lagrange.py", "generated.py", "cache.py")
+_SOURCES = ("program.py", "straight_line.py", "serial_chain.py", "thesis.py", "lagrange.py", "generated.py", "cache.py")
 ENGINE_SOURCE_HASH = hashlib.sha256(b"".join((Path(__file__).parent / f).read_bytes() for f in _SOURCES)).hexdigest()
 
 

@@ -1,6 +1,6 @@
 """The numeric functions of a :func:`naodyn.dynamics.symbolic.lagrange.derive` result: τ = M(θ)θ̈ + C(θ, θ̇) + G(θ)
 (eq. 3.54), M, C, G and the energies K (eq. 3.42) and V (eq. 3.51), compiled from straight-line data
-(:class:`~naodyn.dynamics.symbolic.program.StraightLine`) into a :class:`LagrangianModel`.
+(:class:`~naodyn.dynamics.symbolic.straight_line.StraightLine`) into a :class:`LagrangianModel`.
 
 The Python text that is compiled is printed by naodyn's own printer (:meth:`StraightLine.source`) from the
 straight-line data; function and argument names come from :data:`SIGNATURES`, and the code runs in a namespace holding
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from naodyn import validation
-from naodyn.dynamics.symbolic.program import StraightLine
+from naodyn.dynamics.symbolic.straight_line import StraightLine
 from naodyn.errors import InvalidShape
 
 #: Each generated function and the name prefixes of its argument vectors (θ, θ̇, θ̈), chosen here, not by an entry.
