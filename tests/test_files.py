@@ -213,7 +213,7 @@ def test_naodyn_view_and_export_refuse_nan_times_on_one_line(files, tmp_path, ca
 @pytest.mark.parametrize(
     ("text", "says"),
     [
-        (b'base = "table-6.1"\nf_c = 0.045 # caf\xe9\n', "not UTF-8 text (byte b'\\xe9' at offset 36)"),
+        (b'base = "table-6.1"\nf_c = 0.045 # caf\xe9\n', "not a UTF-8 text file (byte b'\\xe9' at offset 36)"),
         (b'base = "table-6.1"\nT1 = 1e200\n', "T1 = 1e+200 is out of range; valid: [0.001, 1e+06] s"),
         (b'base = "table-6.1"\nT1 = 1e-200\n', "T1 = 1e-200 is out of range; valid: [0.001, 1e+06] s"),
         (b'base = "table-6.1"\nT = 1e300\n', "T = 1e+300 is out of range"),
@@ -235,6 +235,17 @@ def test_gait_file_errors_name_the_file_the_key_and_the_range(tmp_path, text, sa
     path.write_bytes(text)
     message = refused(gait.load_parameters, path, says)
     assert message.startswith(f"{path}: ")
+
+
+def test_a_gait_file_is_read_by_the_one_bounded_reader(tmp_path):
+    """A gait file larger than its limit is refused on one line naming the file and the limit, its bytes past the
+    limit never read; a missing one names the file."""
+    path = tmp_path / "walk.toml"
+    path.write_bytes(b'base = "table-6.1"\n' + b"#" * gait.gait_parameters.MAX_GAIT_FILE)
+    message = refused(gait.load_parameters, path, f"larger than {gait.gait_parameters.MAX_GAIT_FILE} bytes")
+    assert message == f"{path}: larger than 1048576 bytes; not a gait file (a few lines of TOML)"
+    missing = tmp_path / "missing.toml"
+    assert refused(gait.load_parameters, missing, "not a readable text file").startswith(f"{missing}: ")
 
 
 def test_v_c_with_a_bad_s_blames_s_not_T1(tmp_path):

@@ -417,7 +417,7 @@ def test_a_malformed_gait_file_is_a_naodyn_error(tmp_path):
     bad.write_text("f_c = = 3\n")
     with pytest.raises(InvalidGaitFile, match="not valid TOML"):
         gait.parameters(str(bad))
-    with pytest.raises(InvalidGaitFile, match="cannot read"):
+    with pytest.raises(InvalidGaitFile, match="missing.toml: not a readable text file"):
         gait.load_parameters(tmp_path / "missing.toml")
 
 

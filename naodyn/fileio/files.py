@@ -219,17 +219,20 @@ class NpzFields:
         return t
 
 
-def read_text(path: str | Path, error: type[NaodynError]) -> str:
-    """The text of a UTF-8 file; an unreadable or undecodable file raises ``error`` naming it (and, for a file that
-    is not UTF-8, the offset of the first bad byte)."""
+def read_text(
+    path: str | Path, error: type[NaodynError], *, limit: int = MAX_TEXT_BYTES, kind: str = "naodyn text file"
+) -> str:
+    """The text of a UTF-8 file of at most ``limit`` bytes (never more is read); an unreadable, larger or
+    undecodable file raises ``error`` naming it (a larger one: the limit and ``kind``, what the file should be; one
+    that is not UTF-8: the offset of the first bad byte)."""
     path = Path(path)
     try:
         with path.open("rb") as f:
-            data = f.read(MAX_TEXT_BYTES + 1)
+            data = f.read(limit + 1)
     except OSError as exc:
         raise error(f"{path}: not a readable text file ({exc.strerror or exc})") from exc
-    if len(data) > MAX_TEXT_BYTES:
-        raise error(f"{path}: larger than {MAX_TEXT_BYTES} bytes; not a naodyn text file")
+    if len(data) > limit:
+        raise error(f"{path}: larger than {limit} bytes; not a {kind}")
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:

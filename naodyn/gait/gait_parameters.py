@@ -16,6 +16,7 @@ from typing import Any
 
 from naodyn import validation
 from naodyn.errors import InvalidChoice, InvalidGaitFile, MissingParameter, NaodynError, OutOfRange
+from naodyn.fileio.files import read_text
 from naodyn.gait.reach import validate_reach
 from naodyn.gait.walking_pattern import start_kind
 from naodyn.models import nao_h25, params
@@ -156,21 +157,11 @@ def load_parameters(path: str | Path) -> GaitParameters:
         f_c = 0.045
         T = 1.2          # 0.2 s of double support
 
-    A file that is not UTF-8 TOML raises :class:`~naodyn.errors.InvalidGaitFile`; a bad key or value raises the
-    error of :class:`GaitParameters` (``OutOfRange``, ``InvalidChoice``) with the file's name in front.
+    A file that cannot be read, is larger than :data:`MAX_GAIT_FILE` or is not UTF-8 TOML raises
+    :class:`~naodyn.errors.InvalidGaitFile` (it is read by :func:`naodyn.fileio.files.read_text`); a bad key or value
+    raises the error of :class:`GaitParameters` (``OutOfRange``, ``InvalidChoice``) with the file's name in front.
     """
-    try:
-        with open(path, "rb") as f:
-            raw = f.read(MAX_GAIT_FILE + 1)
-    except OSError as exc:
-        raise InvalidGaitFile(f"{path}: cannot read the gait file ({exc.strerror or exc})") from exc
-    if len(raw) > MAX_GAIT_FILE:
-        raise InvalidGaitFile(f"{path}: larger than {MAX_GAIT_FILE} bytes; a gait file is a few lines of TOML")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        bad = raw[exc.start : exc.start + 1]
-        raise InvalidGaitFile(f"{path}: not UTF-8 text (byte {bad!r} at offset {exc.start}); TOML is UTF-8") from exc
+    text = read_text(path, InvalidGaitFile, limit=MAX_GAIT_FILE, kind="gait file (a few lines of TOML)")
     try:
         data = tomllib.loads(text)
     except (tomllib.TOMLDecodeError, ValueError, RecursionError) as exc:
