@@ -30,6 +30,7 @@ numbers. With float constants and float inputs every intermediate is a float: no
 from __future__ import annotations
 
 import ast
+import keyword
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -151,7 +152,7 @@ class StraightLine:
         batch of states when ``sin``, ``cos`` and ``sqrt`` are NumPy's. ``name`` and ``prefixes`` must be identifiers
         chosen by naodyn (never data); the rest is printed from the data, and raises
         :class:`~naodyn.errors.InvalidStraightLine` at the first node outside the grammar."""
-        if not name.isidentifier() or len(prefixes) != len(self.inputs) or not all(p.isidentifier() for p in prefixes):
+        if not _identifier(name) or len(prefixes) != len(self.inputs) or not all(map(_identifier, prefixes)):
             raise InvalidStraightLine(f"bad function name {name!r} or argument prefixes {prefixes!r}")
         names = [f"{p}{i}" for p, n in zip(prefixes, self.inputs) for i in range(n)]
         params = ", ".join(f"a{k}" for k in range(len(self.inputs)))
@@ -167,6 +168,11 @@ class StraightLine:
             lines.append(f"    x{k} = {text}")
         lines.append(f"    return ({', '.join(_emit(o, names, 0) for o in self.outputs)},)")
         return "\n".join(lines) + "\n"
+
+
+def _identifier(text: object) -> bool:
+    """Whether ``text`` is a name Python source can define and read: an identifier, not a keyword."""
+    return type(text) is str and text.isidentifier() and not keyword.iskeyword(text)
 
 
 def _emit(node: object, names: list[str], depth: int) -> str:
