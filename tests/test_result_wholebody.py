@@ -25,6 +25,7 @@ from naodyn.fileio.files import read_arrays
 from naodyn.gait import patterns
 from naodyn.sim import wholebody
 from naodyn.sim.result import BodyState, InvalidResultFile, Result
+from naodyn.sim.wholebody_result import WholeBodyResult
 from naodyn.viz import robot
 
 #: Frame-origin distance (m) between the chain-placed robot and the simulated one while the first support sole,
@@ -41,7 +42,7 @@ def refs() -> gait.References:
 
 
 @pytest.fixture(scope="module")
-def run(refs) -> wholebody.WholeBodyResult:
+def run(refs) -> WholeBodyResult:
     return wholebody.simulate(refs, "pid")
 
 

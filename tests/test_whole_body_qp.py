@@ -17,6 +17,7 @@ from naodyn.errors import InfeasibleControl, InvalidChoice, OutOfRange
 from naodyn.gait import patterns
 from naodyn.models import nao_h25, params
 from naodyn.sim import metrics, wholebody
+from naodyn.sim.wholebody_result import WholeBodyResult
 
 SOLE_BELOW_ANKLE = np.array([0.0, 0.0, nao_h25.FOOT_HEIGHT])
 
@@ -113,7 +114,7 @@ def test_standing_double_support_is_gravity_compensation_with_the_least_norm_spl
 
 
 @pytest.fixture(scope="module")
-def preview_walks() -> dict[str, tuple[gait.References, whole_body.WholeBodyQP, wholebody.WholeBodyResult]]:
+def preview_walks() -> dict[str, tuple[gait.References, whole_body.WholeBodyQP, WholeBodyResult]]:
     """Table 6.1 preview (the whole walk, 9 s at 1 kHz) and Table 7.1 preview (one step of 20 s, at 4 ms: the slow
     walk is quasi-static; the whole 104 s walk at 1 kHz gives the same peaks, see the benchmark)."""
     out = {}

@@ -13,9 +13,9 @@ from numpy.typing import NDArray
 from naodyn import gait, kinematics, validation
 from naodyn.dynamics import contact
 from naodyn.models import effort_limits, nao_h25
-from naodyn.sim import wholebody
 from naodyn.sim.result import Result
 from naodyn.sim.settings import WalkSettings
+from naodyn.sim.wholebody_result import WholeBodyResult, task_errors
 
 
 @dataclass(frozen=True)
@@ -82,14 +82,14 @@ def chain_row(gait_name: str, pattern: str, refs: gait.References, result: Resul
     )
 
 
-def motor_torques(result: wholebody.WholeBodyResult) -> tuple[np.ndarray, np.ndarray]:
+def motor_torques(result: WholeBodyResult) -> tuple[np.ndarray, np.ndarray]:
     """Motor torques (N, 11) and limits (11,) of a whole-body run, :data:`naodyn.models.nao_h25.MOTORS` order: the
     12 leg joints with the two hip yaw-pitch joints summed into their single motor (docs/sources.md#S-3f; S-1 effort
     limits)."""
     return nao_h25.motor_torques(result.tau_naoqi), nao_h25.efforts(nao_h25.MOTORS)
 
 
-def wholebody_row(gait_name: str, pattern: str, result: wholebody.WholeBodyResult) -> Row:
+def wholebody_row(gait_name: str, pattern: str, result: WholeBodyResult) -> Row:
     """The :class:`Row` of a whole-body run (:func:`naodyn.sim.wholebody.simulate`)."""
     tau, limit = motor_torques(result)
     return Row(
@@ -178,14 +178,14 @@ def wholebody_controller(settings: WalkSettings) -> str:
 
 
 def wholebody_summary(
-    result: wholebody.WholeBodyResult, settings: WalkSettings, wall_seconds: float, refs: gait.References
+    result: WholeBodyResult, settings: WalkSettings, wall_seconds: float, refs: gait.References
 ) -> dict:
     """The numbers of ``summary.json`` for the whole robot (``--model nao-h25``): per leg joint (NAOqi names) the
     tracking error and peak |τ| against the motor (the two hip yaw-pitch joints as their one motor), the CoM and
-    swing-foot tracking errors (:func:`naodyn.sim.wholebody.task_errors`), the hip yaw-pitch defect, the ZMP margin
-    to the support polygon, the contact admissibility and its first failure."""
+    swing-foot tracking errors (:func:`naodyn.sim.wholebody_result.task_errors`), the hip yaw-pitch defect, the ZMP
+    margin to the support polygon, the contact admissibility and its first failure."""
     tau, limit = motor_torques(result)
-    com_error, foot_error = wholebody.task_errors(result, refs)
+    com_error, foot_error = task_errors(result, refs)
     err = result.error_naoqi
     duration = float(result.t[-1] - result.t[0])
     return {

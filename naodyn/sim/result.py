@@ -27,7 +27,7 @@ from naodyn.validation import SUPPORTS
 
 if TYPE_CHECKING:
     from naodyn.gait import References
-    from naodyn.sim.wholebody import WholeBodyResult
+    from naodyn.sim.wholebody_result import WholeBodyResult
 
 #: Format version written into every result file.
 FORMAT = 1

@@ -5,7 +5,7 @@ with the same keyword arguments, on the model the references were made for.
   (:mod:`naodyn.sim.lockstep` on the chains of :mod:`naodyn.sim.chain`), one walk being a batch of one — the same
   law, the same step, the same floating-point operations —, a :class:`naodyn.sim.result.Result`.
 * ``nao-h25`` (``model="nao-h25"`` on references made for ``nao-h25-legs``): the floating-base robot on its soles
-  (:func:`naodyn.sim.wholebody.simulate`), a :class:`naodyn.sim.wholebody.WholeBodyResult`.
+  (:func:`naodyn.sim.wholebody.simulate`), a :class:`naodyn.sim.wholebody_result.WholeBodyResult`.
 
 Which model the references were made for is checked in one place, :func:`check_references`.
 
@@ -36,6 +36,7 @@ from naodyn.gait import References
 from naodyn.models import CHAIN_MODELS, load
 from naodyn.sim import chain, lockstep, wholebody
 from naodyn.sim.result import Result
+from naodyn.sim.wholebody_result import WholeBodyResult
 
 #: The models :func:`simulate` runs: the two chains and the whole robot.
 MODELS = (*CHAIN_MODELS, "nao-h25")
@@ -83,7 +84,7 @@ def simulate(
     com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
     coupled: bool = True,
     progress: Callable[[int, int], None] | None = None,
-) -> Result | wholebody.WholeBodyResult:
+) -> Result | WholeBodyResult:
     """Track ``references`` (from :func:`naodyn.gait.references` or :func:`naodyn.gait.preview.references`, sampled
     every ``dt``) on ``model`` (default: the model they were made for; ``"nao-h25"``: the whole robot on references
     for ``nao-h25-legs``) with ``controller`` — a name of :data:`naodyn.control.joint_space.CONTROLLERS` (and

@@ -33,10 +33,10 @@ from naodyn.gait import patterns, preview, walking_pattern
 from naodyn.models import MODELS, nao_h25
 from naodyn.models.params import GRAVITY
 from naodyn.sim import run as sim
-from naodyn.sim import wholebody
 from naodyn.sim.metrics import Row, chain_row, wholebody_row
 from naodyn.sim.result import Result
 from naodyn.sim.settings import WalkSettings
+from naodyn.sim.wholebody_result import WholeBodyResult
 from naodyn.sweeps import cluster
 from naodyn.sweeps.spec import PARAMETERS, Case, Samples, Spec, Vary
 
@@ -45,9 +45,7 @@ def evaluate(gait_name: str, pattern: str, model: str, dt: float = 1e-3, steps: 
     """Simulate one (gait, pattern, model) with the thesis PID and summarise it as a :class:`Row`."""
     refs = patterns.references(gait_name, pattern, model, dt, steps)
     if model == "nao-h25":
-        return wholebody_row(
-            gait_name, pattern, cast(wholebody.WholeBodyResult, sim.simulate(refs, "pid", model=model))
-        )
+        return wholebody_row(gait_name, pattern, cast(WholeBodyResult, sim.simulate(refs, "pid", model=model)))
     return chain_row(gait_name, pattern, refs, cast(Result, sim.simulate(refs, "pid", model=model)))
 
 

@@ -35,10 +35,10 @@ from naodyn import gait, validation
 from naodyn.fileio.outputs import MARKER, atomic_folder, write_text
 from naodyn.models import MODELS, effort_limits
 from naodyn.sim import run as sim
-from naodyn.sim import wholebody
 from naodyn.sim.metrics import chain_report, wholebody_controller, wholebody_summary
 from naodyn.sim.result import Result
 from naodyn.sim.settings import WalkSettings, perturbed, references
+from naodyn.sim.wholebody_result import WholeBodyResult
 from naodyn.studies import balance
 from naodyn.viz import plots
 
@@ -74,13 +74,13 @@ def walk(
 
 def simulate(
     settings: WalkSettings, refs: gait.References, progress: Callable[[int, int], None] | None = None
-) -> tuple[Result, wholebody.WholeBodyResult | None]:
+) -> tuple[Result, WholeBodyResult | None]:
     """The closed-loop walk of ``settings`` on ``refs`` (:func:`naodyn.sim.settings.references`, perturbed): a leg
     chain, or the whole robot on its soles (``nao-h25``, returned too: its summary reads the floating-base run), by
     :func:`naodyn.sim.simulate`."""
     if settings.model == "nao-h25":
         run = cast(
-            wholebody.WholeBodyResult,
+            WholeBodyResult,
             sim.simulate(refs, settings.controller, model="nao-h25", progress=progress, saturate=settings.saturate),
         )
         return Result.from_wholebody(run, refs, wholebody_controller(settings)), run
