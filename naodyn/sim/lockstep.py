@@ -16,15 +16,9 @@ interpolation of the two samples, :func:`naodyn.sim.integrators.hermite_midpoint
 effort limits (:meth:`ImplicitPD.clip`) and, with implicit PD, keeps the applied torque τ − D·a within them
 (:meth:`ImplicitPD.settle`: a joint beyond its limit is held at it without D and the dynamics solved again).
 
-**Per-walk models.** ``pin.abaInParallel`` evaluates column i with the model of the OpenMP *thread* that runs it
-(pool entry ``omp_get_thread_num()``, static schedule), not with entry i: a pool holds one model per thread. Walks
-differ in their models — the support side, the perturbation, the implicit-PD armature of their gains, and the
-gravity direction of their current support world —, so the batch is cut into groups of T columns (T threads), each
-group with its own pool whose entry j is the current model of the group's walk j. :func:`_thread_map_ok` checks
-that the OpenMP runtime maps columns to entries so (once per process); where it does not, the groups have one
-column. The threads of one call wait for each other at its end, once per group and step, for one ABA (~3 µs) of
-work each: on two cores that another process also uses, 2 threads measured 6–30× slower than 1, on idle cores up to
-1.6× faster, so the default is one thread (benchmarks/bench_sweep.py measures both).
+**Per-walk models.** ``pin.abaInParallel`` takes one model per OpenMP thread, not per column: the walks are cut
+into groups of columns, each with its own model pool (:mod:`naodyn.sim.pools`, where the default of one thread is
+explained).
 
 **Events.** A walk's support switch (:func:`naodyn.kinematics.change_support`, its world and gravity, the
 controller reset) and its end are handled at that walk only. A walk that diverges (|θ̇|² ≥ ``max_velocity``², or
@@ -36,8 +30,6 @@ until the batch ends — cheaper than reshaping it — and its samples are dropp
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
-from functools import cache
 
 import numpy as np
 import pinocchio as pin
@@ -47,46 +39,12 @@ from naodyn import kinematics
 from naodyn.control import joint_space as control
 from naodyn.control.base import Controller, Reference, TorqueWriter, torque_writer
 from naodyn.errors import NaodynError, diverged
-from naodyn.models import load
-from naodyn.sim import chain
+from naodyn.sim import chain, pools
 from naodyn.sim.integrators import ImplicitPD, hermite_midpoint
 
 INTEGRATORS = ("implicit-pd", "semi-implicit", "explicit-euler", "rk4")
 #: Calls of ``progress`` every this many steps.
 PROGRESS_EVERY = 200
-
-
-@cache
-def _thread_map_ok(threads: int) -> bool:
-    """Whether ``pin.abaInParallel(threads, pool, …)`` on ``threads`` columns evaluates column j with pool entry j
-    (the static OpenMP schedule: one column per thread): probed with entries of different armature."""
-    base = load("thesis-legs", "right").model
-    pool = pin.ModelPool(base, threads)
-    models = pool.getModels()
-    for j in range(threads):
-        m = base.copy()
-        m.armature = np.full(m.nv, 0.1 * (j + 1))
-        models[j] = m
-    q = np.zeros((base.nq, threads), order="F")
-    tau = np.ones((base.nv, threads), order="F")
-    a = np.zeros((base.nv, threads), order="F")
-    pin.abaInParallel(threads, pool, q, q, tau, a)
-    for j in range(threads):
-        m = base.copy()
-        m.armature = np.full(m.nv, 0.1 * (j + 1))
-        if not np.allclose(a[:, j], pin.aba(m, m.createData(), q[:, j], q[:, j], tau[:, j]), rtol=1e-12, atol=0):
-            return False
-    return True
-
-
-@dataclass(eq=False)
-class _Group:
-    """Columns ``lo`` … ``hi``−1 and the pools whose entry j holds walk lo+j's current models."""
-
-    lo: int
-    hi: int
-    sim: pin.ModelPool
-    views: tuple[NDArray[np.float64], ...]  # q, v, τ, a of the columns, as abaInParallel takes them
 
 
 class Lockstep:
@@ -121,7 +79,7 @@ class Lockstep:
         self._tables(k, nv)
         self.record = np.zeros((self.n_max, 4, k, nv))
         self.out = {name: self.record[:, i] for i, name in enumerate(("q", "v", "tau", "a"))}
-        self.groups = self._groups(threads)
+        self.groups = pools.groups(plans[0].chains["right"].sim, (self.q, self.v, self.tau, self.a), threads)
         self.slot = {w: (g, w - g.lo) for g in self.groups for w in range(g.lo, g.hi)}
         self.step = ImplicitPD([g.sim.getModel(j) for g in self.groups for j in range(g.hi - g.lo)], dt)
         self.controllers: list[Controller] = list(first)
@@ -170,25 +128,6 @@ class Lockstep:
         row = 0 if self.single else slice(None)  # one walk: its rows, the shape its own controller takes
         self._targets = list(zip(*(x[:, row] if x is not None else zero[:, row] for x in here)))
         self._nexts = list(zip(*(x[:, row] if x is not None else zero[:, row] for x in self.after)))
-
-    def _groups(self, threads: int) -> list[_Group]:
-        """Groups of ``threads`` consecutive walks, one column per thread (groups of one where the OpenMP runtime
-        does not map columns to pool entries so)."""
-        k = len(self.plans)
-        size = threads if threads > 1 and _thread_map_ok(threads) else 1
-        bounds: list[tuple[int, int]] = []
-        for lo in range(0, k, size):
-            hi = min(lo + size, k)
-            if hi - lo > 1 and not _thread_map_ok(hi - lo):
-                bounds.extend((w, w + 1) for w in range(lo, hi))
-            else:
-                bounds.append((lo, hi))
-        base = self.plans[0].chains["right"]
-        groups = []
-        for lo, hi in bounds:
-            views = tuple(arr[lo:hi].T for arr in (self.q, self.v, self.tau, self.a))
-            groups.append(_Group(lo, hi, pin.ModelPool(base.sim, hi - lo), views))
-        return groups
 
     def _dynamics(
         self, q: NDArray[np.float64], v: NDArray[np.float64], tau: NDArray[np.float64]
