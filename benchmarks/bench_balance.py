@@ -11,7 +11,7 @@ from _timing import paired_us, per_call_us, save
 from naodyn import gait
 from naodyn.dynamics import floating_base
 from naodyn.models import nao_h25
-from naodyn.sim import wholebody
+from naodyn.sim import simulate, wholebody
 from naodyn.studies import balance
 
 
@@ -29,7 +29,7 @@ def main() -> None:
     import time
 
     start = time.perf_counter()
-    result = wholebody.simulate(refs)
+    result = simulate(refs, model="nao-h25")
     loop = (time.perf_counter() - start) / len(result.t) * 1e6
     search = balance.search()
     data = {

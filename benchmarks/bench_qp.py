@@ -13,7 +13,7 @@ from _timing import save, seconds
 from naodyn import gait
 from naodyn.control import whole_body
 from naodyn.gait import patterns
-from naodyn.sim import metrics, wholebody
+from naodyn.sim import metrics, simulate
 
 STEP_GOAL_US, WALK_GOAL_RATIO = 300.0, 3.0
 
@@ -21,10 +21,10 @@ STEP_GOAL_US, WALK_GOAL_RATIO = 300.0, 3.0
 def main() -> None:
     refs = patterns.pattern_references(gait.parameters("table6.1"), "preview", "nao-h25", 1e-3)
     double = gait.double_support(refs)
-    pid_s = seconds(lambda: wholebody.simulate(refs, "pid"), repeat=3)
+    pid_s = seconds(lambda: simulate(refs, "pid", model="nao-h25"), repeat=3)
     qp = whole_body.WholeBodyQP()
     start = time.perf_counter()
-    result = wholebody.simulate(refs, qp)
+    result = simulate(refs, qp, model="nao-h25")
     qp_s = time.perf_counter() - start
     step, build, solve = (1e6 * np.array(x) for x in (qp.stats.step, qp.stats.build, qp.stats.solve))
     tau, limit = metrics.motor_torques(result)

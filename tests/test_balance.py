@@ -50,12 +50,12 @@ def test_standing_robot_weight_cop_and_rest(sides):
 
 @pytest.mark.slow
 def test_coupling_holds_and_initial_state_matches_references(short_walk):
-    result = wholebody.simulate(short_walk)
+    result = simulate(short_walk, model="nao-h25")
     assert np.abs(result.hip_yaw_pitch_defect).max() <= 1e-12
     assert np.abs(result.error_naoqi).max() < 5e-3
     in_contact = result.contact[:, 0]
     assert np.ptp(result.sole[in_contact, 0, 2, 3]) < 1e-3  # the right sole stays on the ground while it supports
-    uncoupled = wholebody.simulate(short_walk, coupled=False)
+    uncoupled = simulate(short_walk, model="nao-h25", coupled=False)
     assert np.abs(uncoupled.hip_yaw_pitch_defect).max() > 1e-6  # without the constraint the two joints drift apart
 
 
@@ -66,7 +66,7 @@ def test_chain_zmp_agrees_with_whole_body(short_walk):
     # robot lands its foot with a small velocity that the Baumgarte term absorbs) and by the hip yaw-pitch
     # coupling (the chain keeps θ6, θ7 independent): outside 20 ms after a switch they agree within 1 mm.
     chain = simulate(short_walk, "pid")
-    body = wholebody.simulate(short_walk)
+    body = simulate(short_walk, model="nao-h25")
     since = (
         np.asarray(short_walk.t)
         - np.asarray(short_walk.t)[
@@ -83,7 +83,7 @@ def test_chain_zmp_agrees_with_whole_body(short_walk):
 def test_unbalanced_walk_detected_at_the_start_on_the_support_foot():
     # the smallest lateral shift the gait accepts (12.1 mm: the pelvis just reaches the inner sole edge at mid-step)
     refs = gait.references(replace(gait.TABLE_6_1, steps=1, f_c=0.0121), 1e-3, "nao-h25-legs")
-    result = wholebody.simulate(refs)
+    result = simulate(refs, model="nao-h25")
     failure = result.failure
     assert failure is not None and not result.admissible.all()
     # Single support on the right sole from t = 0 with the CoM midway between the feet: the CoP sits at the CoM
@@ -105,7 +105,7 @@ def test_preview_lipm_tracks_zmp_reference_within_5_mm():
 @pytest.mark.slow
 def test_preview_walk_is_admissible_on_the_whole_robot():
     refs = preview.references(replace(gait.TABLE_6_1, steps=1), 1e-3, "nao-h25-legs")
-    result = wholebody.simulate(refs)
+    result = simulate(refs, model="nao-h25")
     assert result.failure is None and result.admissible.all()
     assert np.nanmin(result.zmp_margin) > 0.01
 
@@ -150,7 +150,7 @@ def test_bad_inputs_raise_naodyn_errors(short_walk):
     with pytest.raises(NaodynError):
         floating_base.WholeBody().dynamics(np.zeros(19), np.zeros(18), np.zeros(12))
     with pytest.raises(NaodynError):
-        wholebody.simulate(short_walk, controller="bang-bang")
+        simulate(short_walk, controller="bang-bang", model="nao-h25")
 
 
 @pytest.mark.slow

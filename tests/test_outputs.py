@@ -128,7 +128,7 @@ def no_work(monkeypatch):
     def forbidden(*args, **kwargs):
         raise AssertionError("work started before the output was checked")
 
-    for module, name in ((run, "simulate"), (wholebody, "simulate"), (crosscheck, "check")):
+    for module, name in ((run, "simulate"), (wholebody, "run_whole_body"), (crosscheck, "check")):
         monkeypatch.setattr(module, name, forbidden)
     monkeypatch.setattr(result.Result, "load", forbidden)
 

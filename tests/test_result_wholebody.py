@@ -23,7 +23,7 @@ from naodyn import io as export
 from naodyn.dynamics import contact
 from naodyn.fileio.files import read_arrays
 from naodyn.gait import patterns
-from naodyn.sim import wholebody
+from naodyn.sim import simulate
 from naodyn.sim.result import BodyState, InvalidResultFile, Result
 from naodyn.sim.wholebody_result import WholeBodyResult
 from naodyn.viz import robot
@@ -43,7 +43,7 @@ def refs() -> gait.References:
 
 @pytest.fixture(scope="module")
 def run(refs) -> WholeBodyResult:
-    return wholebody.simulate(refs, "pid")
+    return simulate(refs, "pid", model="nao-h25")
 
 
 @pytest.fixture(scope="module")

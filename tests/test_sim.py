@@ -247,6 +247,8 @@ def test_bad_input():
         simulate(first_step(1e-3), "pid", integrator="leapfrog")
     with pytest.raises(InvalidChoice, match="model"):
         simulate(first_step(1e-3), "pid", model="nao-h24")
+    with pytest.raises(InvalidChoice, match=re.escape("unknown coupled 'yes'; valid choices: True, False")):
+        simulate(first_step(1e-3), "pid", coupled="yes")  # type: ignore[arg-type]
     with pytest.raises(OutOfRange, match=r"dt = 0.002 is out of range; valid: the references' sampling step, 0.001 s"):
         simulate(first_step(1e-3), "pid", dt=2e-3)
     with pytest.raises(OutOfRange, match="Kp"):

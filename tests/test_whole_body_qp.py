@@ -16,7 +16,7 @@ from naodyn.dynamics.floating_base import WholeBody
 from naodyn.errors import InfeasibleControl, InvalidChoice, OutOfRange
 from naodyn.gait import patterns
 from naodyn.models import nao_h25, params
-from naodyn.sim import metrics, wholebody
+from naodyn.sim import metrics, simulate, wholebody
 from naodyn.sim.wholebody_result import WholeBodyResult
 
 SOLE_BELOW_ANKLE = np.array([0.0, 0.0, nao_h25.FOOT_HEIGHT])
@@ -121,7 +121,7 @@ def preview_walks() -> dict[str, tuple[gait.References, whole_body.WholeBodyQP, 
     for name, dt, steps in (("table6.1", 1e-3, None), ("table7.1", 4e-3, 1)):
         refs = _walk(name, "preview", dt, steps)
         qp = whole_body.WholeBodyQP()
-        out[name] = refs, qp, wholebody.simulate(refs, qp)
+        out[name] = refs, qp, simulate(refs, qp, model="nao-h25")
     return out
 
 
@@ -166,7 +166,7 @@ def test_cycloidal_walk_is_infeasible_within_the_torque_limits():
     and the torso tilts (27° at 0.72 s) until no torque within NAO's limits keeps the contacts: the QP stops at
     t = 0.717 s naming the torque limits (it solves without them)."""
     with pytest.raises(InfeasibleControl) as info:
-        wholebody.simulate(_walk("table6.1", "cycloidal", 1e-3), "qp")
+        simulate(_walk("table6.1", "cycloidal", 1e-3), "qp", model="nao-h25")
     assert 0.7 < info.value.time < 0.85
     assert info.value.constraint == "torque-limit"
     assert "torque-limit" in str(info.value) and "t = 0.7" in str(info.value)
@@ -177,8 +177,8 @@ def test_saturated_pid_whole_body_run_keeps_every_motor_within_its_limit():
     """The thesis PID on the whole robot asks for up to 2.4× the limits on the Table 6.1 preview walk; saturate=True
     clips every motor (the hip yaw-pitch sum included) at its limit."""
     refs = _walk("table6.1", "preview", 1e-3, steps=1)
-    free = metrics.motor_torques(wholebody.simulate(refs, "pid"))
-    clipped = metrics.motor_torques(wholebody.simulate(refs, "pid", saturate=True))
+    free = metrics.motor_torques(simulate(refs, "pid", model="nao-h25"))
+    clipped = metrics.motor_torques(simulate(refs, "pid", model="nao-h25", saturate=True))
     assert (np.abs(free[0]) / free[1]).max() > 1.5
     assert (np.abs(clipped[0]) / clipped[1]).max() <= 1.0 + 1e-12
 
@@ -186,13 +186,16 @@ def test_saturated_pid_whole_body_run_keeps_every_motor_within_its_limit():
 def test_bad_controller_choices_raise_naodyn_errors():
     refs = _walk("table6.1", "cycloidal", 0.01, steps=1)
     with pytest.raises(InvalidChoice, match="qp"):
-        wholebody.simulate(refs, "mpc")
+        simulate(refs, "mpc", model="nao-h25")
     with pytest.raises(OutOfRange, match="saturate"):
-        wholebody.simulate(refs, "qp", saturate=True)
+        simulate(refs, "qp", model="nao-h25", saturate=True)
     with pytest.raises(OutOfRange, match="coupled"):
-        wholebody.simulate(refs, "qp", coupled=False)
+        simulate(refs, "qp", model="nao-h25", coupled=False)
     with pytest.raises(InvalidChoice):
-        wholebody.simulate(refs, "pid", saturate="yes")  # type: ignore[arg-type]
+        simulate(refs, "pid", model="nao-h25", saturate="yes")  # type: ignore[arg-type]
+    for controller in ("pid", "qp"):  # the QP's own check (coupled=False refused) took any true value before
+        with pytest.raises(InvalidChoice, match="coupled"):
+            simulate(refs, controller, model="nao-h25", coupled="yes")  # type: ignore[arg-type]
 
 
 @pytest.mark.slow
@@ -223,5 +226,5 @@ def test_the_plant_takes_the_qp_s_own_contact_stabilisation():
     QP's (it was 0.25 m/s² off when the plant kept the default gains)."""
     refs = _walk("table6.1", "preview", 4e-3, 1)
     qp = whole_body.WholeBodyQP(baumgarte=(1e3, 60.0))
-    wholebody.simulate(refs, qp)
+    simulate(refs, qp, model="nao-h25")
     assert qp.stats.plant_mismatch <= 1e-6, qp.stats.plant_mismatch

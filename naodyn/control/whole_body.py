@@ -86,7 +86,7 @@ from naodyn.dynamics.floating_base import BAUMGARTE, WholeBody
 from naodyn.errors import InfeasibleControl
 from naodyn.models import nao_h25
 
-#: The whole-body controller names (:func:`naodyn.sim.wholebody.simulate`).
+#: The whole-body controller names (:func:`naodyn.sim.simulate` with ``model="nao-h25"``).
 CONTROLLERS = ("qp",)
 
 #: Memory the QP adds to a whole-body run per sample (bytes, by arithmetic: the task references, 452, and the
@@ -133,7 +133,7 @@ class Solution:
 class Statistics:
     """Per-step timings of a run (s): ``step`` (the whole :meth:`WholeBodyQP.solve`), ``build`` (Pinocchio terms and
     the QP matrices) and ``solve`` (ProxQP's own timing), ProxQP's ``iterations``, and ``plant_mismatch``: the
-    largest |a_plant − a_QP| of the closed loops (:func:`naodyn.sim.wholebody.simulate`)."""
+    largest |a_plant − a_QP| of the closed loops (:func:`naodyn.sim.simulate` with ``model="nao-h25"``)."""
 
     step: list[float] = field(default_factory=list)
     build: list[float] = field(default_factory=list)

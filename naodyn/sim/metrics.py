@@ -90,7 +90,7 @@ def motor_torques(result: WholeBodyResult) -> tuple[np.ndarray, np.ndarray]:
 
 
 def wholebody_row(gait_name: str, pattern: str, result: WholeBodyResult) -> Row:
-    """The :class:`Row` of a whole-body run (:func:`naodyn.sim.wholebody.simulate`)."""
+    """The :class:`Row` of a whole-body run (:func:`naodyn.sim.simulate` with ``model="nao-h25"``)."""
     tau, limit = motor_torques(result)
     return Row(
         gait_name,

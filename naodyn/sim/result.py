@@ -154,8 +154,8 @@ class Result:
 
     @classmethod
     def from_wholebody(cls, run: WholeBodyResult, refs: References, controller: str) -> Result:
-        """A whole-body run (:func:`naodyn.sim.wholebody.simulate` on ``refs``) as a result: its leg angles,
-        velocities, accelerations and torques as θ of each row's support chain (θ_j = s_j·q_NAOqi,
+        """A whole-body run (:func:`naodyn.sim.simulate` of ``refs`` with ``model="nao-h25"``) as a result: its leg
+        angles, velocities, accelerations and torques as θ of each row's support chain (θ_j = s_j·q_NAOqi,
         :func:`naodyn.models.from_naoqi_array`), the support ankle where the support sole is (FootHeight above it
         along the sole normal), the total ground reaction about it, the run's ZMP and its margin to the support
         polygon, and its :class:`BodyState`."""

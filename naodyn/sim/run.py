@@ -5,7 +5,7 @@ with the same keyword arguments, on the model the references were made for.
   (:mod:`naodyn.sim.lockstep` on the chains of :mod:`naodyn.sim.chain`), one walk being a batch of one — the same
   law, the same step, the same floating-point operations —, a :class:`naodyn.sim.result.Result`.
 * ``nao-h25`` (``model="nao-h25"`` on references made for ``nao-h25-legs``): the floating-base robot on its soles
-  (:func:`naodyn.sim.wholebody.simulate`), a :class:`naodyn.sim.wholebody_result.WholeBodyResult`.
+  (:func:`naodyn.sim.wholebody.run_whole_body`), a :class:`naodyn.sim.wholebody_result.WholeBodyResult`.
 
 Which model the references were made for is checked in one place, :func:`check_references`.
 
@@ -96,6 +96,7 @@ def simulate(
     allocated; a divergence raises :class:`~naodyn.errors.SimulationDiverged`."""
     model = references.model if model is None else model
     validation.choice("model", model, MODELS)
+    validation.choice("coupled", coupled, (True, False))
     check_references(references, model)
     t = np.asarray(references.t)
     n = validation.integer("number of reference samples", t.shape[0], low=2)
@@ -107,7 +108,9 @@ def simulate(
             raise OutOfRange("integrator", integrator, "'implicit-pd' for the whole-body model nao-h25")
         if (gains, mass_factor, com_offset) != ((1.0, 1.0, 1.0), 1.0, (0.0, 0.0, 0.0)):
             raise OutOfRange("perturbation", (gains, mass_factor, com_offset), "none for the whole-body model nao-h25")
-        return wholebody.simulate(references, controller, coupled, max_velocity, progress, saturate)
+        return wholebody.run_whole_body(
+            references, controller, coupled=coupled, max_velocity=max_velocity, progress=progress, saturate=saturate
+        )
     if isinstance(controller, whole_body.WholeBodyQP):
         raise OutOfRange("controller", type(controller).__name__, "a joint-space controller on a chain model")
     validation.sample_budget(f"the {model} simulation", n, chain.BYTES_PER_SAMPLE)

@@ -63,22 +63,25 @@ def naoqi_references(refs: References) -> tuple[np.ndarray, np.ndarray, np.ndarr
 BYTES_PER_SAMPLE = 2_800
 
 
-#: The controllers :func:`simulate` takes by name: the joint-space ones and the whole-body QP.
+#: The controllers :func:`naodyn.sim.simulate` takes by name on ``nao-h25``: the joint-space ones and the whole-body QP.
 CONTROLLERS = control.CONTROLLERS + whole_body.CONTROLLERS
 
 
-def simulate(
+def run_whole_body(
     references: References,
     controller: str | ControllerFactory | whole_body.WholeBodyQP = "pid",
+    *,
     coupled: bool = True,
     max_velocity: float = 1000.0,
     progress: Callable[[int, int], None] | None = None,
     saturate: bool = False,
 ) -> WholeBodyResult:
-    """Track ``references`` (:func:`naodyn.gait.references` or :func:`naodyn.gait.preview.references`) with
-    the whole NAO on its soles, ``controller`` a name of :data:`CONTROLLERS`, a factory chain model →
-    :class:`naodyn.control.base.Controller` (module docstring) or a :class:`naodyn.control.whole_body.WholeBodyQP`
-    (``"qp"``: one with the default gains and weights; :func:`_simulate_qp`). ``saturate`` (joint-space controllers
+    """The engine behind :func:`naodyn.sim.simulate` with ``model="nao-h25"`` — call that, which also checks the
+    references' model and sampling step: track ``references`` (:func:`naodyn.gait.references` or
+    :func:`naodyn.gait.preview.references`, made for ``nao-h25-legs``) with the whole NAO on its soles,
+    ``controller`` a name of :data:`CONTROLLERS`, a factory chain model → :class:`naodyn.control.base.Controller`
+    (module docstring) or a :class:`naodyn.control.whole_body.WholeBodyQP` (``"qp"``: one with the default gains and
+    weights; :func:`_simulate_qp`). ``saturate`` (joint-space controllers
     only: the QP keeps the limits itself) clips each motor at its effort limit (:func:`_saturated_dynamics`).
     ``progress(done, total)`` is called every 500 steps. References of more samples than the cap of
     :func:`naodyn.validation.sample_budget` are refused (:class:`~naodyn.errors.TooLarge`) before anything is

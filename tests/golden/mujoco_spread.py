@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from naodyn import gait
-from naodyn.io.result import Result
-from naodyn.sim import wholebody
-from naodyn.studies import balance
-from naodyn.verify import inputs, physics
+from naodyn.gait import patterns
+from naodyn.sim import simulate
+from naodyn.sim.result import Result
+from naodyn.verification import inputs, physics
 
 #: The walks, the servo stiffnesses (N·m/rad) and the relative change of the targets of notebook 05.
 WALKS = (("cycloidal", "pid"), ("preview", "pid"), ("preview", "qp"))
@@ -40,8 +40,8 @@ def figures(targets: inputs.Targets, stiffness: float) -> tuple[bool, float, flo
 def main() -> None:
     scratch = Path(tempfile.mkdtemp(prefix="naodyn-mujoco-spread-"))
     for pattern, controller in WALKS:
-        refs = balance.pattern_references(gait.TABLE_6_1, pattern, "nao-h25")
-        run = wholebody.simulate(refs, controller)
+        refs = patterns.pattern_references(gait.TABLE_6_1, pattern, "nao-h25")
+        run = simulate(refs, controller, model="nao-h25")
         targets = inputs.read(Result.from_wholebody(run, refs, controller).save(scratch / f"{pattern}.npz"))
         changed = [
             dataclasses.replace(
