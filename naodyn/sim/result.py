@@ -93,6 +93,12 @@ class Result:
 
     ``model``, ``controller`` and ``dt`` (s) say how it was made; ``body`` (:class:`BodyState`) is set for a
     whole-body run (``model = "nao-h25"``) and None for a chain run.
+
+    ``q``, ``v``, ``a`` of a chain run are the Pinocchio configuration, velocity and acceleration of the model named
+    by ``model`` on each row's support side (``naodyn.load(model, support)``, whose joints theta1 … theta12 are θ1 …
+    θ12 in this order). A whole-body run keeps here the θ of its ``nao-h25-legs`` support chain, so that every
+    consumer reads both alike: its Pinocchio state of ``nao-h25`` is ``body.q``, ``body.v``
+    (:class:`~naodyn.sim.wholebody_result.WholeBodyResult` ``q``, ``v``, ``a``).
     """
 
     model: str

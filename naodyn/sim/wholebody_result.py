@@ -24,12 +24,15 @@ from naodyn.models import nao_h25
 class WholeBodyResult:
     """A whole-body walk, one row per sample (world frame of the references; soles order right, left).
 
-    ``q`` (N, 19), ``v``/``a`` (N, 18): Pinocchio state of ``nao-h25`` (uncoupled); ``legs``, ``legs_ref``,
-    ``tau_naoqi`` (N, 12): leg angles, their references (rad) and torques (N·m), NAOqi order ``joint_names`` (not
-    the θ order of :attr:`naodyn.io.result.Result.tau`); ``coupling_torque`` (N,): λ_c (N·m); ``contact`` (N, 2)
-    bool: sole in contact; ``sole_wrench`` (N, 2, 6): ground wrench on each sole, right then left, force then moment
-    about the sole origin in the sole frame, zero when not in contact (not the total about the support ankle in world
-    axes of :attr:`naodyn.io.result.Result.wrench`); ``sole`` (N, 2, 4, 4): sole
+    ``q`` (N, 19), ``v``, ``a`` (N, 18): the Pinocchio configuration, velocity and acceleration of the model named by
+    ``model``, ``nao-h25`` as the plant loads it (``naodyn.load("nao-h25", coupled=False)``: the coupled robot's
+    single hip yaw-pitch motor is a constraint of its dynamics, not a mimic joint), free-flyer first (torso position,
+    quaternion x, y, z, w; its twist in the torso frame), then the 12 leg joints in NAOqi order ``joint_names``;
+    ``legs``, ``legs_ref``, ``tau_naoqi`` (N, 12): leg angles, their references (rad) and torques (N·m), NAOqi order
+    ``joint_names`` (not the θ order of :attr:`naodyn.sim.result.Result.tau`); ``coupling_torque`` (N,): λ_c (N·m);
+    ``contact`` (N, 2) bool: sole in contact; ``sole_wrench`` (N, 2, 6): ground wrench on each sole, right then
+    left, force then moment about the sole origin in the sole frame, zero when not in contact (not the total about
+    the support ankle in world axes of :attr:`naodyn.sim.result.Result.wrench`); ``sole`` (N, 2, 4, 4): sole
     placements; ``cop`` (N, 2, 2): CoP in each sole frame (m); ``cop_margin`` (N, 2): its margin to the sole
     rectangle (m, > 0 inside); ``friction_ratio`` (N, 2): ‖f_t‖/f_z; ``zmp`` (N, 3): ZMP of the total ground
     reaction on the ground plane; ``zmp_margin`` (N,): its margin to the support polygon (the support sole, or the
@@ -64,7 +67,7 @@ class WholeBodyResult:
     @property
     def error_naoqi(self) -> NDArray[np.float64]:
         """Leg tracking error legs_ref − legs (rad), NAOqi order ``joint_names`` (not the θ order of
-        :attr:`naodyn.io.result.Result.error`)."""
+        :attr:`naodyn.sim.result.Result.error`)."""
         return self.legs_ref - self.legs
 
     @property
