@@ -23,8 +23,9 @@ from naodyn import io as export
 from naodyn.dynamics import contact
 from naodyn.fileio.files import read_arrays
 from naodyn.gait import patterns
-from naodyn.sim import wholebody
+from naodyn.sim import simulate
 from naodyn.sim.result import BodyState, InvalidResultFile, Result
+from naodyn.sim.wholebody_result import WholeBodyResult
 from naodyn.viz import robot
 
 #: Frame-origin distance (m) between the chain-placed robot and the simulated one while the first support sole,
@@ -41,8 +42,8 @@ def refs() -> gait.References:
 
 
 @pytest.fixture(scope="module")
-def run(refs) -> wholebody.WholeBodyResult:
-    return wholebody.simulate(refs, "pid")
+def run(refs) -> WholeBodyResult:
+    return simulate(refs, "pid", model="nao-h25")
 
 
 @pytest.fixture(scope="module")

@@ -27,7 +27,7 @@ from naodyn.validation import SUPPORTS
 
 if TYPE_CHECKING:
     from naodyn.gait import References
-    from naodyn.sim.wholebody import WholeBodyResult
+    from naodyn.sim.wholebody_result import WholeBodyResult
 
 #: Format version written into every result file.
 FORMAT = 1
@@ -93,6 +93,12 @@ class Result:
 
     ``model``, ``controller`` and ``dt`` (s) say how it was made; ``body`` (:class:`BodyState`) is set for a
     whole-body run (``model = "nao-h25"``) and None for a chain run.
+
+    ``q``, ``v``, ``a`` of a chain run are the Pinocchio configuration, velocity and acceleration of the model named
+    by ``model`` on each row's support side (``naodyn.load(model, support)``, whose joints theta1 … theta12 are θ1 …
+    θ12 in this order). A whole-body run keeps here the θ of its ``nao-h25-legs`` support chain, so that every
+    consumer reads both alike: its Pinocchio state of ``nao-h25`` is ``body.q``, ``body.v``
+    (:class:`~naodyn.sim.wholebody_result.WholeBodyResult` ``q``, ``v``, ``a``).
     """
 
     model: str
@@ -154,8 +160,8 @@ class Result:
 
     @classmethod
     def from_wholebody(cls, run: WholeBodyResult, refs: References, controller: str) -> Result:
-        """A whole-body run (:func:`naodyn.sim.wholebody.simulate` on ``refs``) as a result: its leg angles,
-        velocities, accelerations and torques as θ of each row's support chain (θ_j = s_j·q_NAOqi,
+        """A whole-body run (:func:`naodyn.sim.simulate` of ``refs`` with ``model="nao-h25"``) as a result: its leg
+        angles, velocities, accelerations and torques as θ of each row's support chain (θ_j = s_j·q_NAOqi,
         :func:`naodyn.models.from_naoqi_array`), the support ankle where the support sole is (FootHeight above it
         along the sole normal), the total ground reaction about it, the run's ZMP and its margin to the support
         polygon, and its :class:`BodyState`."""
