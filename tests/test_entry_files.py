@@ -1,0 +1,520 @@
+"""naodyn.dynamics.symbolic.entry_files, called directly (no derivation, so each case takes milliseconds): what each
+kind of file is called, which files are read (only our own private regular files, never a FIFO waited on or a link
+followed, even when the path is swapped between the check and the open), the size bound, and the atomic private
+write. The oracle of each case is the file the test made with the operating system, and the reason in words the
+module docstring of naodyn.dynamics.symbolic.cache promises; each message is compared whole, with the operating
+system's own wording of the error (os.strerror), so a changed word or a reason swapped for another fails."""
+
+from __future__ import annotations
+
+import errno
+import os
+import re
+import signal
+import socket
+import stat
+from contextlib import contextmanager
+from pathlib import Path
+
+import pytest
+
+from naodyn.dynamics.symbolic import entry_files
+from naodyn.dynamics.symbolic.entry_files import Unusable, UnusableFolder
+
+ROOT = os.geteuid() == 0
+
+
+@contextmanager
+def deadline(seconds: int):
+    """Fail instead of hanging (a FIFO opened for reading without O_NONBLOCK waits for a writer)."""
+
+    def expire(signum, frame):
+        raise TimeoutError(f"still running after {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, expire)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def private_file(path: Path, data: bytes) -> Path:
+    path.write_bytes(data)
+    os.chmod(path, 0o600)
+    return path
+
+
+def open_fds() -> set[str]:
+    return set(os.listdir("/proc/self/fd"))
+
+
+@pytest.fixture
+def unix_socket(tmp_path):
+    path = tmp_path / "socket"
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    s.bind(str(path))
+    yield path
+    s.close()
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# kind: the words of each file type
+# ----------------------------------------------------------------------------------------------------------------
+
+
+def test_kind_names_each_file_the_system_made(tmp_path, unix_socket):
+    regular = private_file(tmp_path / "file", b"x")
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    link = tmp_path / "link"
+    os.symlink(regular, link)
+    made = {
+        regular: "a regular file",
+        folder: "a directory",
+        fifo: "a FIFO",
+        unix_socket: "a socket",
+        link: "a symbolic link",
+        Path("/dev/null"): "a character device",
+    }
+    for path, words in made.items():
+        assert entry_files.kind(os.lstat(path).st_mode) == words, path
+
+
+def test_kind_of_a_block_device_and_of_no_known_type():
+    # No block device can be made without root; its mode is the documented S_IFBLK type bits (stat(7)).
+    assert entry_files.kind(stat.S_IFBLK | 0o600) == "a block device"
+    assert entry_files.kind(0o600) == "not a regular file"  # no type bits at all
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# read_bytes: what is read, what is refused and why
+# ----------------------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("size", [0, 1, (1 << 20) - 1, 1 << 20, (5 << 20) // 2])
+def test_our_own_regular_file_is_read_whole(tmp_path, size):
+    """Every byte, across the 1 MiB reads (a file of 2.5 MiB needs three); an empty file is b"", not a miss."""
+    data = os.urandom(size)
+    path = private_file(tmp_path / "entry.json", data)
+    before = open_fds()
+    assert entry_files.read_bytes(path) == data
+    assert open_fds() == before  # the descriptor is closed
+
+
+def test_a_group_or_world_readable_file_is_read(tmp_path):
+    """Only writing by others makes an entry unusable; reading by them does not."""
+    path = private_file(tmp_path / "entry.json", b"{}")
+    os.chmod(path, 0o644)
+    assert entry_files.read_bytes(path) == b"{}"
+
+
+def test_a_missing_entry_is_a_miss(tmp_path):
+    assert entry_files.read_bytes(tmp_path / "absent.json") is None
+
+
+def test_a_path_that_cannot_be_examined_is_named(tmp_path):
+    blocker = private_file(tmp_path / "a-file", b"")
+    with pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(blocker / "entry.json")
+    assert str(caught.value) == f"the entry cannot be examined ({os.strerror(errno.ENOTDIR)})"
+    assert not isinstance(caught.value, UnusableFolder)
+
+
+@pytest.mark.parametrize("what", ["directory", "fifo", "socket", "symlink", "dangling-symlink", "device"])
+def test_a_non_regular_entry_is_refused_by_its_kind(tmp_path, unix_socket, what):
+    """Never opened: a FIFO is not waited on (the deadline), a link to a sound file is not followed."""
+    target = private_file(tmp_path / "target.json", b"{}")
+    path = tmp_path / "entry.json"
+    if what == "directory":
+        path.mkdir()
+    elif what == "fifo":
+        os.mkfifo(path)
+    elif what == "socket":
+        path = unix_socket
+    elif what == "device":
+        path = Path("/dev/null")
+    else:
+        os.symlink(target if what == "symlink" else tmp_path / "nothing", path)
+    words = {
+        "directory": "a directory",
+        "fifo": "a FIFO",
+        "socket": "a socket",
+        "symlink": "a symbolic link",
+        "dangling-symlink": "a symbolic link",
+        "device": "a character device",
+    }[what]
+    with deadline(20), pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(path)
+    assert str(caught.value) == f"the entry path is {words}, not a regular file"
+
+
+@pytest.mark.parametrize("mode", [0o620, 0o602, 0o622, 0o666])
+def test_an_entry_others_can_write_is_refused_with_its_mode(tmp_path, mode):
+    path = private_file(tmp_path / "entry.json", b"{}")
+    os.chmod(path, mode)
+    with pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(path)
+    assert str(caught.value) == f"the entry is writable by group or others (mode {mode:04o})"
+
+
+def fake_stat(mode: int, uid: int) -> os.stat_result:
+    """A stat result of (mode, ino, dev, nlink, uid, gid, size, atime, mtime, ctime), as os.stat_result takes it."""
+    return os.stat_result((mode, 1, 1, 1, uid, 0, 0, 0, 0, 0))
+
+
+def test_require_ours_refuses_another_owner_and_writing_by_others():
+    me = os.geteuid()
+    entry_files.require_ours(fake_stat(stat.S_IFREG | 0o600, me), "entry")
+    entry_files.require_ours(fake_stat(stat.S_IFREG | 0o755, me), "entry")  # read and search by others: fine
+    with pytest.raises(Unusable) as caught:
+        entry_files.require_ours(fake_stat(stat.S_IFREG | 0o600, me + 1), "entry")
+    assert str(caught.value) == f"the entry is owned by uid {me + 1}, not by the current user (uid {me})"
+    for bits in (0o020, 0o002):
+        with pytest.raises(Unusable) as caught:
+            entry_files.require_ours(fake_stat(stat.S_IFDIR | 0o700 | bits, me), "folder")
+        assert str(caught.value) == f"the folder is writable by group or others (mode {0o700 | bits:04o})"
+
+
+@pytest.mark.skipif(not ROOT, reason="changing a file's owner needs root")
+def test_an_entry_of_another_user_is_refused(tmp_path):
+    path = private_file(tmp_path / "entry.json", b"{}")
+    os.chown(path, 12345, 12345)
+    with pytest.raises(Unusable, match=r"^the entry is owned by uid 12345, not by the current user"):
+        entry_files.read_bytes(path)
+
+
+def test_an_entry_longer_than_the_bound_is_refused_and_one_of_the_bound_read(tmp_path, monkeypatch):
+    monkeypatch.setattr(entry_files, "MAX_ENTRY_BYTES", 10)
+    at_bound = private_file(tmp_path / "ten.json", b"0123456789")
+    assert entry_files.read_bytes(at_bound) == b"0123456789"
+    longer = private_file(tmp_path / "eleven.json", b"0123456789a")
+    with pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(longer)
+    assert str(caught.value) == "the entry is 11 bytes long, more than 10"
+
+
+def test_the_default_bound_is_64_mib():
+    # The module's documented bound (the 12-joint thesis chain's entry is about 1 MB).
+    assert entry_files.MAX_ENTRY_BYTES == 64 * 1024 * 1024
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# read_bytes: the path changed between lstat and open (what O_NOFOLLOW, O_NONBLOCK and fstat are for)
+# ----------------------------------------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def swap_after_lstat(monkeypatch):
+    """Run ``change()`` right after read_bytes' lstat of the entry, as a concurrent process could."""
+    real_lstat = os.lstat
+    changes: list = []
+
+    def lstat(path, *args, **kwargs):
+        st = real_lstat(path, *args, **kwargs)
+        while changes:
+            changes.pop()()
+        return st
+
+    monkeypatch.setattr(entry_files.os, "lstat", lstat)
+    return changes.append
+
+
+def test_a_link_swapped_in_after_lstat_is_not_followed(tmp_path, swap_after_lstat):
+    """The file lstat saw is moved away and a link to it put in its place: same inode behind the link, so only
+    O_NOFOLLOW refuses it (ELOOP)."""
+    path = private_file(tmp_path / "entry.json", b"{}")
+    moved = tmp_path / "moved.json"
+
+    def swap():
+        os.rename(path, moved)
+        os.symlink(moved, path)
+
+    swap_after_lstat(swap)
+    with pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(path)
+    assert str(caught.value) == f"the entry cannot be opened ({os.strerror(errno.ELOOP)})"
+
+
+def test_a_fifo_swapped_in_after_lstat_is_not_waited_on(tmp_path, swap_after_lstat):
+    path = private_file(tmp_path / "entry.json", b"{}")
+
+    def swap():
+        path.unlink()
+        os.mkfifo(path, 0o600)
+
+    swap_after_lstat(swap)
+    before = open_fds()
+    with deadline(20), pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(path)
+    assert str(caught.value) == "the entry was replaced while it was opened"
+    assert open_fds() == before
+
+
+def test_another_file_swapped_in_after_lstat_is_refused(tmp_path, swap_after_lstat):
+    path = private_file(tmp_path / "entry.json", b"{}")
+    other = private_file(tmp_path / "other.json", b"[]")
+    swap_after_lstat(lambda: os.replace(other, path))
+    with pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(path)
+    assert str(caught.value) == "the entry was replaced while it was opened"
+
+
+def test_an_entry_made_writable_by_others_after_lstat_is_refused(tmp_path, swap_after_lstat):
+    """The same inode, its mode changed: only the fstat of the open file sees it."""
+    path = private_file(tmp_path / "entry.json", b"{}")
+    swap_after_lstat(lambda: os.chmod(path, 0o602))
+    with pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(path)
+    assert str(caught.value) == "the entry is writable by group or others (mode 0602)"
+
+
+def test_an_entry_that_grows_past_the_bound_while_read_is_refused(tmp_path, monkeypatch, swap_after_lstat):
+    monkeypatch.setattr(entry_files, "MAX_ENTRY_BYTES", 10)
+    path = private_file(tmp_path / "entry.json", b"01234")
+
+    def grow(by: bytes):
+        with open(path, "ab") as f:
+            f.write(by)
+
+    swap_after_lstat(lambda: grow(b"56789"))  # to the bound exactly: read
+    assert entry_files.read_bytes(path) == b"0123456789"
+    private_file(path, b"01234")
+    swap_after_lstat(lambda: grow(b"56789a"))  # one byte more
+    with pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(path)
+    assert str(caught.value) == "the entry is longer than 10 bytes"
+
+
+def test_a_read_error_is_named_and_the_descriptor_closed(tmp_path, monkeypatch):
+    path = private_file(tmp_path / "entry.json", b"{}")
+
+    def failing_read(fd, n):
+        raise OSError(errno.EIO, os.strerror(errno.EIO))
+
+    monkeypatch.setattr(entry_files.os, "read", failing_read)
+    before = open_fds()
+    with pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(path)
+    assert str(caught.value) == f"the entry cannot be read ({os.strerror(errno.EIO)})"
+    assert open_fds() == before
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# check_folder and make_folder
+# ----------------------------------------------------------------------------------------------------------------
+
+
+def test_check_folder(tmp_path):
+    assert entry_files.check_folder(tmp_path / "absent") is False
+    folder = tmp_path / "folder"
+    folder.mkdir(mode=0o755)
+    os.chmod(folder, 0o755)
+    assert entry_files.check_folder(folder) is True
+    blocker = private_file(tmp_path / "a-file", b"")
+    assert entry_files.check_folder(blocker / "below") is False  # ENOTDIR: nothing there
+    with pytest.raises(UnusableFolder) as caught:
+        entry_files.check_folder(blocker)
+    assert str(caught.value) == "the folder path is a regular file, not a directory"
+    os.chmod(folder, 0o775)
+    with pytest.raises(UnusableFolder) as caught:
+        entry_files.check_folder(folder)
+    assert str(caught.value) == (
+        f"the folder is writable by group or others (mode 0775); if nobody else could ever write it, "
+        f"`chmod go-w {folder}` makes it usable"
+    )
+
+
+@pytest.mark.skipif(not ROOT, reason="changing a folder's owner needs root")
+def test_a_folder_of_another_user_is_refused_without_the_chmod_hint(tmp_path):
+    folder = tmp_path / "folder"
+    folder.mkdir(mode=0o777)
+    os.chmod(folder, 0o777)
+    os.chown(folder, 12345, 12345)
+    with pytest.raises(UnusableFolder) as caught:
+        entry_files.check_folder(folder)
+    assert str(caught.value) == f"the folder is owned by uid 12345, not by the current user (uid {os.geteuid()})"
+
+
+def test_a_folder_that_cannot_be_examined_is_named(tmp_path, monkeypatch):
+    def failing_stat(path, *args, **kwargs):
+        raise PermissionError(errno.EACCES, os.strerror(errno.EACCES))
+
+    monkeypatch.setattr(entry_files.os, "stat", failing_stat)
+    with pytest.raises(UnusableFolder) as caught:
+        entry_files.check_folder(tmp_path)
+    assert str(caught.value) == f"the folder cannot be examined ({os.strerror(errno.EACCES)})"
+
+
+@pytest.mark.parametrize("umask", [0o000, 0o022, 0o077])
+def test_make_folder_makes_0700_under_any_umask_and_its_parents(tmp_path, umask):
+    folder = tmp_path / "a" / "b" / "cache"
+    old = os.umask(umask)
+    try:
+        entry_files.make_folder(folder)
+    finally:
+        os.umask(old)
+    assert folder.is_dir() and stat.S_IMODE(os.stat(folder).st_mode) == 0o700
+    entry_files.make_folder(folder)  # an existing usable folder: kept
+    assert stat.S_IMODE(os.stat(folder).st_mode) == 0o700
+
+
+def test_make_folder_keeps_an_existing_usable_folder_as_it_is(tmp_path):
+    folder = tmp_path / "cache"
+    folder.mkdir()
+    os.chmod(folder, 0o755)
+    entry_files.make_folder(folder)
+    assert stat.S_IMODE(os.stat(folder).st_mode) == 0o755
+
+
+def test_make_folder_under_a_file_is_named(tmp_path):
+    blocker = private_file(tmp_path / "a-file", b"")
+    with pytest.raises(UnusableFolder) as caught:
+        entry_files.make_folder(blocker / "cache")  # the parent is the file
+    assert str(caught.value) == "the folder cannot be created (a file is in the way)"
+    with pytest.raises(UnusableFolder) as caught:
+        entry_files.make_folder(blocker / "below" / "cache")  # a parent to make below the file: ENOTDIR
+    assert str(caught.value) == f"the folder cannot be created ({os.strerror(errno.ENOTDIR)})"
+
+
+def test_make_folder_that_appears_meanwhile_as_a_file(tmp_path, monkeypatch):
+    """A file made at the folder's path between the check and the mkdir (a concurrent process)."""
+    folder = tmp_path / "cache"
+    real_mkdir = os.mkdir
+
+    def racing_mkdir(path, mode=0o777):
+        private_file(Path(path), b"")
+        return real_mkdir(path, mode)
+
+    monkeypatch.setattr(entry_files.os, "mkdir", racing_mkdir)
+    with pytest.raises(UnusableFolder) as caught:
+        entry_files.make_folder(folder)
+    assert str(caught.value) == "the folder cannot be created (a file is in the way)"
+
+
+def test_make_folder_that_another_process_made_first_is_used(tmp_path, monkeypatch):
+    folder = tmp_path / "cache"
+    real_mkdir = os.mkdir
+
+    def racing_mkdir(path, mode=0o777):
+        real_mkdir(path, 0o700)
+        return real_mkdir(path, mode)  # FileExistsError, as when the other process won
+
+    monkeypatch.setattr(entry_files.os, "mkdir", racing_mkdir)
+    entry_files.make_folder(folder)
+    assert folder.is_dir()
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# write_bytes
+# ----------------------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("umask", [0o000, 0o022])
+def test_write_bytes_writes_a_private_entry_and_its_folder(tmp_path, umask):
+    path = tmp_path / "new" / "cache" / "entry.json"
+    data = os.urandom(3 << 19)
+    old = os.umask(umask)
+    try:
+        entry_files.write_bytes(path, data)
+    finally:
+        os.umask(old)
+    assert path.read_bytes() == data and not path.is_symlink()
+    assert stat.S_IMODE(os.stat(path).st_mode) == 0o600
+    assert stat.S_IMODE(os.stat(path.parent).st_mode) == 0o700
+    assert os.listdir(path.parent) == ["entry.json"]
+    assert entry_files.read_bytes(path) == data  # and what it wrote, it reads
+
+
+def test_write_bytes_replaces_an_entry_and_a_link_without_following_it(tmp_path):
+    folder = tmp_path / "cache"
+    entry_files.make_folder(folder)
+    path = folder / "entry.json"
+    entry_files.write_bytes(path, b"old")
+    entry_files.write_bytes(path, b"new")
+    assert path.read_bytes() == b"new"
+    target = private_file(tmp_path / "elsewhere.json", b"theirs")
+    path.unlink()
+    os.symlink(target, path)
+    entry_files.write_bytes(path, b"ours")
+    assert not path.is_symlink() and path.read_bytes() == b"ours" and target.read_bytes() == b"theirs"
+
+
+def test_the_temporary_file_is_hidden_named_after_the_entry_and_in_its_folder(tmp_path, monkeypatch):
+    """While it is written the temporary file is ``.<entry name>.<random>.tmp`` beside the entry: a dot file (not
+    listed as an entry), recognisable as this entry's if a crash leaves it, and on the same file system (so that
+    os.replace is an atomic rename)."""
+    folder = tmp_path / "cache"
+    path = folder / "thesis-right-0123.json"
+    seen: list[tuple[str, str, list[str]]] = []
+    real_replace = os.replace
+
+    def watched_replace(src, dst):
+        seen.append((os.fspath(src), os.fspath(dst), sorted(os.listdir(folder))))
+        return real_replace(src, dst)
+
+    monkeypatch.setattr(entry_files.os, "replace", watched_replace)
+    entry_files.write_bytes(path, b"{}")
+    ((src, dst, listed),) = seen
+    assert dst == os.fspath(path) and Path(src).parent == folder and listed == [Path(src).name]
+    assert re.fullmatch(r"\.thesis-right-0123\.json\.[A-Za-z0-9_]+\.tmp", Path(src).name), src
+    assert os.listdir(folder) == [path.name]
+
+
+def test_a_failed_replace_is_named_by_the_system_s_reason_and_leaves_no_temporary_file(tmp_path):
+    folder = tmp_path / "cache"
+    entry_files.make_folder(folder)
+    path = folder / "entry.json"
+    path.mkdir()  # os.replace of a file onto a directory: EISDIR
+    with pytest.raises(Unusable) as caught:
+        entry_files.write_bytes(path, b"{}")
+    assert str(caught.value) == f"the entry cannot be written ({os.strerror(errno.EISDIR)})"
+    assert not isinstance(caught.value, UnusableFolder)
+    assert os.listdir(folder) == ["entry.json"] and path.is_dir()
+
+
+def test_a_failed_write_without_a_reason_is_named_by_the_error(tmp_path, monkeypatch):
+    """An OSError without strerror (e.g. raised by a file-like layer) is named by its text."""
+
+    def failing_replace(src, dst):
+        raise OSError("the disk went away")
+
+    monkeypatch.setattr(entry_files.os, "replace", failing_replace)
+    folder = tmp_path / "cache"
+    with pytest.raises(Unusable) as caught:
+        entry_files.write_bytes(folder / "entry.json", b"{}")
+    assert str(caught.value) == "the entry cannot be written (the disk went away)"
+    assert os.listdir(folder) == []
+
+
+def test_an_interrupted_write_removes_its_temporary_file_and_raises_on(tmp_path, monkeypatch):
+    def interrupt(src, dst):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(entry_files.os, "replace", interrupt)
+    folder = tmp_path / "cache"
+    with pytest.raises(KeyboardInterrupt):
+        entry_files.write_bytes(folder / "entry.json", b"{}")
+    assert os.listdir(folder) == []
+
+
+def test_a_temporary_file_that_cannot_be_made_is_a_folder_problem(tmp_path, monkeypatch):
+    def denied(*args, **kwargs):
+        raise PermissionError(errno.EACCES, os.strerror(errno.EACCES))
+
+    monkeypatch.setattr(entry_files.tempfile, "mkstemp", denied)
+    with pytest.raises(UnusableFolder) as caught:
+        entry_files.write_bytes(tmp_path / "cache" / "entry.json", b"{}")
+    assert str(caught.value) == f"the folder is not writable ({os.strerror(errno.EACCES)})"
+
+
+def test_write_bytes_into_a_refused_folder_writes_nothing(tmp_path):
+    folder = tmp_path / "cache"
+    folder.mkdir()
+    os.chmod(folder, 0o777)
+    with pytest.raises(UnusableFolder, match=r"^the folder is writable by group or others \(mode 0777\)"):
+        entry_files.write_bytes(folder / "entry.json", b"{}")
+    assert os.listdir(folder) == []
