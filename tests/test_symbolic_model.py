@@ -5,21 +5,27 @@ derivation (module fixture) except the timing test, which needs its own."""
 
 from __future__ import annotations
 
+import errno
 import json
 import math
+import os
+import stat
 import time
+import warnings
 from dataclasses import replace
 from decimal import Decimal
+from pathlib import Path
 
 import numpy as np
 import pytest
 from test_cache import two_link
 
+import naodyn
 from naodyn.dynamics.symbolic import cache as lagrange_cache
-from naodyn.dynamics.symbolic import generated
+from naodyn.dynamics.symbolic import entry_files, generated
 from naodyn.dynamics.symbolic.entry_files import Unusable
 from naodyn.dynamics.symbolic.reference import reference_errors
-from naodyn.errors import InvalidShape
+from naodyn.errors import InvalidShape, UnusableCacheWarning
 
 EPS = np.finfo(float).eps
 
@@ -225,3 +231,244 @@ def test_the_reference_reads_a_height_axis_as_the_derivation_does(model, axis):
     errors = reference_errors(model, chain)
     assert all(errors[w] < 1e-12 for w in "KVM"), errors
     assert all(errors[w] < 1e-8 for w in ("G", "C", "tau")), errors
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The cache's folder, entry names, entry layout and header checks (the two-link family derived once, above)
+# ----------------------------------------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def folder(tmp_path, monkeypatch, model):
+    """A fresh cache folder for one test (``model``: the two-link family is derived, so a load only binds it)."""
+    path = tmp_path / "cache"
+    monkeypatch.setenv("NAODYN_CACHE_DIR", str(path))
+    return path
+
+
+def test_the_cache_folder_follows_the_environment(tmp_path, monkeypatch):
+    """$NAODYN_CACHE_DIR if set and not empty, else $XDG_CACHE_HOME/naodyn if set and not empty, else
+    ~/.cache/naodyn (the module docstring)."""
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    monkeypatch.setenv("NAODYN_CACHE_DIR", str(tmp_path / "mine"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert lagrange_cache.cache_dir() == tmp_path / "mine"
+    monkeypatch.setenv("NAODYN_CACHE_DIR", "")
+    assert lagrange_cache.cache_dir() == tmp_path / "xdg" / "naodyn"
+    monkeypatch.delenv("NAODYN_CACHE_DIR")
+    assert lagrange_cache.cache_dir() == tmp_path / "xdg" / "naodyn"
+    monkeypatch.setenv("XDG_CACHE_HOME", "")
+    assert lagrange_cache.cache_dir() == tmp_path / "home" / ".cache" / "naodyn"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    assert lagrange_cache.cache_dir() == tmp_path / "home" / ".cache" / "naodyn"
+
+
+@pytest.mark.parametrize(
+    ("name", "stem"),
+    [
+        ("thesis right", "thesis_right"),
+        ("../../etc/passwd", "______etc_passwd"),  # never outside the folder
+        ("a-b_c.d", "a-b_c_d"),
+        ("x" * 100, "x" * 60),
+    ],
+)
+def test_an_entry_s_file_is_its_chain_s_name_made_safe_and_its_key(folder, name, stem):
+    chain = replace(two_link(), name=name)
+    path = lagrange_cache._path(chain)
+    assert path.parent == folder
+    assert path.name == f"{stem}-{lagrange_cache.cache_key(chain)[:16]}.json"
+
+
+def one_cache_warning(caught) -> str:
+    ours = [w for w in caught if issubclass(w.category, UnusableCacheWarning)]
+    assert len(ours) == 1 and len(caught) == 1, [str(w.message) for w in caught]
+    assert ours[0].filename == __file__  # stacklevel: the warning points at the caller of load
+    return str(ours[0].message)
+
+
+def test_the_warning_of_a_refused_entry_says_why_and_that_it_was_rewritten(folder):
+    path = lagrange_cache.load(two_link()).path
+    os.chmod(path, 0o606)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model = lagrange_cache.load(two_link())
+    assert one_cache_warning(caught) == (
+        f"naodyn cache entry {path} not used: the entry is writable by group or others (mode 0606); "
+        "the model was derived in memory (the entry was rewritten)"
+    )
+    assert model.path == path and model.loaded_from_cache is False
+    assert stat.S_IMODE(os.stat(path).st_mode) == 0o600
+
+
+def test_the_warning_of_a_refused_folder_says_why_and_that_nothing_was_written(folder):
+    folder.mkdir()
+    os.chmod(folder, 0o770)
+    path = lagrange_cache._path(two_link())
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model = lagrange_cache.load(two_link())
+    assert one_cache_warning(caught) == (
+        f"naodyn cache entry {path} not used: the folder is writable by group or others (mode 0770); if nobody "
+        f"else could ever write it, `chmod go-w {folder}` makes it usable; the model was derived in memory "
+        "(nothing was written)"
+    )
+    assert model.path is None and os.listdir(folder) == []
+
+
+def test_a_write_that_fails_after_a_refused_entry_names_both_reasons(folder, monkeypatch):
+    path = lagrange_cache.load(two_link()).path
+    path.write_text("{}")
+
+    def full(src, dst):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(entry_files.os, "replace", full)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model = lagrange_cache.load(two_link())
+    assert one_cache_warning(caught) == (
+        f"naodyn cache entry {path} not used: it is not a {lagrange_cache.FORMAT} entry; the entry cannot be "
+        f"written ({os.strerror(errno.ENOSPC)}); the model was derived in memory (nothing was written)"
+    )
+    assert model.path is None and path.read_text() == "{}"
+
+
+def test_the_entry_is_compact_json_of_the_documented_fields(folder, model):
+    written = lagrange_cache.load(two_link())
+    raw = written.path.read_bytes()
+    entry = json.loads(raw)
+    assert raw == json.dumps(entry, separators=(",", ":")).encode()  # compact: no spaces
+    assert list(entry) == [
+        "format", "engine", "key", "naodyn", "chain", "dof", "build_seconds", "operations", "functions",
+    ]  # fmt: skip
+    assert entry["format"] == "naodyn-lagrange-straight-line" and entry["naodyn"] == naodyn.__version__
+    assert entry["key"] == lagrange_cache.cache_key(two_link()) and entry["build_seconds"] == written.build_seconds
+    assert list(entry["functions"]) == list(generated.FUNCTIONS)
+
+
+def reread(path: Path, edit) -> tuple[generated.LagrangianModel, list[str]]:
+    """Edit the entry at ``path`` (a function of its dict), load it again: the model and the warnings' texts."""
+    entry = json.loads(path.read_text())
+    edit(entry)
+    path.write_text(json.dumps(entry))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model = lagrange_cache.load(two_link())
+    return model, [str(w.message) for w in caught]
+
+
+@pytest.mark.parametrize(
+    ("field", "value"), [("engine", 1), ("engine", "2"), ("dof", 3), ("key", "0" * 64), ("format", "other")]
+)
+def test_an_entry_with_one_wrong_header_field_is_refused(folder, field, value):
+    """Each of format, engine, key and dof is checked on its own (a wrong one alone is enough)."""
+    path = lagrange_cache.load(two_link()).path
+    model, texts = reread(path, lambda e: e.__setitem__(field, value))
+    reason = (
+        f"it is not a {lagrange_cache.FORMAT} entry"
+        if field == "format"
+        else "its key, engine version or dof is not this chain's"
+    )
+    assert len(texts) == 1 and f"not used: {reason}; the model" in texts[0], texts
+    assert model.loaded_from_cache is False
+
+
+@pytest.mark.parametrize(
+    ("edit", "reason"),
+    [
+        (lambda e: e.__setitem__("operations", [1, 2]), "it lacks operations or functions"),
+        (lambda e: e.pop("functions"), "it lacks operations or functions"),
+        (
+            lambda e: e["operations"].pop("mass"),
+            "it does not hold exactly the functions tau, mass, coriolis, gravity, energy",
+        ),
+        (lambda e: e["operations"].__setitem__("extra", 1), "it does not hold exactly the functions"),
+        (lambda e: e["operations"].__setitem__("gravity", -1), "its operation counts are not non-negative ints"),
+        (lambda e: e["operations"].__setitem__("gravity", 5.0), "its operation counts are not non-negative ints"),
+        (lambda e: e["operations"].__setitem__("gravity", True), "its operation counts are not non-negative ints"),
+        (lambda e: e.__setitem__("functions", "x"), "it lacks operations or functions"),
+    ],
+)
+def test_an_entry_with_wrong_operations_or_functions_is_refused(folder, edit, reason):
+    path = lagrange_cache.load(two_link()).path
+    model, texts = reread(path, edit)
+    assert len(texts) == 1 and f"not used: {reason}" in texts[0], texts
+    assert model.loaded_from_cache is False
+
+
+def test_an_entry_whose_operation_count_is_zero_is_read(folder):
+    """0 is a count (a function of constants has no operations): only negative or non-int counts are refused."""
+    path = lagrange_cache.load(two_link()).path
+    model, texts = reread(path, lambda e: e["operations"].__setitem__("gravity", 0))
+    assert texts == [] and model.loaded_from_cache is True and model.operations["gravity"] == 0
+
+
+def test_a_long_refusal_is_cut_to_200_characters(folder, monkeypatch):
+    """An exception the entry makes the compiler (here: a planted one) raise is named with its first 200
+    characters; the model is then compiled again, successfully, from the derivation."""
+    path = lagrange_cache.load(two_link()).path
+    real = lagrange_cache._compile
+    calls = []
+
+    def failing_once(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 1:
+            raise ValueError("y" * 500)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(lagrange_cache, "_compile", failing_once)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        lagrange_cache.load(two_link())
+    assert one_cache_warning(caught).startswith(
+        f"naodyn cache entry {path} not used: it was refused: ValueError: {'y' * 200}; the model"
+    )
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The families kept, and prepare
+# ----------------------------------------------------------------------------------------------------------------
+
+
+def fake_family(tag: float) -> lagrange_cache.Family:
+    return lagrange_cache.Family({}, {}, tag)
+
+
+def test_at_most_eight_families_are_kept_the_oldest_dropped_first(monkeypatch):
+    monkeypatch.setattr(lagrange_cache, "_families", {})
+    for i in range(8):
+        lagrange_cache._remember(f"f{i}", fake_family(i))
+    assert list(lagrange_cache._families) == [f"f{i}" for i in range(8)]
+    lagrange_cache._remember("f8", fake_family(8))
+    lagrange_cache._remember("f9", fake_family(9))
+    assert list(lagrange_cache._families) == [f"f{i}" for i in range(2, 10)]
+    assert lagrange_cache._families["f9"].seconds == 9
+
+
+def test_prepare_derives_nothing_for_one_family_one_worker_or_chains_with_entries(folder, monkeypatch):
+    """Only two or more families without an entry, not derived in this process, with two or more workers, go to
+    worker processes; here nothing does, so nothing is derived (a derivation would take seconds and be kept)."""
+    monkeypatch.setattr(lagrange_cache, "_families", {})
+    a, b = two_link("prep-a"), replace(two_link("prep-b"), free=(("com", 1, 1),))
+    assert a.family() != b.family()
+    lagrange_cache.prepare([a], workers=4)  # one family
+    lagrange_cache.prepare([a, b], workers=1)  # one worker
+    assert lagrange_cache._families == {}
+    folder.mkdir(mode=0o700)
+    lagrange_cache._path(b).write_text("{}")  # b has an entry (sound or not: load decides)
+    lagrange_cache.prepare([a, b], workers=4)
+    assert lagrange_cache._families == {}
+    lagrange_cache._families[b.family()] = fake_family(0)  # b derived here already, a's entry absent
+    lagrange_cache._path(b).unlink()
+    lagrange_cache.prepare([a, b, a], workers=4)  # a twice: still one family
+    assert list(lagrange_cache._families) == [b.family()]
+
+
+def test_each_model_has_its_own_operation_counts(model):
+    """A model's ``operations`` is its own dict: changing one model's does not change its family's or the next
+    model's."""
+    counts = dict(model.operations)
+    first = lagrange_cache.load(two_link(), cache=False)
+    first.operations["tau"] = -1
+    second = lagrange_cache.load(two_link(), cache=False)
+    assert second.operations == counts and model.operations == counts
