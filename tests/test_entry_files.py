@@ -112,6 +112,18 @@ def test_a_group_or_world_readable_file_is_read(tmp_path):
     assert entry_files.read_bytes(path) == b"{}"
 
 
+@pytest.mark.parametrize(
+    "flags", [("O_NOFOLLOW",), ("O_NONBLOCK",), ("O_CLOEXEC",), ("O_NOFOLLOW", "O_NONBLOCK", "O_CLOEXEC")]
+)
+def test_an_entry_is_read_where_the_system_lacks_an_open_flag(tmp_path, monkeypatch, flags):
+    """O_NOFOLLOW, O_NONBLOCK and O_CLOEXEC are POSIX extras (Windows has none of them): where os lacks one, the
+    entry is still opened read-only without it (lstat and fstat still refuse anything but a regular file)."""
+    path = private_file(tmp_path / "entry.json", b'{"a": 1}')
+    for flag in flags:
+        monkeypatch.delattr(entry_files.os, flag)
+    assert entry_files.read_bytes(path) == b'{"a": 1}'
+
+
 def test_a_missing_entry_is_a_miss(tmp_path):
     assert entry_files.read_bytes(tmp_path / "absent.json") is None
 
