@@ -472,3 +472,45 @@ def test_each_model_has_its_own_operation_counts(model):
     first.operations["tau"] = -1
     second = lagrange_cache.load(two_link(), cache=False)
     assert second.operations == counts and model.operations == counts
+
+
+class Recording:
+    """A model that records the states reference_errors evaluates it at, and answers as ``model`` does."""
+
+    def __init__(self, model: generated.LagrangianModel):
+        self.model, self.calls = model, []
+
+    def __getattr__(self, name: str):
+        method = getattr(self.model, name)
+
+        def recorded(*args):
+            self.calls.append((name, [np.array(a, dtype=float) for a in args]))
+            return method(*args)
+
+        return recorded
+
+
+def test_the_reference_state_is_seeded_and_spans_the_documented_ranges(model):
+    """reference_errors evaluates every function at ONE state drawn from its seed (θ in [−π, π], θ̇ in [−2, 2], θ̈ in
+    [−10, 10], its docstring): the same seed the same state and errors (seed 0 by default), another seed another
+    state; over 100 seeds (200 draws of each) the draws stay inside each range and reach within 5 % of both ends
+    (the chance that 200 uniform draws miss one end's 5 % is 0.95^200 < 4e-5; the seeds are fixed, so the test is
+    repeatable)."""
+    chain = two_link()
+    states = []
+    for seed in range(100):
+        recording = Recording(model)
+        errors = reference_errors(recording, chain, seed=seed)
+        assert {name for name, _ in recording.calls} == {"energy", "mass_matrix", "gravity", "coriolis", "tau"}
+        state = dict(zip(("q", "dq", "ddq"), next(args for name, args in recording.calls if name == "tau")))
+        for name, args in recording.calls:  # every function at the same state
+            for given, what in zip(args, generated.SIGNATURES["mass" if name == "mass_matrix" else name]):
+                np.testing.assert_array_equal(given, state[what], err_msg=name)
+        states.append(state)
+        if seed == 0:
+            assert errors == reference_errors(model, chain) == reference_errors(model, chain, seed=0)
+    assert not np.array_equal(states[0]["q"], states[1]["q"])
+    for what, bound in (("q", np.pi), ("dq", 2.0), ("ddq", 10.0)):
+        drawn = np.concatenate([s[what] for s in states])
+        assert drawn.shape == (200,)
+        assert -bound <= drawn.min() < -0.9 * bound and 0.9 * bound < drawn.max() <= bound, what
