@@ -22,10 +22,11 @@ from test_cache import two_link
 
 import naodyn
 from naodyn.dynamics.symbolic import cache as lagrange_cache
-from naodyn.dynamics.symbolic import entry_files, generated
+from naodyn.dynamics.symbolic import entry_files, generated, serial_chain
 from naodyn.dynamics.symbolic.entry_files import Unusable
 from naodyn.dynamics.symbolic.reference import reference_errors
 from naodyn.errors import InvalidShape, UnusableCacheWarning
+from naodyn.models import dh
 
 EPS = np.finfo(float).eps
 
@@ -514,3 +515,44 @@ def test_the_reference_state_is_seeded_and_spans_the_documented_ranges(model):
         drawn = np.concatenate([s[what] for s in states])
         assert drawn.shape == (200,)
         assert -bound <= drawn.min() < -0.9 * bound and 0.9 * bound < drawn.max() <= bound, what
+
+
+@pytest.fixture(scope="module")
+def flat() -> tuple[serial_chain.SerialChain, generated.LagrangianModel]:
+    """A horizontal two-link arm (both axes vertical, the masses at height 0): G ≡ 0 and V ≡ 0."""
+    rows = [dh.DHJoint(0.0, 0.0, 0.0, 0.0), dh.DHJoint(0.0, 0.3, 0.0, 0.0)]
+    bodies = [
+        serial_chain.Body(1, 1.0, np.array([0.1, 0, 0]), np.eye(3) * 0.01),
+        serial_chain.Body(2, 0.5, np.array([0.1, 0.02, 0]), np.eye(3) * 0.005),
+    ]
+    chain = serial_chain.dh_chain("flat", rows, bodies)
+    return chain, lagrange_cache.load(chain, cache=False)
+
+
+def test_a_zero_quantity_is_compared_against_1e_9_of_the_largest_reference_value(flat):
+    """G ≡ 0 here, so its error is |G_model| / (1e-9 x the largest reference value L) (the docstring: a zero
+    quantity is compared absolutely). L is taken from the model's own values at the check's state, which agree with
+    the reference's to 1e-6 relative — far inside the factor 10 either side of the 1e-6 limit used here: a G of
+    1e-7 x 1e-9 L is accepted, one of 1e-5 x 1e-9 L refused."""
+    chain, model = flat
+    errors = reference_errors(model, chain)
+    assert errors["G"] == 0.0 and errors["V"] == 0.0, errors
+    recording = Recording(model)
+    reference_errors(recording, chain)
+    q, dq, ddq = next(args for name, args in recording.calls if name == "tau")
+    largest = max(
+        np.abs(model.mass_matrix(q)).max(),
+        np.abs(model.tau(q, dq, ddq)).max(),
+        np.abs(model.coriolis(q, dq)).max(),
+        abs(model.energy(q, dq)[0]),
+    )
+    for size, refused in ((1e-7, False), (1e-5, True)):
+        ns = dict(model._ns)
+        ns["gravity"] = lambda q, g=size * 1e-9 * largest: (g, g)
+        offset = replace(model, _ns=ns)
+        assert reference_errors(offset, chain)["G"] == pytest.approx(size, rel=1e-6)  # the agreement of L, above
+        if refused:
+            with pytest.raises(Unusable, match=r"^its G differs"):
+                lagrange_cache._check_results(offset, chain)
+        else:
+            lagrange_cache._check_results(offset, chain)
