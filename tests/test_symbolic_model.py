@@ -25,7 +25,7 @@ from naodyn.dynamics.symbolic import cache as lagrange_cache
 from naodyn.dynamics.symbolic import entry_files, generated, serial_chain
 from naodyn.dynamics.symbolic.entry_files import Unusable
 from naodyn.dynamics.symbolic.reference import reference_errors
-from naodyn.errors import InvalidShape, UnusableCacheWarning
+from naodyn.errors import InvalidShape, NonFiniteValue, UnusableCacheWarning
 from naodyn.models import dh
 
 EPS = np.finfo(float).eps
@@ -556,3 +556,40 @@ def test_a_zero_quantity_is_compared_against_1e_9_of_the_largest_reference_value
                 lagrange_cache._check_results(offset, chain)
         else:
             lagrange_cache._check_results(offset, chain)
+
+
+METHODS = {"tau": "tau", "mass_matrix": "mass", "coriolis": "coriolis", "gravity": "gravity", "energy": "energy"}
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_each_function_names_its_bad_argument(model, method):
+    """A wrong length or a NaN in any argument of any single-state function is one naodyn error naming that
+    argument (q, dq or ddq) — for plain lists and for float64 arrays (τ's fast path takes those)."""
+    signature = generated.SIGNATURES[METHODS[method]]
+    good = {"q": [0.3, -0.2], "dq": [1.0, 0.5], "ddq": [0.1, 2.0]}
+    for bad in signature:
+        for wrap in (list, np.array):
+            args = {a: wrap(v) for a, v in good.items()}
+            args[bad] = wrap([0.1, 0.2, 0.3])
+            with pytest.raises(InvalidShape) as caught:
+                getattr(model, method)(*(args[a] for a in signature))
+            assert (caught.value.what, caught.value.shape, caught.value.expected) == (bad, (3,), (2,))
+            args[bad] = wrap([0.1, math.nan])
+            with pytest.raises(NonFiniteValue) as caught:
+                getattr(model, method)(*(args[a] for a in signature))
+            assert (caught.value.what, caught.value.index) == (bad, 1)
+
+
+def test_the_single_state_functions_agree_with_each_other(model):
+    """τ = M θ̈ + C + G (eq. 3.54) and K = ½ θ̇ᵀ M θ̇ (eq. 3.42) between the separately generated functions, to
+    rounding: their operations x eps of the largest term."""
+    q, dq, ddq = np.array([0.3, -0.2]), np.array([1.0, 0.5]), np.array([0.1, 2.0])
+    mass, c, g = model.mass_matrix(q), model.coriolis(q, dq), model.gravity(q)
+    k, v = model.energy(q, dq)
+    assert isinstance(k, float) and isinstance(v, float)
+    terms = np.abs(np.concatenate([mass @ ddq, c, g])).max()
+    ops = sum(model.operations.values())
+    np.testing.assert_allclose(model.tau(q, dq, ddq), mass @ ddq + c + g, rtol=0, atol=ops * EPS * terms)
+    assert abs(k - 0.5 * dq @ mass @ dq) <= ops * EPS * abs(k)
+    assert model.tau(q, dq, ddq).shape == (2,) and mass.shape == (2, 2)
+    np.testing.assert_allclose(mass, mass.T, rtol=0, atol=ops * EPS * np.abs(mass).max())  # M symmetric
