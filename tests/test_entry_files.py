@@ -530,3 +530,39 @@ def test_write_bytes_into_a_refused_folder_writes_nothing(tmp_path):
     with pytest.raises(UnusableFolder, match=r"^the folder is writable by group or others \(mode 0777\)"):
         entry_files.write_bytes(folder / "entry.json", b"{}")
     assert os.listdir(folder) == []
+
+
+def test_the_folder_is_private_from_the_moment_it_is_made(tmp_path, monkeypatch):
+    """mkdir itself gets mode 0700, so even under umask 0 nobody else can enter or write the folder in the instant
+    before the chmod that guards against a stricter umask (the folder's mode is looked at when chmod is called)."""
+    folder = tmp_path / "cache"
+    seen = []
+    real_chmod = os.chmod
+
+    def watched_chmod(path, mode, *args, **kwargs):
+        seen.append(stat.S_IMODE(os.stat(path).st_mode))
+        return real_chmod(path, mode, *args, **kwargs)
+
+    monkeypatch.setattr(entry_files.os, "chmod", watched_chmod)
+    old = os.umask(0)
+    try:
+        entry_files.make_folder(folder)
+    finally:
+        os.umask(old)
+    assert seen == [0o700] and stat.S_IMODE(os.stat(folder).st_mode) == 0o700
+
+
+def test_an_entry_that_grows_past_the_bound_over_several_reads_is_refused(tmp_path, monkeypatch, swap_after_lstat):
+    """The bound counts every byte read, not the last read's: 1 MiB at lstat, 2 MiB by the time it is read (two
+    reads of 1 MiB, each below a bound of 1.5 MiB, together above it)."""
+    monkeypatch.setattr(entry_files, "MAX_ENTRY_BYTES", 3 << 19)
+    path = private_file(tmp_path / "entry.json", bytes(1 << 20))
+
+    def grow():
+        with open(path, "ab") as f:
+            f.write(bytes(1 << 20))
+
+    swap_after_lstat(grow)
+    with pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(path)
+    assert str(caught.value) == f"the entry is longer than {3 << 19} bytes"
