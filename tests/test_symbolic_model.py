@@ -12,6 +12,7 @@ import os
 import stat
 import time
 import warnings
+from array import array
 from dataclasses import replace
 from decimal import Decimal
 from pathlib import Path
@@ -593,3 +594,24 @@ def test_the_single_state_functions_agree_with_each_other(model):
     assert abs(k - 0.5 * dq @ mass @ dq) <= ops * EPS * abs(k)
     assert model.tau(q, dq, ddq).shape == (2,) and mass.shape == (2, 2)
     np.testing.assert_allclose(mass, mass.T, rtol=0, atol=ops * EPS * np.abs(mass).max())  # M symmetric
+
+
+def test_tau_takes_any_vector_of_numbers_and_names_an_entry_that_is_none(model):
+    """τ's fast path is only for float64 arrays of length dof; anything else goes through the validation: a
+    memoryview of doubles (a shape, no dtype), an int array or an array of numeric strings is its float values,
+    and an object array holding None is refused naming the entry."""
+    q, dq, ddq = [0.3, -0.2], [1.0, 0.5], [0.1, 2.0]
+    expected = model.tau(np.array(q), np.array(dq), np.array(ddq))
+    np.testing.assert_array_equal(
+        model.tau(memoryview(array("d", q)), memoryview(array("d", dq)), memoryview(array("d", ddq))), expected
+    )
+    strings = [np.array(x).astype(str) for x in (q, dq, ddq)]
+    np.testing.assert_array_equal(model.tau(*strings), expected)
+    np.testing.assert_array_equal(model.tau(q, dq, np.array([0, 2])), model.tau(q, dq, [0.0, 2.0]))
+    objects = [np.array(x, dtype=object) for x in ([0.3, None], dq, ddq)]
+    with pytest.raises(NonFiniteValue) as caught:
+        model.tau(*objects)
+    assert (caught.value.what, caught.value.index) == ("q", 1)
+    with pytest.raises(InvalidShape) as caught:  # all three float64, all three too long
+        model.tau(np.zeros(3), np.zeros(3), np.zeros(3))
+    assert (caught.value.what, caught.value.shape, caught.value.expected) == ("q", (3,), (2,))
