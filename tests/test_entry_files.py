@@ -566,3 +566,20 @@ def test_an_entry_that_grows_past_the_bound_over_several_reads_is_refused(tmp_pa
     with pytest.raises(Unusable) as caught:
         entry_files.read_bytes(path)
     assert str(caught.value) == f"the entry is longer than {3 << 19} bytes"
+
+
+def test_a_folder_removed_right_after_it_was_made_is_named(tmp_path, monkeypatch):
+    """What is there after the mkdir is examined again: a folder a concurrent process removed meanwhile is not
+    written into."""
+    folder = tmp_path / "cache"
+    real_chmod = os.chmod
+
+    def chmod_then_removed(path, mode, *args, **kwargs):
+        real_chmod(path, mode, *args, **kwargs)
+        os.rmdir(path)
+
+    monkeypatch.setattr(entry_files.os, "chmod", chmod_then_removed)
+    with pytest.raises(UnusableFolder) as caught:
+        entry_files.make_folder(folder)
+    assert str(caught.value) == "the folder cannot be created"
+    assert not folder.exists()
