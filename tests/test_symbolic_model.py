@@ -153,8 +153,10 @@ def scaled(model: generated.LagrangianModel, what: str, factor: float) -> genera
 
 
 def test_the_untouched_model_is_accepted_well_within_the_tolerances(model):
-    """The margin the boundary cases below rely on: exact quantities agree to rounding (< 1e-12, far below the
-    1e-9 scaled in), differences to the central differences' truncation (< 1e-8, below the 1e-7 scaled in)."""
+    """The margin the boundary cases below rely on. K, V, M are computed two ways in float64: they agree to
+    rounding, a few hundred operations x eps = 2.2e-16, so < 1e-12 (far below the 1e-9 scaled in). G, C, τ are
+    compared with central differences of step h = 1e-5: truncation h² x (third derivative, O(1) for these unit-size
+    links) ~ 1e-10, plus rounding eps x |V| / h ~ 1e-11, so < 1e-8 (below the 1e-7 scaled in)."""
     errors = reference_errors(model, two_link())
     assert all(errors[w] < 1e-12 for w in "KVM"), errors
     assert all(errors[w] < 1e-8 for w in ("G", "C", "tau")), errors
