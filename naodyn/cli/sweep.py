@@ -43,10 +43,10 @@ def run(args: argparse.Namespace) -> int:
 
     # Dask and the simulators load only for this command: the CLI starts fast
     from naodyn.fileio import outputs
-    from naodyn.sweeps import cluster, spec
+    from naodyn.sweeps import cluster, lock, spec
     from naodyn.sweeps import run as sweep
 
-    outputs.check_folder(args.out, "--out", marker=sweep.MARKER)  # refused at once, before the spec is read
+    outputs.check_folder(args.out, "--out", marker=sweep.MARKER, ignore=(lock.LOCK,))  # at once, before the spec
     workers = None if args.workers is None else options.integer("--workers", args.workers, low=1, high=1024)
     chunk = None if args.chunk is None else options.integer("--chunk", args.chunk, low=1, high=spec.MAX_WALKS)
     if workers is not None and args.scheduler not in cluster.LOCAL:
@@ -68,6 +68,9 @@ def run(args: argparse.Namespace) -> int:
         f"{report['diverged']:,} diverged, {report['rejected']:,} rejected by the gait, "
         f"{report['admissible']:,} admissible throughout"
     )
+    damaged = report["chunks_damaged"]
+    if damaged:
+        print(f"{len(damaged):,} damaged chunk files removed and their walks run again: {'; '.join(damaged.values())}")
     for which in ("best", "worst"):
         b = report[which]
         if b is not None:

@@ -1,8 +1,13 @@
 """Reading naodyn's files: the arrays of an ``.npz`` (:func:`read_arrays`) and their checks (:class:`NpzFields`),
-the lines of a text file (:func:`read_lines`). Whatever is wrong with a file — empty, truncated by an interrupted
-write, not a zip archive, a damaged member, pickled objects, a field of the wrong kind or shape — raises the
-caller's error type (:class:`~naodyn.sim.result.InvalidResultFile`, ``InvalidExportFile``) on one line that names
-the file and the field.
+the text or lines of a text file (:func:`read_text`, :func:`read_lines`). Whatever is wrong with a file — empty,
+truncated by an interrupted write, not a zip archive, a damaged member, pickled objects, a field of the wrong kind or
+shape — raises the caller's error type (:class:`~naodyn.sim.result.InvalidResultFile`, ``InvalidExportFile``) on one
+line that names the file and the field.
+
+Every file is opened by :func:`open_regular`, the one way naodyn opens an input: without waiting (``O_NONBLOCK``: a
+FIFO opens at once rather than waiting for a writer) and then only if the open file is a regular file (``fstat``: a
+FIFO, a device such as ``/dev/zero``, a folder or a socket is refused by name before a byte is read), at most as
+large as the reader's limit (checked on the file's size before reading, and by never reading more).
 
 The ``.npz`` members are decoded here rather than by :func:`numpy.load`, so that no message of NumPy's leaks (a text
 file renamed ``.npz`` is "not a zip/npz file", not a hint about ``allow_pickle``), pickled data is never loaded,
@@ -11,14 +16,19 @@ and a member's header cannot make naodyn allocate more than the member holds (:d
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import lzma
 import math
+import os
+import stat
 import struct
 import tokenize
 import zipfile
 import zlib
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -28,6 +38,9 @@ from naodyn.errors import NaodynError, OutOfRange
 #: Largest array (uncompressed bytes) naodyn reads from an ``.npz``: far above any walk (a 100 s walk sampled every
 #: 0.1 ms is 96 MB per joint array) and a bound on what a forged or decompression-bomb member can make it allocate.
 MAX_ARRAY_BYTES = 2**30
+#: Largest ``.npz`` file (bytes) naodyn opens: its members may hold up to :data:`MAX_MEMBERS` arrays, each at most
+#: :data:`MAX_ARRAY_BYTES` uncompressed; a walk result is a few MB.
+MAX_NPZ_BYTES = 2**34
 #: Largest number of members of an ``.npz`` naodyn opens (its own files have 20 at most).
 MAX_MEMBERS = 1000
 #: Largest text file (bytes) naodyn reads: exports and gait files are far smaller.
@@ -54,32 +67,93 @@ _DAMAGED = (
 )
 
 
+def kind(mode: int) -> str:
+    """What a file of mode ``mode`` (``st_mode``) is, in words: "a regular file", "a FIFO", "a character device"…"""
+    for test, name in (
+        (stat.S_ISREG, "a regular file"),
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISLNK, "a symbolic link"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+    ):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+@contextlib.contextmanager
+def open_regular(
+    path: str | Path,
+    error: type[NaodynError],
+    *,
+    limit: int,
+    expected: str,
+    readable: str = "file",
+    follow: bool = True,
+) -> Iterator[BinaryIO]:
+    """``path`` open for reading (binary) if it is a regular file of at most ``limit`` bytes (module docstring);
+    else raise ``error`` naming the file and what is wrong: it cannot be opened ("not a readable ``readable``",
+    e.g. "text file"), it is a FIFO, a device or a folder, or larger than ``limit`` ("not a ``expected``", what it
+    should be); a symbolic link too unless ``follow``. Never waits, never reads a byte of anything but a regular
+    file."""
+    path = Path(path)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
+    if not follow:
+        flags |= getattr(os, "O_NOFOLLOW", 0)
+    try:
+        st = os.stat(path, follow_symlinks=follow)
+    except OSError as exc:
+        raise error(f"{path}: not a readable {readable} ({exc.strerror or exc})") from exc
+    if not stat.S_ISREG(st.st_mode):  # a FIFO, a device, a folder (or a link, when not followed): never opened
+        raise error(f"{path}: {kind(st.st_mode)}, not a regular file; not a {expected}")
+    try:
+        fd = os.open(path, flags)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP and not follow:  # it became a link meanwhile
+            raise error(f"{path}: a symbolic link, not a regular file; not a {expected}") from exc
+        raise error(f"{path}: not a readable {readable} ({exc.strerror or exc})") from exc
+    with os.fdopen(fd, "rb") as f:
+        opened = os.fstat(fd)
+        if not stat.S_ISREG(opened.st_mode) or (opened.st_dev, opened.st_ino) != (st.st_dev, st.st_ino):
+            raise error(f"{path}: replaced while it was opened (now {kind(opened.st_mode)}); not a {expected}")
+        if opened.st_size > limit:
+            raise error(f"{path}: larger than {limit} bytes; not a {expected}")
+        yield f
+
+
 def read_arrays(path: str | Path, error: type[NaodynError]) -> dict[str, np.ndarray]:
     """Every array of an ``.npz`` file, by name (no pickles); a file that is not a readable ``.npz`` raises
     ``error`` naming it and what it is instead (empty, not a zip archive, a lone ``.npy``, truncated, a damaged
     member)."""
     path = Path(path)
-    try:
-        with path.open("rb") as f:
+    with open_regular(path, error, limit=MAX_NPZ_BYTES, expected="naodyn .npz file", readable=".npz file") as f:
+        try:
             head = f.read(8)
-    except OSError as exc:
-        raise error(f"{path}: not a readable .npz file ({exc.strerror or exc})") from exc
-    if not head:
-        raise error(f"{path}: empty file, not an .npz file (an interrupted write leaves one)")
-    if head.startswith(_NPY_SIGNATURE):
-        raise error(f"{path}: a single NumPy array (.npy), not an .npz archive of named arrays")
-    if not head.startswith(_ZIP_SIGNATURES):
-        raise error(f"{path}: not a zip/npz file (it starts with {head[:4]!r}, not the zip signature b'PK\\x03\\x04')")
-    try:
-        with zipfile.ZipFile(path) as zf:
-            members = [info for info in zf.infolist() if info.filename.endswith(".npy")]
-            if len(members) > MAX_MEMBERS:
-                raise error(f"{path}: {len(members)} arrays; naodyn reads .npz files of at most {MAX_MEMBERS}")
-            return {info.filename[:-4]: _read_member(zf, info, path, error) for info in members}
-    except NaodynError:
-        raise
-    except _DAMAGED as exc:
-        raise error(f"{path}: damaged zip/npz file, truncated or incomplete (an interrupted write?): {exc}") from exc
+            f.seek(0)
+        except OSError as exc:
+            raise error(f"{path}: not a readable .npz file ({exc.strerror or exc})") from exc
+        if not head:
+            raise error(f"{path}: empty file, not an .npz file (an interrupted write leaves one)")
+        if head.startswith(_NPY_SIGNATURE):
+            raise error(f"{path}: a single NumPy array (.npy), not an .npz archive of named arrays")
+        if not head.startswith(_ZIP_SIGNATURES):
+            raise error(
+                f"{path}: not a zip/npz file (it starts with {head[:4]!r}, not the zip signature b'PK\\x03\\x04')"
+            )
+        try:
+            with zipfile.ZipFile(f) as zf:
+                members = [info for info in zf.infolist() if info.filename.endswith(".npy")]
+                if len(members) > MAX_MEMBERS:
+                    raise error(f"{path}: {len(members)} arrays; naodyn reads .npz files of at most {MAX_MEMBERS}")
+                return {info.filename[:-4]: _read_member(zf, info, path, error) for info in members}
+        except NaodynError:
+            raise
+        except _DAMAGED as exc:
+            raise error(
+                f"{path}: damaged zip/npz file, truncated or incomplete (an interrupted write?): {exc}"
+            ) from exc
 
 
 def _read_member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, error: type[NaodynError]) -> np.ndarray:
@@ -220,17 +294,23 @@ class NpzFields:
 
 
 def read_text(
-    path: str | Path, error: type[NaodynError], *, limit: int = MAX_TEXT_BYTES, kind: str = "naodyn text file"
+    path: str | Path,
+    error: type[NaodynError],
+    *,
+    limit: int = MAX_TEXT_BYTES,
+    kind: str = "naodyn text file",
+    follow: bool = True,
 ) -> str:
-    """The text of a UTF-8 file of at most ``limit`` bytes (never more is read); an unreadable, larger or
-    undecodable file raises ``error`` naming it (a larger one: the limit and ``kind``, what the file should be; one
-    that is not UTF-8: the offset of the first bad byte)."""
+    """The text of a UTF-8 regular file of at most ``limit`` bytes (:func:`open_regular`; never more is read); an
+    unreadable, larger, non-regular or undecodable file raises ``error`` naming it (a larger one: the limit and
+    ``kind``, what the file should be; one that is not UTF-8: the offset of the first bad byte); a symbolic link too
+    unless ``follow``."""
     path = Path(path)
-    try:
-        with path.open("rb") as f:
+    with open_regular(path, error, limit=limit, expected=kind, readable="text file", follow=follow) as f:
+        try:
             data = f.read(limit + 1)
-    except OSError as exc:
-        raise error(f"{path}: not a readable text file ({exc.strerror or exc})") from exc
+        except OSError as exc:
+            raise error(f"{path}: not a readable text file ({exc.strerror or exc})") from exc
     if len(data) > limit:
         raise error(f"{path}: larger than {limit} bytes; not a {kind}")
     try:

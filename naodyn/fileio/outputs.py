@@ -27,7 +27,7 @@ import stat
 import tempfile
 import threading
 import uuid
-from collections.abc import Iterator
+from collections.abc import Collection, Iterator
 from pathlib import Path
 
 from naodyn.errors import OutputNotWritable
@@ -77,10 +77,13 @@ def _holds_cwd(path: Path) -> bool:
     return path == cwd or path in cwd.parents
 
 
-def check_folder(path: str | Path, what: str = "output folder", marker: str = MARKER) -> Path:
-    """``path`` as a :class:`~pathlib.Path` if :func:`atomic_folder` may write it: new, empty, or an earlier
-    output folder (holding ``marker``); else raise :class:`~naodyn.errors.OutputNotWritable` naming ``what``, the
-    path and why. A non-empty folder without ``marker`` is someone else's and is never replaced."""
+def check_folder(
+    path: str | Path, what: str = "output folder", marker: str = MARKER, ignore: Collection[str] = ()
+) -> Path:
+    """``path`` as a :class:`~pathlib.Path` if :func:`atomic_folder` may write it: new, empty (but for entries named
+    in ``ignore``, e.g. a lock file), or an earlier output folder (holding ``marker``); else raise
+    :class:`~naodyn.errors.OutputNotWritable` naming ``what``, the path and why. A non-empty folder without
+    ``marker`` is someone else's and is never replaced."""
     path = Path(path)
     real = path.resolve()
     if path.exists():
@@ -89,7 +92,7 @@ def check_folder(path: str | Path, what: str = "output folder", marker: str = MA
         if _holds_cwd(real):
             raise _refuse(what, path, "it is the current folder or holds it; give a folder inside it")
         try:
-            occupied = next(real.iterdir(), None) is not None
+            occupied = any(entry.name not in ignore for entry in real.iterdir())
         except OSError as exc:
             raise _refuse(what, path, f"cannot list it ({exc.strerror or exc})") from exc
         if occupied and not (real / marker).is_file():

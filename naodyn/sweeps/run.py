@@ -16,26 +16,39 @@ complete chunk holds. Then it writes
 * ``DIR/sweep.json``: the spec, its hash, the counts (walks, run now, reused, diverged, rejected, admissible), the
   best and worst walk by ``max_abs_error_rad``, the parameters' influence, the wall time and the files.
 
-``sweep.json`` is written first (``"status": "incomplete"``, with the spec's hash) and marks the folder as a sweep's:
-a folder that holds another spec's sweep is refused (:class:`~naodyn.errors.SweepMismatch`), and so is a non-empty
-folder that is not a sweep's (:func:`naodyn.fileio.outputs.check_folder`). Every walk's references are estimated against
-the sample cap before anything runs (:func:`naodyn.gait.patterns.reference_budget`).
+**One run per folder, nothing lost, nothing mixed.** The sweep takes the folder's exclusive lock
+(:mod:`naodyn.sweeps.lock`) before it reads or writes anything in it: a second sweep into the same folder meanwhile
+is refused. ``sweep.json`` marks the folder as a sweep's, with the spec's hash: a folder that holds another spec's
+sweep is refused (:class:`~naodyn.errors.SweepMismatch`), and so is a non-empty folder that is not a sweep's
+(:func:`naodyn.fileio.outputs.check_folder`); a new folder gets ``"status": "incomplete"`` before its first chunk,
+and an earlier ``sweep.json`` is left as it is until the new result replaces it. Every chunk file is checked before
+it is used (:func:`naodyn.sweeps.table.read_chunk`: its stamp, digest, header, rows); a damaged one is removed and its
+walks run again (``sweep.json`` lists it, with the reason), and so is every row a worker sends back. ``sweep.csv``,
+``sweep.png`` and ``sweep.json`` are written only from a complete set of checked rows, each file whole
+(:mod:`naodyn.fileio.outputs`): a rerun that fails or is interrupted (Ctrl-C) leaves them as they were.
+
+**Bounded before it starts.** Every walk's references are estimated against the sample cap before anything runs
+(:func:`naodyn.gait.patterns.reference_budget`), and so is each chunk's batch, whose walks are in memory together
+(:func:`check_batches`); the default chunk size keeps within the cap.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 from naodyn import validation
-from naodyn.errors import SweepMismatch
+from naodyn.errors import OutputNotWritable, SweepMismatch
+from naodyn.fileio.files import read_text
 from naodyn.fileio.outputs import check_folder, write_text
 from naodyn.gait import patterns
-from naodyn.sweeps import cluster, evaluate, figure, table
+from naodyn.sim import chain as sim_chain
+from naodyn.sweeps import cluster, evaluate, figure, lock, table
 from naodyn.sweeps.evaluate import Row
 from naodyn.sweeps.spec import FORMAT, MAX_WALKS, Case, Spec, load, parse
 
@@ -43,6 +56,8 @@ from naodyn.sweeps.spec import FORMAT, MAX_WALKS, Case, Spec, load, parse
 MARKER = "sweep.json"
 #: The most walks of one chunk (one Dask task, one batch) unless told otherwise (:func:`default_chunk`).
 DEFAULT_CHUNK = 64
+#: The largest ``sweep.json`` read back (a sweep's is a few kB).
+MAX_MARKER_BYTES = 2**24
 
 
 def default_chunk(walks: int, workers: int) -> int:
@@ -52,15 +67,30 @@ def default_chunk(walks: int, workers: int) -> int:
     return max(1, min(DEFAULT_CHUNK, -(-walks // workers)))
 
 
-def check_budget(spec: Spec, cases: Sequence[Case]) -> None:
-    """Refuse the sweep if any walk's references would exceed the sample cap, by arithmetic, before anything runs."""
-    seen = set()
+def check_budget(spec: Spec, cases: Sequence[Case]) -> dict[int, int]:
+    """Refuse the sweep if any walk's references would exceed the sample cap, by arithmetic, before anything runs;
+    return the samples of each case's walk, by sample index."""
+    per_gait: dict[tuple[tuple[str, Any], ...], int] = {}
+    samples = {}
     for case in cases:
         key = tuple(sorted(evaluate.gait_overrides(spec, case).items()))
-        if key not in seen:
-            seen.add(key)
+        if key not in per_gait:
             raw = evaluate.raw_parameters(spec, case)
-            patterns.reference_budget(raw, spec.walk.pattern, spec.walk.dt, spec.walk.steps)
+            per_gait[key] = patterns.reference_budget(raw, spec.walk.pattern, spec.walk.dt, spec.walk.steps)
+        samples[case.index] = per_gait[key]
+    return samples
+
+
+def check_batches(chunks: Sequence[Sequence[Case]], samples: dict[int, int], chunk: int) -> None:
+    """Refuse the sweep if the batch of any of ``chunks`` — its walks simulated together, K walks × their samples —
+    would exceed the sample cap (``samples``: of each walk, :func:`check_budget`), before anything runs."""
+    for c in chunks:
+        validation.sample_budget(
+            f"a batch of {len(c):,} walks of a sweep (--chunk {chunk}; its walks are in memory together, a smaller "
+            "--chunk needs less)",
+            sum(samples[case.index] for case in c),
+            sim_chain.BYTES_PER_SAMPLE,
+        )
 
 
 def plan(cases: Sequence[Case], done: set[int], chunk: int) -> list[list[Case]]:
@@ -77,28 +107,49 @@ def plan(cases: Sequence[Case], done: set[int], chunk: int) -> list[list[Case]]:
     return chunks
 
 
-def _check_marker(out: Path, spec: Spec) -> None:
-    """Refuse ``out`` if its ``sweep.json`` is another spec's (or not a sweep's)."""
+def _check_marker(out: Path, spec: Spec) -> bool:
+    """Refuse ``out`` if its ``sweep.json`` is another spec's (or not a sweep's); whether it has one."""
     path = out / MARKER
-    if not path.is_file():
-        return
+    if not os.path.lexists(path):
+        return False
+    text = read_text(path, SweepMismatch, limit=MAX_MARKER_BYTES, kind=f"{MARKER} of a naodyn sweep", follow=False)
     try:
-        found = json.loads(path.read_text(encoding="utf-8"))
+        found = json.loads(text)
         other = found["hash"] if found.get("format") == FORMAT else None
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as exc:
         raise SweepMismatch(f"{path}: not the {MARKER} of a naodyn sweep ({exc}); give a new --out") from exc
     if other != spec.hash:
         raise SweepMismatch(
             f"{out} holds the sweep of another spec (hash {str(other)[:12]}…, this spec's is {spec.hash[:12]}…); "
             "valid: the same spec to resume it, or a new --out"
         )
+    return True
 
 
-def _chunk_size(chunk: int | None, todo: int, scheduler: str, workers: int | None) -> int:
+def _load_chunks(folder: Path, spec: Spec, cases: Sequence[Case]) -> tuple[dict[int, list[str]], dict[Path, str]]:
+    """The checked rows of the chunk files in ``folder`` (:func:`naodyn.sweeps.table.read_chunk`), by sample, and
+    the damaged entries with why; an entry with a chunk's name that cannot be removed (a folder) is refused."""
+    rows: dict[int, list[str]] = {}
+    damaged = {}
+    for path in table.chunk_files(folder):
+        try:
+            for row in table.read_chunk(path, spec, cases):
+                rows.setdefault(int(row[0]), row)
+        except SweepMismatch as exc:
+            if path.is_dir() and not path.is_symlink():
+                raise OutputNotWritable(
+                    f"cannot write --out {folder.parent}: {path} is a folder, not a chunk file; remove it"
+                ) from exc
+            damaged[path] = str(exc)
+    return rows, damaged
+
+
+def _chunk_size(chunk: int | None, todo: int, scheduler: str, workers: int | None, longest: int) -> int:
     """The walks per chunk: ``chunk``, checked, or :func:`default_chunk` of the ``todo`` walks and the local workers
-    (one worker for ``inline`` or an address)."""
+    (one worker for ``inline`` or an address), at most as many walks of ``longest`` samples as the cap holds."""
     if chunk is None:
         chunk = default_chunk(todo, cluster.workers_for(workers, todo) if scheduler == "local" else 1)
+        chunk = max(1, min(chunk, validation.max_samples() // max(1, longest)))
     return validation.integer("chunk", chunk, low=1, high=MAX_WALKS)
 
 
@@ -133,9 +184,10 @@ def rows(
     ``chunk`` as for :func:`run`, but in this process by default; ``progress(done, total)`` after each chunk."""
     spec = _spec(spec)
     cases = spec.cases()
-    check_budget(spec, cases)
-    chunk = _chunk_size(chunk, len(cases), scheduler, workers)
+    samples = check_budget(spec, cases)
+    chunk = _chunk_size(chunk, len(cases), scheduler, workers, max(samples.values()))
     chunks = plan(cases, set(), chunk)
+    check_batches(chunks, samples, chunk)
     found: list[Row] = []
     with cluster.connect(scheduler, workers, len(chunks)) as client:
         for chunk_rows in _evaluated(spec, chunks, chunk, client):
@@ -161,47 +213,56 @@ def run(
     ``chunk``: walks per task (None: :func:`default_chunk` of the walks to run and the local workers, one worker for
     ``inline`` or an address); ``progress(done, total)`` is called with the walks done (reused included)
     after each chunk."""
-    out = check_folder(out, "--out", marker=MARKER)
+    out = check_folder(out, "--out", marker=MARKER, ignore=(lock.LOCK,))
     cluster.check_workers(scheduler, workers)  # also when nothing is left to run (then no cluster starts)
     cases = spec.cases()
-    check_budget(spec, cases)
-    _check_marker(out, spec)
-    start = time.perf_counter()
-    folder = out / "chunks"
-    done = {i for r in table.chunk_files(folder).values() for i in r if i < len(cases)}
-    chunk = _chunk_size(chunk, len(cases) - len(done), scheduler, workers)
-    chunks = plan(cases, done, chunk)
-    total = len(cases)
-    finished = len(done)
-    # the scheduler first (an unreachable one leaves the folder as it was), then the marker, then the chunks
-    with cluster.connect(scheduler if chunks else "inline", workers if chunks else None, len(chunks)) as client:
-        write_text(
-            out / MARKER, _json({"format": FORMAT, "status": "incomplete", "hash": spec.hash, "spec": spec.as_dict()})
-        )
-        if progress is not None:
-            progress(finished, total)
-        for chunk_rows in _evaluated(spec, chunks, chunk, client):
-            table.write_chunk(folder, spec, chunk_rows)
-            finished += len(chunk_rows)
+    samples = check_budget(spec, cases)
+    with lock.held(out):  # one sweep per folder: before anything in it is read
+        check_folder(out, "--out", marker=MARKER, ignore=(lock.LOCK,))  # what it holds, now that it is ours
+        marked = _check_marker(out, spec)
+        start = time.perf_counter()
+        folder = out / "chunks"
+        found, damaged = _load_chunks(folder, spec, cases)
+        reused = len(found)
+        chunk = _chunk_size(chunk, len(cases) - reused, scheduler, workers, max(samples.values()))
+        chunks = plan(cases, set(found), chunk)
+        check_batches(chunks, samples, chunk)
+        total = len(cases)
+        # the scheduler first (an unreachable one leaves the folder as it was), then the marker, then the chunks
+        with cluster.connect(scheduler if chunks else "inline", workers if chunks else None, len(chunks)) as client:
+            for path in damaged:
+                path.unlink()  # a link, a FIFO, a damaged file: never followed, never read again
+            if not marked:
+                state = {"format": FORMAT, "status": "incomplete", "hash": spec.hash, "spec": spec.as_dict()}
+                write_text(out / MARKER, _json(state))
             if progress is not None:
-                progress(finished, total)
-    files = [p for p, r in table.chunk_files(folder).items() if r.start < total]
-    rows = table.write_sweep(out / "sweep.csv", spec, files)
-    header = table.header(spec)
-    parameters = [v.column for v in spec.vary]
-    figure.sweep_figure(header, rows, parameters, out / "sweep.png")
-    report = _report(spec, header, rows, parameters)
-    report.update(
-        walks_run=sum(len(c) for c in chunks),
-        walks_reused=len(done),
-        chunk=chunk,
-        chunks_run=len(chunks),
-        scheduler=scheduler,
-        wall_time_s=time.perf_counter() - start,
-    )
-    names = ["sweep.csv", "sweep.png", MARKER]
-    report["files"] = {name: str(out / name) for name in names}
-    write_text(out / MARKER, _json(report))
+                progress(reused, total)
+            for chunk_rows in _evaluated(spec, chunks, chunk, client):
+                new = {r.index: table.cells(spec, r) for r in chunk_rows}
+                for index, cells in new.items():
+                    table.check_row(spec, cases[index], cells)  # a worker's rows, as a chunk file's
+                table.write_chunk(folder, spec, chunk_rows)
+                found.update(new)
+                if progress is not None:
+                    progress(len(found), total)
+        header = table.header(spec)
+        rows = [found[i] for i in range(total)]  # every walk's checked row: nothing is written before this
+        parameters = [v.column for v in spec.vary]
+        report = _report(spec, header, rows, parameters)
+        names = ["sweep.csv", "sweep.png", MARKER]
+        report.update(
+            walks_run=total - reused,
+            walks_reused=reused,
+            chunk=chunk,
+            chunks_run=len(chunks),
+            chunks_damaged={path.name: why for path, why in damaged.items()},
+            scheduler=scheduler,
+            wall_time_s=time.perf_counter() - start,
+            files={name: str(out / name) for name in names},
+        )
+        table.write_sweep(out / "sweep.csv", spec, found)
+        figure.sweep_figure(header, rows, parameters, out / "sweep.png")
+        write_text(out / MARKER, _json(report))
     return report, {name: out / name for name in names}
 
 

@@ -9,6 +9,8 @@ import stat
 import tempfile
 from pathlib import Path
 
+from naodyn.fileio.files import kind
+
 #: Largest entry read (the 12-joint thesis chain's is about 1 MB).
 MAX_ENTRY_BYTES = 64 * 2**20
 
@@ -19,22 +21,6 @@ class Unusable(Exception):
 
 class UnusableFolder(Unusable):
     """A cache folder not used (nothing is read from or written to it)."""
-
-
-def kind(mode: int) -> str:
-    """What a file of mode ``mode`` is, in words (for the reasons of :class:`Unusable`)."""
-    for test, name in (
-        (stat.S_ISREG, "a regular file"),
-        (stat.S_ISDIR, "a directory"),
-        (stat.S_ISLNK, "a symbolic link"),
-        (stat.S_ISFIFO, "a FIFO"),
-        (stat.S_ISSOCK, "a socket"),
-        (stat.S_ISCHR, "a character device"),
-        (stat.S_ISBLK, "a block device"),
-    ):
-        if test(mode):
-            return name
-    return "not a regular file"
 
 
 def require_ours(st: os.stat_result, what: str) -> None:
