@@ -18,7 +18,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -83,12 +83,16 @@ def _copy(base: tuple[spec.Spec, Path], to: Path) -> tuple[spec.Spec, Path, dict
 
 
 def _rewrite(path: Path, edit: Callable[[list[list[str]]], list[list[str]]]) -> None:
-    """Rewrite the CSV part of a chunk file (after its stamp line) through ``edit``, keeping the stamp."""
-    stamp, body = path.read_text(encoding="utf-8").split("\n", 1)
+    """Rewrite the CSV part of a chunk file (after its stamp line, if it has one) through ``edit``, keeping the
+    stamp."""
+    stamp, body = "", path.read_text(encoding="utf-8")
+    if body.startswith("#"):
+        stamp, body = body.split("\n", 1)
+        stamp += "\n"
     rows = edit(list(csv.reader(io.StringIO(body))))
     text = io.StringIO()
     csv.writer(text, lineterminator="\n").writerows(rows)
-    path.write_text(stamp + "\n" + text.getvalue(), encoding="utf-8")
+    path.write_text(stamp + text.getvalue(), encoding="utf-8")
 
 
 def _edited_number(rows: list[list[str]]) -> list[list[str]]:
@@ -121,9 +125,9 @@ def test_a_damaged_chunk_is_run_again_and_never_reaches_sweep_csv(base, tmp_path
     (tmp_path / "spec.toml").write_text(SPEC, encoding="utf-8")
     argv = ["sweep", str(tmp_path / "spec.toml"), "--out", str(out), "--scheduler", "inline", "--chunk", "2"]
     assert cli.main(argv) == 0
+    assert (out / "sweep.csv").read_bytes() == before["sweep.csv"]
     assert "damaged chunk files removed and their walks run again" in capsys.readouterr().out
     report = json.loads((out / "sweep.json").read_text(encoding="utf-8"))
-    assert (out / "sweep.csv").read_bytes() == before["sweep.csv"]
     assert report["status"] == "complete" and report["walks"] == 4 and report["walks_run"] == len(quick) * 2
     assert report["chunks_damaged"] and quick  # found, removed and run again
     assert report["best"] == json.loads(before["sweep.json"])["best"]
@@ -317,28 +321,26 @@ def test_ctrl_c_on_a_rerun_leaves_the_complete_sweep_as_it_was(tmp_path):
 # ----------------------------------------------------------------------------------------------------------------
 
 
-@pytest.fixture
-def held(tmp_path: Path) -> Iterator[Path]:
-    """A folder whose sweep lock another holder has."""
-    out = tmp_path / "out"
-    out.mkdir()
-    fd = os.open(out / lock.LOCK, os.O_RDWR | os.O_CREAT)
-    fcntl.flock(fd, fcntl.LOCK_EX)
-    os.write(fd, b"4242\n")
-    yield out
-    os.close(fd)
-
-
-def test_a_sweep_into_a_folder_another_holds_is_refused_in_one_line(base, tmp_path, held, quick, capsys):
+def test_a_sweep_into_a_folder_another_holds_is_refused_in_one_line(base, tmp_path, quick, capsys):
+    """The folder of a complete sweep, one chunk missing, its lock held by another: the rerun is refused in one
+    line naming the holder, and the folder stays as it was."""
+    _, out, before = _copy(base, tmp_path / "out")
+    (out / "chunks" / "chunk-000002-000003.csv").unlink()
     (tmp_path / "spec.toml").write_text(SPEC, encoding="utf-8")
-    argv = ["sweep", str(tmp_path / "spec.toml"), "--out", str(held), "--scheduler", "inline"]
-    assert cli.main(argv) == 2
+    fd = os.open(out / lock.LOCK, os.O_RDWR | os.O_CREAT)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        os.write(fd, b"4242\n")
+        argv = ["sweep", str(tmp_path / "spec.toml"), "--out", str(out), "--scheduler", "inline"]
+        assert cli.main(argv) == 2
+    finally:
+        os.close(fd)
+    assert quick == [] and {name: (out / name).read_bytes() for name in before} == before
     err = capsys.readouterr().err
     assert err == (
-        f"naodyn: error: cannot write --out {held}: another naodyn sweep (process 4242) is running into it; "
+        f"naodyn: error: cannot write --out {out}: another naodyn sweep (process 4242) is running into it; "
         "wait for it to end, or give another --out\n"
     )
-    assert quick == [] and sorted(os.listdir(held)) == [lock.LOCK]
 
 
 @pytest.mark.slow
