@@ -4,14 +4,11 @@ truncated by an interrupted write, not a zip archive, a damaged member, pickled 
 shape — raises the caller's error type (:class:`~naodyn.sim.result.InvalidResultFile`, ``InvalidExportFile``) on one
 line that names the file and the field.
 
-Every file is opened by :func:`open_regular`, the one way naodyn opens an input: without waiting (``O_NONBLOCK``: a
-FIFO opens at once rather than waiting for a writer) and then only if the open file is a regular file (``fstat``: a
-FIFO, a device such as ``/dev/zero``, a folder or a socket is refused by name before a byte is read), at most as
-large as the reader's limit (checked on the file's size before reading, and by never reading more).
-
-The ``.npz`` members are decoded here rather than by :func:`numpy.load`, so that no message of NumPy's leaks (a text
-file renamed ``.npz`` is "not a zip/npz file", not a hint about ``allow_pickle``), pickled data is never loaded,
-and a member's header cannot make naodyn allocate more than the member holds (:data:`MAX_ARRAY_BYTES`).
+Every file is opened by :func:`open_regular`, the one way naodyn opens an input (the symbolic cache's entries
+too): without waiting (``O_NONBLOCK``: a FIFO opens at once rather than waiting for a writer) and then only if the
+open file is a regular file (``fstat``: a FIFO, a device such as ``/dev/zero``, a folder or a socket is refused by
+name before a byte is read), at most as large as the reader's limit (checked on the file's size before reading, and
+by never reading more).
 """
 
 from __future__ import annotations
@@ -86,7 +83,7 @@ def kind(mode: int) -> str:
 @contextlib.contextmanager
 def open_regular(
     path: str | Path,
-    error: type[NaodynError],
+    error: type[Exception],
     *,
     limit: int,
     expected: str,

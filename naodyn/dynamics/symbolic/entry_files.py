@@ -9,7 +9,7 @@ import stat
 import tempfile
 from pathlib import Path
 
-from naodyn.fileio.files import kind
+from naodyn.fileio.files import kind, open_regular
 
 #: Largest entry read (the 12-joint thesis chain's is about 1 MB).
 MAX_ENTRY_BYTES = 64 * 2**20
@@ -64,27 +64,15 @@ def read_bytes(path: Path) -> bytes | None:
     require_ours(st, "entry")
     if st.st_size > MAX_ENTRY_BYTES:
         raise Unusable(f"the entry is {st.st_size} bytes long, more than {MAX_ENTRY_BYTES}")
-    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0)
-    try:
-        fd = os.open(path, flags)
-    except OSError as e:
-        raise Unusable(f"the entry cannot be opened ({e.strerror or e})") from None
-    try:
-        opened = os.fstat(fd)
-        if not stat.S_ISREG(opened.st_mode) or (opened.st_dev, opened.st_ino) != (st.st_dev, st.st_ino):
-            raise Unusable("the entry was replaced while it was opened")
-        require_ours(opened, "entry")
-        chunks, size = [], 0
-        while chunk := os.read(fd, 1 << 20):
-            size += len(chunk)
-            if size > MAX_ENTRY_BYTES:
-                raise Unusable(f"the entry is longer than {MAX_ENTRY_BYTES} bytes")
-            chunks.append(chunk)
-        return b"".join(chunks)
-    except OSError as e:
-        raise Unusable(f"the entry cannot be read ({e.strerror or e})") from None
-    finally:
-        os.close(fd)
+    with open_regular(path, Unusable, limit=MAX_ENTRY_BYTES, expected="naodyn cache entry", follow=False) as f:
+        require_ours(os.fstat(f.fileno()), "entry")
+        try:
+            data = f.read(MAX_ENTRY_BYTES + 1)
+        except OSError as e:
+            raise Unusable(f"the entry cannot be read ({e.strerror or e})") from None
+    if len(data) > MAX_ENTRY_BYTES:
+        raise Unusable(f"the entry is longer than {MAX_ENTRY_BYTES} bytes")
+    return data
 
 
 def make_folder(folder: Path) -> None:
