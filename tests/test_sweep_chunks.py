@@ -9,9 +9,11 @@ the same cases, remembered), and ``sweep.png`` is skipped where it is not under 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import fcntl
 import io
 import json
+import math
 import os
 import shutil
 import signal
@@ -253,6 +255,31 @@ def _mutated(data: bytes, edits: list[tuple[int, bytes]]) -> bytes:
         at = min(at, len(data))
         data = data[:at] + new + data[at + max(1, len(new)) :]
     return data
+
+
+BAD_ROWS: dict[str, Callable[[list[evaluate.Row]], list[evaluate.Row]]] = {
+    "a NaN metric": lambda rows: [
+        dataclasses.replace(rows[0], metrics={**rows[0].metrics, "max_abs_error_rad": math.nan}),
+        *rows[1:],
+    ],
+    "another sample's row": lambda rows: [dataclasses.replace(rows[0], index=3), *rows[1:]],
+    "a row missing": lambda rows: rows[:1],
+    "not rows": lambda rows: [("0", "1")] * len(rows),
+}
+
+
+@pytest.mark.parametrize("bad", list(BAD_ROWS))
+def test_rows_evaluated_are_checked_before_they_are_written(base, tmp_path, monkeypatch, bad):
+    """The rows that come back from the evaluator (here or a worker) are checked as a chunk file's: a bad one is
+    refused in one line, before it reaches a chunk or sweep.csv."""
+    s, out, before = _copy(base, tmp_path / "out")
+    (out / "chunks" / "chunk-000002-000003.csv").unlink()
+    monkeypatch.setattr(evaluate, "evaluate_chunk", lambda cases, *args: BAD_ROWS[bad](_remembered(cases, *args)))
+    with pytest.raises(NaodynError, match=r"^the rows? of sample") as refused:
+        sweep.run(s, out, "inline", chunk=2)
+    assert "\n" not in str(refused.value)
+    assert {name: (out / name).read_bytes() for name in before} == before
+    assert sorted(p.name for p in (out / "chunks").iterdir()) == [table.chunk_name(0, 1)]
 
 
 # ----------------------------------------------------------------------------------------------------------------

@@ -23,7 +23,8 @@ sweep is refused (:class:`~naodyn.errors.SweepMismatch`), and so is a non-empty 
 (:func:`naodyn.fileio.outputs.check_folder`); a new folder gets ``"status": "incomplete"`` before its first chunk,
 and an earlier ``sweep.json`` is left as it is until the new result replaces it. Every chunk file is checked before
 it is used (:func:`naodyn.sweeps.table.read_chunk`: its stamp, digest, header, rows); a damaged one is removed and its
-walks run again (``sweep.json`` lists it, with the reason), and so is every row a worker sends back. ``sweep.csv``,
+walks run again (``sweep.json`` lists it, with the reason); every row evaluated, here or by a worker, is checked the
+same way before it is written (:func:`naodyn.sweeps.table.checked_cells`: a bad one is refused). ``sweep.csv``,
 ``sweep.png`` and ``sweep.json`` are written only from a complete set of checked rows, each file whole
 (:mod:`naodyn.fileio.outputs`): a rerun that fails or is interrupted (Ctrl-C) leaves them as they were.
 
@@ -131,6 +132,8 @@ def _load_chunks(folder: Path, spec: Spec, cases: Sequence[Case]) -> tuple[dict[
     the damaged entries with why; an entry with a chunk's name that cannot be removed (a folder) is refused."""
     rows: dict[int, list[str]] = {}
     damaged = {}
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        raise OutputNotWritable(f"cannot write --out {folder.parent}: {folder} is not a folder of chunk files")
     for path in table.chunk_files(folder):
         try:
             for row in table.read_chunk(path, spec, cases):
@@ -153,13 +156,16 @@ def _chunk_size(chunk: int | None, todo: int, scheduler: str, workers: int | Non
     return validation.integer("chunk", chunk, low=1, high=MAX_WALKS)
 
 
-def _evaluated(spec: Spec, chunks: list[list[Case]], chunk: int, client: Any) -> Iterator[list[Row]]:
+def _evaluated(
+    spec: Spec, chunks: list[list[Case]], chunk: int, client: Any
+) -> Iterator[tuple[list[Row], dict[int, list[str]]]]:
     """The rows of each of ``chunks`` as it completes, on ``client`` (None: in this process, its batches on the
-    cores as OpenMP threads) — the one evaluation of :func:`rows` and :func:`run`."""
+    cores as OpenMP threads), with their cells by sample, checked (:func:`naodyn.sweeps.table.checked_cells`) —
+    the one evaluation of :func:`rows` and :func:`run`."""
     cap = validation.max_samples()  # the workers' cap: a context variable does not travel
     threads = cluster.workers_for(None, chunk) if client is None else 1  # inline: the cores, as OpenMP threads
-    for _, chunk_rows in cluster.map_chunks(evaluate.evaluate_chunk, (spec, cap, threads), chunks, client):
-        yield chunk_rows
+    for i, chunk_rows in cluster.map_chunks(evaluate.evaluate_chunk, (spec, cap, threads), chunks, client):
+        yield chunk_rows, table.checked_cells(spec, chunks[i], chunk_rows)
 
 
 def _spec(spec: Spec | dict[str, Any] | str | Path) -> Spec:
@@ -190,7 +196,7 @@ def rows(
     check_batches(chunks, samples, chunk)
     found: list[Row] = []
     with cluster.connect(scheduler, workers, len(chunks)) as client:
-        for chunk_rows in _evaluated(spec, chunks, chunk, client):
+        for chunk_rows, _ in _evaluated(spec, chunks, chunk, client):
             found.extend(chunk_rows)
             if progress is not None:
                 progress(len(found), len(cases))
@@ -237,12 +243,9 @@ def run(
                 write_text(out / MARKER, _json(state))
             if progress is not None:
                 progress(reused, total)
-            for chunk_rows in _evaluated(spec, chunks, chunk, client):
-                new = {r.index: table.cells(spec, r) for r in chunk_rows}
-                for index, cells in new.items():
-                    table.check_row(spec, cases[index], cells)  # a worker's rows, as a chunk file's
+            for chunk_rows, cells in _evaluated(spec, chunks, chunk, client):
                 table.write_chunk(folder, spec, chunk_rows)
-                found.update(new)
+                found.update(cells)
                 if progress is not None:
                     progress(len(found), total)
         header = table.header(spec)

@@ -148,6 +148,27 @@ def check_row(spec: Spec, case: Case, row: Sequence[str]) -> None:
             _real(found[name], name, 0.0 if name in _NON_NEGATIVE else None)
 
 
+def checked_cells(spec: Spec, chunk: Sequence[Case], rows: object) -> dict[int, list[str]]:
+    """The cells of the rows evaluated for the cases ``chunk`` (in this process or by a worker), by sample: one
+    :class:`~naodyn.sweeps.evaluate.Row` per case, in order, each checked as a chunk file's row
+    (:func:`check_row`); else :class:`~naodyn.errors.SweepMismatch` naming the samples and what is wrong."""
+    where = f"the rows of samples {chunk[0].index}-{chunk[-1].index}"
+    if not isinstance(rows, list) or not all(type(r) is Row for r in rows):
+        raise SweepMismatch(f"{where} came back as {type(rows).__name__}; valid: a list of naodyn sweep rows")
+    if [r.index for r in rows] != [c.index for c in chunk]:
+        raise SweepMismatch(f"{where}: {len(rows)} rows came back, not one per sample in order; valid: {len(chunk)}")
+    found = {}
+    for case, row in zip(chunk, rows):
+        try:
+            found[case.index] = cells(spec, row)
+            check_row(spec, case, found[case.index])
+        except NaodynError as exc:
+            raise SweepMismatch(f"the row of sample {case.index}: {exc}") from exc
+        except (TypeError, KeyError, AttributeError, ValueError) as exc:  # a row of the wrong shape or types
+            raise SweepMismatch(f"the row of sample {case.index} is not a sweep row ({type(exc).__name__})") from exc
+    return found
+
+
 def read_chunk(path: Path, spec: Spec, cases: Sequence[Case]) -> list[list[str]]:
     """The rows of the chunk file ``path`` for ``spec`` (whose walks are ``cases``), checked (module docstring);
     a damaged chunk raises :class:`~naodyn.errors.SweepMismatch` naming the file and what is wrong."""
