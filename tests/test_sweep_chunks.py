@@ -195,34 +195,41 @@ def test_the_command_runs_again_the_walks_of_a_fifo_and_a_dev_zero_link(base, tm
     assert (out / "sweep.csv").read_bytes() == before["sweep.csv"]
 
 
-def _planted_chunk(s: spec.Spec) -> st.SearchStrategy[tuple[str, bytes]]:
-    """A name in the chunks folder (a chunk's, of any range, or any other) and any bytes — random, or a real chunk's
-    bytes with a few changed, cut or added."""
+def _planted_file() -> st.SearchStrategy[tuple[str, bytes]]:
+    """A path in the sweep's folder — in ``chunks/``: a chunk's name (of any range) or any other; beside it: the
+    outputs', the lock's or any other — and any bytes."""
     real = [table.chunk_name(0, 1), table.chunk_name(2, 3)]
-    names = st.one_of(
+    any_name = st.text(
+        st.characters(blacklist_categories=["Cs"], blacklist_characters="/\x00"), min_size=1, max_size=30
+    ).filter(lambda name: name not in (".", ".."))
+    chunk_names = st.one_of(
         st.sampled_from([*real, table.chunk_name(0, 3), table.chunk_name(1, 2), table.chunk_name(3, 9)]),
         st.builds(table.chunk_name, st.integers(0, 5), st.integers(0, 5)),
-        st.text(
-            st.characters(blacklist_categories=["Cs"], blacklist_characters="/\x00"), min_size=1, max_size=30
-        ).filter(lambda name: name not in (".", "..")),
+        any_name,
+    )
+    names = st.one_of(
+        chunk_names.map(lambda name: f"chunks/{name}"),
+        st.sampled_from(["sweep.csv", sweep.MARKER, "sweep.png", lock.LOCK]),
+        any_name,
     )
     return st.tuples(names, st.one_of(st.binary(max_size=600), st.just(b"")))
 
 
 @pytest.mark.parametrize("mutate", [False, True])
-def test_any_file_in_the_chunks_folder_is_run_again_or_refused_in_one_line(base, tmp_path, mutate):
-    """Hypothesis: whatever file is planted in ``chunks/`` — any name, any bytes (or a real chunk's, mutated) — the
-    rerun gives the base sweep's sweep.csv byte for byte, or is refused with one line leaving it as it was; never
-    an unchecked row in sweep.csv, never an exception that is not naodyn's."""
+def test_any_file_in_the_folder_is_run_again_or_refused_in_one_line(base, tmp_path, mutate):
+    """Hypothesis: whatever file is planted in the folder of a complete sweep — any name, in ``chunks/`` or beside
+    it, any bytes (or a real chunk's, mutated) — the rerun gives the base sweep's sweep.csv byte for byte, or is
+    refused with one line leaving sweep.csv as it was; never an unchecked row in sweep.csv, never an exception that
+    is not naodyn's."""
     s, out = base
     original = {p.name: p.read_bytes() for p in (out / "chunks").iterdir()}
     expected = (out / "sweep.csv").read_bytes()
     content = (
         st.tuples(
             st.sampled_from(sorted(original)), st.lists(st.tuples(st.integers(0, 400), st.binary(max_size=3)))
-        ).map(lambda c: (c[0], _mutated(original[c[0]], c[1])))
+        ).map(lambda c: (f"chunks/{c[0]}", _mutated(original[c[0]], c[1])))
         if mutate
-        else _planted_chunk(s)
+        else _planted_file()
     )
     runs = iter(range(10**6))
 
@@ -232,15 +239,18 @@ def test_any_file_in_the_chunks_folder_is_run_again_or_refused_in_one_line(base,
         name, data = chunk
         folder = tmp_path / f"run{next(runs)}"
         shutil.copytree(out, folder)
-        path = folder / "chunks" / name
+        path = folder / name
         if path.is_dir():
             return
         path.write_bytes(data)
+        planted_csv = (folder / "sweep.csv").read_bytes()
         try:
             sweep.run(s, folder, "inline", chunk=2)
         except NaodynError as exc:
             assert "\n" not in str(exc)
-        assert (folder / "sweep.csv").read_bytes() == expected
+            assert (folder / "sweep.csv").read_bytes() == planted_csv  # refused: left as it was
+        else:
+            assert (folder / "sweep.csv").read_bytes() == expected
         shutil.rmtree(folder)
 
     with pytest.MonkeyPatch.context() as mp:
