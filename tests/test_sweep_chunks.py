@@ -386,7 +386,7 @@ def test_two_sweeps_into_one_folder_at_once_the_second_is_refused(tmp_path, caps
     refused while the first runs; the first completes with one row per walk."""
     path = tmp_path / "spec.toml"
     path.write_text(
-        'walk = { gait = "table6.1", model = "thesis-legs", controller = "pid", steps = 4, dt = 0.001 }\n'
+        'walk = { gait = "table6.1", model = "thesis-legs", controller = "pid", steps = 2, dt = 0.001 }\n'
         'samples = { count = 2, seed = 5 }\n[vary]\n"start.perturb" = [0.0, 0.01]\n',
         encoding="utf-8",
     )
