@@ -237,7 +237,10 @@ def run(
         # the scheduler first (an unreachable one leaves the folder as it was), then the marker, then the chunks
         with cluster.connect(scheduler if chunks else "inline", workers if chunks else None, len(chunks)) as client:
             for path in damaged:
-                path.unlink()  # a link, a FIFO, a damaged file: never followed, never read again
+                try:
+                    path.unlink()  # a link, a FIFO, a damaged file: never followed, never read again
+                except OSError as exc:
+                    raise OutputNotWritable(f"cannot remove the damaged chunk {path} ({exc.strerror or exc})") from exc
             if not marked:
                 state = {"format": FORMAT, "status": "incomplete", "hash": spec.hash, "spec": spec.as_dict()}
                 write_text(out / MARKER, _json(state))
