@@ -221,3 +221,11 @@ def test_the_sample_cap_applies_to_each_walk_as_to_a_single_run():
         assert len(simulate_batch(walks, "pid").results) == 2  # the sum, 2n, is beyond the cap
     with validation.sample_cap(n - 1), pytest.raises(TooLarge, match="walk 1 of the batch"):
         simulate_batch([Walk(walk_refs(0.5, 0.03)), walks[1]], "pid")
+
+
+def test_a_batch_entry_that_is_not_a_walk_is_named_with_its_type():
+    """A bare References in the list (a Walk forgotten): the error names its index, its type and what is expected,
+    before anything is simulated."""
+    with pytest.raises(OutOfRange) as info:
+        simulate_batch([Walk(walk_refs()), walk_refs()], "pid")  # type: ignore[list-item]
+    assert str(info.value) == "walks[1] = 'References' is out of range; valid: a naodyn.sim.Walk"

@@ -77,6 +77,30 @@ def test_laws_start_and_end_at_rest_with_zero_acceleration():
     np.testing.assert_allclose(dx, [0, 2 * 0.015 / T1], atol=1e-15)  # reaches v_c = s/(2 T1) with s/4 = 0.015
 
 
+def test_laws_of_float32_times_are_computed_in_float64():
+    """Times given in single precision (e.g. read from a float32 file) are widened first: B and the start advance,
+    with their derivatives, equal the chapter-4 formulas evaluated here in float64 at the same (float32-rounded)
+    times, to float64 round-off (1e-13 of each law's peak, B'' ≈ 40 1/s²) — single-precision arithmetic would be
+    off by ~1e-7 relative."""
+    t32 = np.linspace(0.01, T1 - 0.01, 41, dtype=np.float32)
+    t = t32.astype(np.float64)
+    w = 4 * np.pi * t / T1
+    rise = 2 * t / T1 - np.sin(w) / (2 * np.pi)
+    first = t <= T1 / 2
+    sign = np.where(first, 1.0, -1.0)
+    bump = (np.where(first, rise, 2 - rise), sign * (2 / T1) * (1 - np.cos(w)), sign * (8 * np.pi / T1**2) * np.sin(w))
+    u, s = t / T1, 0.015
+    start = (
+        s * (u - np.sin(np.pi * u) / np.pi),
+        s * (1 - np.cos(np.pi * u)) / T1,
+        s * np.pi * np.sin(np.pi * u) / T1**2,
+    )
+    for got, want in ((gait.bump(t32, T1), bump), (gait.advance(t32, T1, s, "start"), start)):
+        for x, y in zip(got, want):
+            assert x.dtype == np.float64
+            assert np.abs(x - y).max() <= 1e-13 * np.abs(y).max()
+
+
 def test_foot_height_is_the_cycloid_not_the_listing_sine_arch():
     """E-13: ż_pie = h_p·B'(t). The listing's Zpiep (derivative of h_p sin(π(x/S + 1/2))) gives 48.7 mm/s at
     t = 0.4 (T1 = 1); the cycloid gives 20.7 mm/s (docs/errata.md#E-13)."""

@@ -264,6 +264,20 @@ def test_a_mimic_joint_naodyn_cannot_twin_is_refused():
         dynamics.mass_matrix(mimic, mimic.createData(), np.zeros(1))
 
 
+def test_a_mimic_joint_of_scaling_zero_is_refused_naming_it():
+    """A mimicking joint with scaling 0 (it does not move: no twin axis to derive): the error names that joint."""
+    pin.seed(4)
+    model = pin.Model()
+    a = model.addJoint(0, pin.JointModelRY(), pin.SE3.Identity(), "a")
+    model.appendBodyToJoint(a, pin.Inertia.Random(), pin.SE3.Identity())
+    b = model.addJoint(a, pin.JointModelRX(), pin.SE3.Random(), "b")
+    model.appendBodyToJoint(b, pin.Inertia.Random(), pin.SE3.Identity())
+    mimic = pin.transformJointIntoMimic(model, a, b, 0.0, 0.0)
+    with pytest.raises(UnsupportedMimicJoint, match="mimic joint 'b': its mimicked joint .* scaling 0") as info:
+        dynamics.mass_matrix(mimic, mimic.createData(), np.zeros(1))
+    assert info.value.joint == "b"
+
+
 def test_armature_of_a_coupled_model_enters_m_as_in_rnea(rng):
     """tau = M a + C v + G (eq. 3.54) with joint armature on a coupled model: M carries it like pin.rnea does."""
     r = naodyn.load("thesis-legs", coupled=True)

@@ -24,7 +24,20 @@ def test_a_result_gives_its_simulated_and_its_reference_motion():
     for signal in ("q", "q_ref"):
         motion = Motion.from_result(result, signal)
         np.testing.assert_array_equal(motion.angles, expected)
-        assert motion.source.endswith(f", {signal}")
+        assert motion.source == f"walk result, {signal}"  # the default source, then the signal
+
+
+def test_a_motion_holds_float64_angles_and_text_sides_whatever_it_is_given():
+    """Angles given in single precision or as integers, sides as a Python object array: the Motion holds the
+    float64 angles (the values exactly: float32 and small integers are exact in float64) and text sides, as its
+    fields are typed, so that every export computes in double precision."""
+    t = np.array([0.0, 0.5, 1.0])
+    sides = np.array(["right", "right", "left"], dtype=object)
+    for given in (np.full((3, len(LEG_JOINTS)), 0.1, dtype=np.float32), np.zeros((3, len(LEG_JOINTS)), dtype=int)):
+        motion = Motion(t, sides, given, "test")
+        assert motion.angles.dtype == np.float64
+        assert np.array_equal(motion.angles, given.astype(np.float64))
+        assert motion.support.dtype.kind == "U" and list(motion.support) == list(sides)
 
 
 def test_a_motion_needs_two_samples():

@@ -1,0 +1,84 @@
+"""The figures as written: ``verify.png`` (:func:`naodyn.verification.figure`) — its size in pixels is the figure's
+9 × 10 in at 90 dpi, read back from the PNG's own header, and the settling line its x label calls grey is grey on
+every panel (runs: 0.1 s of NAO's zero posture at one stiffness, the verification's MuJoCo run) — and ``sweep.png``
+(:func:`naodyn.sweeps.figure.sweep_figure`), written only when given a path."""
+
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+import pytest
+from matplotlib.colors import to_rgba
+
+from naodyn import verification
+from naodyn.models.nao_h25 import LEG_JOINTS
+from naodyn.sweeps import figure as sweep_figure
+from naodyn.verification import inputs
+
+#: Pixel size of verify.png: figsize (9, 10) in × 90 dpi, no tight bounding box.
+WIDTH, HEIGHT = 9 * 90, 10 * 90
+
+
+@pytest.fixture(scope="module")
+def drawn(tmp_path_factory):
+    t = inputs.CONTROL_PERIOD * np.arange(101)
+    targets = inputs.Targets(t, np.zeros((len(t), len(LEG_JOINTS))), np.full(len(t), "right"), "zero posture", "test")
+    report = verification.check(targets, [50.0])
+    figures = []
+    real = verification.Figure
+
+    class Recorded(real):  # the Figure verification.figure draws, kept to be looked at
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            figures.append(self)
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(verification, "Figure", Recorded)
+    path = tmp_path_factory.mktemp("verify") / "verify.png"
+    try:
+        verification.figure(report.simulations, report.kinematic, path)
+    finally:
+        mp.undo()
+    (fig,) = figures
+    return path, fig, report
+
+
+def test_verify_png_is_9_by_10_inches_at_90_dpi(drawn):
+    path, _, _ = drawn
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
+    assert struct.unpack(">II", data[16:24]) == (WIDTH, HEIGHT)
+
+
+def test_the_settling_line_is_grey_on_every_panel(drawn):
+    """The x label says the walk starts after the settling (grey line): each of the 4 panels has a vertical line
+    at the settling time, drawn in a grey (equal RGB, neither black nor white)."""
+    _, fig, report = drawn
+    settle = report.simulations[0].settle
+    assert "grey line" in fig.axes[3].get_xlabel()
+    assert len(fig.axes) >= 4
+    for ax in fig.axes[:4]:
+        vertical = [line for line in ax.get_lines() if np.all(np.asarray(line.get_xdata(), float) == settle)]
+        assert len(vertical) == 1
+        r, g, b, _ = to_rgba(vertical[0].get_color())
+        assert r == g == b and 0.2 < r < 0.9
+
+
+def test_sweep_png_is_written_only_when_a_path_is_given(tmp_path):
+    """``sweep.png`` of a 4-walk sweep of one parameter: with a path, a PNG of (3.6 · 1 + 0.8) × 9 in at 90 dpi
+    (read from its header); without one, the figure only (nothing written, no error)."""
+    header = ["sample", "gains.kp", *(p[0] for p in sweep_figure.PANELS), "admissible", "diverged", "rejected"]
+    rows = [
+        [str(i), str(0.5 + i / 4), str(1e-3 * (1 + i)), str(5e-4 * (1 + i)), "0.8", "12.5", "True", "False", ""]
+        for i in range(4)
+    ]
+    path = tmp_path / "sweep.png"
+    fig = sweep_figure.sweep_figure(header, rows, ["gains.kp"], path)
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
+    assert struct.unpack(">II", data[16:24]) == (round((3.6 + 0.8) * 90), 9 * 90)
+    assert fig.get_suptitle() == "4 walks: 0 diverged, 0 rejected by the gait"
+    before = set(tmp_path.iterdir())
+    sweep_figure.sweep_figure(header, rows, ["gains.kp"])
+    assert set(tmp_path.iterdir()) == before
