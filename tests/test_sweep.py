@@ -10,6 +10,7 @@ import csv
 import json
 import logging
 import time
+from contextlib import contextmanager
 from dataclasses import replace
 from itertools import product
 from pathlib import Path
@@ -23,7 +24,7 @@ from naodyn.errors import NaodynError, SchedulerUnreachable, SweepMismatch
 from naodyn.sim import Walk, metrics, run
 from naodyn.sim.settings import WalkSettings
 from naodyn.studies import walk
-from naodyn.sweeps import evaluate, spec
+from naodyn.sweeps import cluster, evaluate, spec, table
 from naodyn.sweeps import run as sweep
 from naodyn.validation import max_samples
 
@@ -121,7 +122,18 @@ PERTURB_10 = 'samples = { method = "random", count = 10, seed = 3 }\n[vary]\n"st
             'samples = { method = "grid" }\n[vary]\n"gait.first_support" = ["up"]\n',
             "unknown vary.gait.first_support[0] 'up'",
         ),
-        ('samples = { method = "grid" }\n[vary]\n"gait.f_c" = []\n', "a list of 1 to 1,000,000 values"),
+        (
+            'samples = { method = "grid" }\n[vary]\n"gait.f_c" = []\n',
+            "vary.gait.f_c = [] is out of range; valid: a list of 1 to 1,000,000 values for method grid",
+        ),
+        (
+            'samples = { method = "grid" }\n[vary]\n"gait.f_c" = ['
+            + ", ".join(f"{0.012 + 1e-5 * i:.5f}" for i in range(1001))
+            + ']\n"gains.kp" = ['
+            + ", ".join(f"{1 + 0.01 * i:.2f}" for i in range(1000))
+            + "]\n",
+            "the [vary] grid = '1.001e+06 walks' is out of range; valid: at most 1,000,000 walks",
+        ),
         (
             'walk = { steps = 2 }\nsamples = { method = "grid" }\n[vary]\n"gait.steps" = [1, 2]\n',
             "walk.steps = 2 is out of range; valid: omitted when [vary] has gait.steps",
@@ -464,3 +476,48 @@ def test_an_unreachable_scheduler_is_a_quick_clear_error(tmp_path, capsys):
     assert cli.main(argv) == 2
     err = capsys.readouterr().err
     assert "--workers 2 is for the local cluster" in err and err.count("\n") == 1
+
+
+def test_read_rows_keeps_a_quoted_line_break_in_a_cell(tmp_path):
+    """A CSV cell holding a line break (quoted, as the csv module writes it): read back as written, \r\n included
+    (the csv module's files are opened with newline="")."""
+    path = tmp_path / "sweep.csv"
+    with path.open("w", newline="", encoding="utf-8") as f:
+        csv.writer(f).writerows([["sample", "rejected"], ["0", "line one\r\nline two"], ["1", ""]])
+    assert table.read_rows(path) == (["sample", "rejected"], [["0", "line one\r\nline two"], ["1", ""]])
+
+
+def test_a_folder_of_another_spec_names_both_hashes(tmp_path):
+    """The folder's sweep.json has another hash: refused before anything runs, naming the first 12 hex digits of
+    the folder's hash and of this spec's."""
+    s = spec.load(_spec(tmp_path, SHORT + 'samples = { count = 1, seed = 1 }\n[vary]\n"start.perturb" = [0, 0.01]\n'))
+    out = tmp_path / "out"
+    out.mkdir()
+    other = "0123456789abcdef" * 4
+    (out / sweep.MARKER).write_text(json.dumps({"format": spec.FORMAT, "status": "incomplete", "hash": other}))
+    with pytest.raises(SweepMismatch) as info:
+        sweep.run(s, out, "inline")
+    assert f"(hash {other[:12]}…, this spec's is {s.hash[:12]}…)" in str(info.value)
+    assert sorted(p.name for p in out.iterdir()) == [sweep.MARKER]
+
+
+def test_run_evaluates_its_chunks_on_the_client_it_connected(tmp_path, monkeypatch):
+    """With a scheduler, the chunks go to the client that ``cluster.connect`` returned (a stand-in here: the chunks
+    are then evaluated in this process, as the inline scheduler does)."""
+    client = object()
+    seen = []
+    real_map = cluster.map_chunks
+
+    @contextmanager
+    def connect(scheduler, workers=None, chunks=1):
+        yield client
+
+    def map_chunks(function, args, chunks, on=None):
+        seen.append(on)
+        return real_map(function, args, chunks, None)
+
+    monkeypatch.setattr(cluster, "connect", connect)
+    monkeypatch.setattr(cluster, "map_chunks", map_chunks)
+    s = spec.load(_spec(tmp_path, SHORT + 'samples = { count = 1, seed = 1 }\n[vary]\n"start.perturb" = [0, 0.01]\n'))
+    report, _ = sweep.run(s, tmp_path / "out", "local", workers=1)
+    assert seen == [client] and report["walks_run"] == 1
