@@ -23,7 +23,7 @@ from proxsuite import proxqp
 from naodyn import gait
 from naodyn.control import whole_body, whole_body_tasks
 from naodyn.dynamics.floating_base import BAUMGARTE, WholeBody
-from naodyn.errors import InfeasibleControl
+from naodyn.errors import InfeasibleControl, NonFiniteValue
 from naodyn.gait import patterns
 from naodyn.models import nao_h25
 from naodyn.sim import wholebody
@@ -197,3 +197,18 @@ def test_an_infeasible_qp_names_the_family_whose_relaxation_solves_it(standing):
     rows = whole_body.ROW_FAMILIES == whole_body.FAMILIES.index(info.value.constraint)
     assert not solved(lo, hi)
     assert solved(np.where(rows, -np.inf, lo), np.where(rows, np.inf, hi))
+
+
+def test_a_nan_reference_is_refused_before_the_solver(standing):
+    """A NaN CoM reference (ProxQP, given the NaN cost it makes, did not return within 200 s): the QP names the
+    array and entry at once, and the next step solves normally."""
+    body, q, v, placements = standing
+    qp = whole_body.WholeBodyQP()
+    bad = whole_body_tasks.TaskReferences(
+        com=np.full((1, 3, 3), np.nan), foot=np.zeros((1, 3, 3)), free=np.array(["left"]), legs=_sample(body, q, v).legs
+    )
+    with pytest.raises(NonFiniteValue, match=r"^whole-body QP at t = 0\.5000 s: g\[\d+\] = nan is not finite"):
+        qp.solve(0.5, q, v, placements, bad, 0, 1e-3)
+    c = pin.centerOfMass(body.model, body.data, q).copy()
+    sol = qp.solve(0.5, q, v, placements, _sample(body, q, v, com=[c, 0 * c, 0 * c]), 0, 1e-3)
+    assert np.isfinite(sol.a).all()

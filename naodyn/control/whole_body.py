@@ -83,7 +83,7 @@ from naodyn import validation
 from naodyn.control import whole_body_contacts
 from naodyn.control.whole_body_tasks import Gains, TaskReferences, Weights
 from naodyn.dynamics.floating_base import BAUMGARTE, WholeBody
-from naodyn.errors import InfeasibleControl
+from naodyn.errors import InfeasibleControl, NonFiniteValue
 from naodyn.models import nao_h25
 
 #: The whole-body controller names (:func:`naodyn.sim.wholebody.simulate`).
@@ -208,9 +208,15 @@ class WholeBodyQP:
     ) -> Solution:
         """The QP at time ``t`` (s) and state (q, v), soles in contact ``placements`` (side → reference placement of
         its contact, empty for none), tracking sample ``k`` of ``refs``. ``dt`` (s) sets the coupling's deadbeat
-        target."""
+        target. A problem with a NaN or infinite entry (a non-finite state or reference) raises
+        :class:`~naodyn.errors.NonFiniteValue` naming the array (H, g, A, b, C) and its flat index: ProxQP would not
+        return on it."""
         start = time.perf_counter()
         problem, torque_map, torque_offset = self._build(q, v, placements, refs, k, dt)
+        for name, x in zip(("H", "g", "A", "b", "C"), problem[:5]):  # ProxQP does not return on NaN or inf data
+            bad = np.flatnonzero(~np.isfinite(x))
+            if bad.size:
+                raise NonFiniteValue(f"whole-body QP at t = {t:.4f} s: {name}", int(bad[0]), float(x.flat[bad[0]]))
         self.stats.build.append(time.perf_counter() - start)
         qp = self._qp
         if self._initialised:
