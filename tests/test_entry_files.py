@@ -8,6 +8,7 @@ system's own wording of the error (os.strerror), so a changed word or a reason s
 from __future__ import annotations
 
 import errno
+import io
 import os
 import re
 import signal
@@ -24,12 +25,16 @@ from naodyn.dynamics.symbolic.entry_files import Unusable, UnusableFolder
 ROOT = os.geteuid() == 0
 
 
+class Hung(Exception):
+    """A read that waited; not an OSError (as TimeoutError is), which the reader would turn into a refusal."""
+
+
 @contextmanager
 def deadline(seconds: int):
     """Fail instead of hanging (a FIFO opened for reading without O_NONBLOCK waits for a writer)."""
 
     def expire(signum, frame):
-        raise TimeoutError(f"still running after {seconds} s")
+        raise Hung(f"still running after {seconds} s")
 
     old = signal.signal(signal.SIGALRM, expire)
     signal.alarm(seconds)
@@ -97,7 +102,8 @@ def test_kind_of_a_block_device_and_of_no_known_type():
 
 @pytest.mark.parametrize("size", [0, 1, (1 << 20) - 1, 1 << 20, (5 << 20) // 2])
 def test_our_own_regular_file_is_read_whole(tmp_path, size):
-    """Every byte, across the 1 MiB reads (a file of 2.5 MiB needs three); an empty file is b"", not a miss."""
+    """Every byte, of any size up to the bound (around 1 MiB, and 2.5 MiB: far more than one buffer of the
+    reader); an empty file is b"", not a miss."""
     data = os.urandom(size)
     path = private_file(tmp_path / "entry.json", data)
     before = open_fds()
@@ -215,99 +221,212 @@ def test_the_default_bound_is_64_mib():
 
 
 # ----------------------------------------------------------------------------------------------------------------
-# read_bytes: the path changed between lstat and open (what O_NOFOLLOW, O_NONBLOCK and fstat are for)
+# read_bytes: the path changed after it was checked (what O_NOFOLLOW, O_NONBLOCK and fstat are for)
 # ----------------------------------------------------------------------------------------------------------------
+# read_bytes lstats the entry, then opens it through naodyn.fileio.files.open_regular, which looks at the path again
+# (stat, not following a link), opens it (O_NOFOLLOW | O_NONBLOCK) and fstats the open file (a regular file, the
+# inode it looked at, within the bound); read_bytes then checks the open file is ours (fstat) and reads at most the
+# bound + 1 bytes. A concurrent process can change the path in two windows: after read_bytes' lstat (open_regular's
+# stat sees it), or after every look at the path, right before the open (only the open's flags and the fstat can).
 
 
-@pytest.fixture
-def swap_after_lstat(monkeypatch):
-    """Run ``change()`` right after read_bytes' lstat of the entry, as a concurrent process could."""
-    real_lstat = os.lstat
+def hook(monkeypatch, window: str):
+    """``(register, ran)``: ``register(change)`` runs ``change()`` once in ``window`` of read_bytes — "after lstat"
+    (right after its lstat of the entry) or "before open" (right before os.open, after every look at the path) —
+    as a concurrent process could; ``ran()`` tells whether it did."""
     changes: list = []
 
-    def lstat(path, *args, **kwargs):
-        st = real_lstat(path, *args, **kwargs)
+    def run():
         while changes:
             changes.pop()()
-        return st
 
-    monkeypatch.setattr(entry_files.os, "lstat", lstat)
-    return changes.append
+    if window == "after lstat":
+        real_lstat = os.lstat
+
+        def lstat(path, *args, **kwargs):
+            st = real_lstat(path, *args, **kwargs)
+            run()
+            return st
+
+        monkeypatch.setattr(entry_files.os, "lstat", lstat)
+    else:
+        real_open = os.open
+
+        def opening(*args, **kwargs):
+            run()
+            return real_open(*args, **kwargs)
+
+        monkeypatch.setattr(entry_files.os, "open", opening)
+    return changes.append, lambda: not changes
 
 
-def test_a_link_swapped_in_after_lstat_is_not_followed(tmp_path, swap_after_lstat):
-    """The file lstat saw is moved away and a link to it put in its place: same inode behind the link, so only
-    O_NOFOLLOW refuses it (ELOOP)."""
+@pytest.fixture(params=["after lstat", "before open"])
+def swap(request, monkeypatch):
+    """``(window, register)`` for each window (:func:`hook`); the test fails if the change never ran."""
+    register, ran = hook(monkeypatch, request.param)
+    yield request.param, register
+    assert ran(), f"the change {request.param} never ran"
+
+
+def test_a_link_swapped_in_is_not_followed(tmp_path, swap):
+    """The file looked at is moved away and a link to it put in its place: the same inode behind the link. After
+    lstat, open_regular's own stat (not following links) refuses it unopened; right before the open, only
+    O_NOFOLLOW does (ELOOP). Either way it is named as a link, and no descriptor is left open."""
+    window, register = swap
     path = private_file(tmp_path / "entry.json", b"{}")
     moved = tmp_path / "moved.json"
 
-    def swap():
+    def swap_in():
         os.rename(path, moved)
         os.symlink(moved, path)
 
-    swap_after_lstat(swap)
+    register(swap_in)
+    before = open_fds()
     with pytest.raises(Unusable) as caught:
         entry_files.read_bytes(path)
-    assert str(caught.value) == f"the entry cannot be opened ({os.strerror(errno.ELOOP)})"
-
-
-def test_a_fifo_swapped_in_after_lstat_is_not_waited_on(tmp_path, swap_after_lstat):
-    path = private_file(tmp_path / "entry.json", b"{}")
-
-    def swap():
-        path.unlink()
-        os.mkfifo(path, 0o600)
-
-    swap_after_lstat(swap)
-    before = open_fds()
-    with deadline(20), pytest.raises(Unusable) as caught:
-        entry_files.read_bytes(path)
-    assert str(caught.value) == "the entry was replaced while it was opened"
+    assert str(caught.value) == f"{path}: a symbolic link, not a regular file; not a naodyn cache entry"
     assert open_fds() == before
 
 
-def test_another_file_swapped_in_after_lstat_is_refused(tmp_path, swap_after_lstat):
+def test_a_fifo_swapped_in_is_not_waited_on(tmp_path, swap):
+    """After lstat, open_regular's stat names the FIFO (never opened); right before the open, the open does not
+    wait for a writer (O_NONBLOCK: else the deadline) and the fstat of the open FIFO refuses it; the descriptor is
+    closed."""
+    window, register = swap
+    path = private_file(tmp_path / "entry.json", b"{}")
+
+    def swap_in():
+        path.unlink()
+        os.mkfifo(path, 0o600)
+
+    register(swap_in)
+    before = open_fds()
+    with deadline(20), pytest.raises(Unusable) as caught:
+        entry_files.read_bytes(path)
+    expected = {
+        "after lstat": f"{path}: a FIFO, not a regular file; not a naodyn cache entry",
+        "before open": f"{path}: replaced while it was opened (now a FIFO); not a naodyn cache entry",
+    }[window]
+    assert str(caught.value) == expected
+    assert open_fds() == before
+
+
+def test_another_file_swapped_in_is_refused_unless_every_check_is_made_on_it(tmp_path, swap):
+    """Right before the open: the open file is not the inode looked at (fstat), refused, the descriptor closed.
+    After lstat (before open_regular's look at the path), the other file is the one every check is made on — regular,
+    not a link, within the bound (open_regular), ours and not writable by others (read_bytes' fstat) — and read, as
+    it would have been had it been there first (the same checks refuse a bad one: the tests above and below)."""
+    window, register = swap
     path = private_file(tmp_path / "entry.json", b"{}")
     other = private_file(tmp_path / "other.json", b"[]")
-    swap_after_lstat(lambda: os.replace(other, path))
-    with pytest.raises(Unusable) as caught:
-        entry_files.read_bytes(path)
-    assert str(caught.value) == "the entry was replaced while it was opened"
+    register(lambda: os.replace(other, path))
+    before = open_fds()
+    if window == "after lstat":
+        assert entry_files.read_bytes(path) == b"[]"
+    else:
+        with pytest.raises(Unusable) as caught:
+            entry_files.read_bytes(path)
+        assert (
+            str(caught.value) == f"{path}: replaced while it was opened (now a regular file); not a naodyn cache entry"
+        )
+    assert open_fds() == before
 
 
-def test_an_entry_made_writable_by_others_after_lstat_is_refused(tmp_path, swap_after_lstat):
+def test_an_entry_made_writable_by_others_after_it_was_looked_at_is_refused(tmp_path, swap):
     """The same inode, its mode changed: only the fstat of the open file sees it."""
+    window, register = swap
     path = private_file(tmp_path / "entry.json", b"{}")
-    swap_after_lstat(lambda: os.chmod(path, 0o602))
+    register(lambda: os.chmod(path, 0o602))
     with pytest.raises(Unusable) as caught:
         entry_files.read_bytes(path)
     assert str(caught.value) == "the entry is writable by group or others (mode 0602)"
 
 
-def test_an_entry_that_grows_past_the_bound_while_read_is_refused(tmp_path, monkeypatch, swap_after_lstat):
+@pytest.mark.parametrize("grown", [10, 11])
+def test_an_entry_that_grows_past_the_bound_before_it_is_opened_is_refused(tmp_path, monkeypatch, swap, grown):
+    """5 bytes at lstat, ``grown`` when opened: the fstat of the open file is checked against the bound (the entry's,
+    passed to open_regular); to the bound exactly it is read whole."""
+    window, register = swap
     monkeypatch.setattr(entry_files, "MAX_ENTRY_BYTES", 10)
-    path = private_file(tmp_path / "entry.json", b"01234")
+    data = b"0123456789a"[:grown]
+    path = private_file(tmp_path / "entry.json", data[:5])
 
-    def grow(by: bytes):
+    def grow():
         with open(path, "ab") as f:
-            f.write(by)
+            f.write(data[5:])
 
-    swap_after_lstat(lambda: grow(b"56789"))  # to the bound exactly: read
-    assert entry_files.read_bytes(path) == b"0123456789"
-    private_file(path, b"01234")
-    swap_after_lstat(lambda: grow(b"56789a"))  # one byte more
-    with pytest.raises(Unusable) as caught:
-        entry_files.read_bytes(path)
-    assert str(caught.value) == "the entry is longer than 10 bytes"
+    register(grow)
+    if grown <= 10:
+        assert entry_files.read_bytes(path) == data
+    else:
+        with pytest.raises(Unusable) as caught:
+            entry_files.read_bytes(path)
+        assert str(caught.value) == f"{path}: larger than 10 bytes; not a naodyn cache entry"
 
 
-def test_a_read_error_is_named_and_the_descriptor_closed(tmp_path, monkeypatch):
-    path = private_file(tmp_path / "entry.json", b"{}")
+@pytest.fixture
+def after_fstat(monkeypatch):
+    """``(register, offset)``: ``register(change)`` runs ``change()`` right after the first fstat of the open entry
+    (open_regular's: after every check of the open file, its size included, before a byte is read); ``offset()`` is
+    then how many bytes were taken from the file, read through a duplicate of that descriptor (the two share one
+    file offset). The test fails if the change never ran."""
+    real_fstat = os.fstat
+    changes: list = []
+    duplicates: list[int] = []
 
-    def failing_read(fd, n):
-        raise OSError(errno.EIO, os.strerror(errno.EIO))
+    def fstat(fd, *args, **kwargs):
+        st = real_fstat(fd, *args, **kwargs)
+        if changes:
+            duplicates.append(os.dup(fd))
+        while changes:
+            changes.pop()()
+        return st
 
-    monkeypatch.setattr(entry_files.os, "read", failing_read)
+    monkeypatch.setattr(entry_files.os, "fstat", fstat)
+    yield changes.append, lambda: os.lseek(duplicates[0], 0, os.SEEK_CUR)
+    for fd in duplicates:
+        os.close(fd)
+    assert duplicates and not changes, "the change after fstat never ran"
+
+
+@pytest.mark.parametrize(
+    ("bound", "size", "grown"),
+    [(10, 5, 10), (10, 5, 11), (10, 5, 4 << 20), (3 << 19, 1 << 20, 2 << 20)],
+    ids=["to the bound", "one byte past", "4 MiB past", "1 MiB to 2 MiB, bound 1.5 MiB"],
+)
+def test_an_entry_that_grows_past_the_bound_while_read_is_refused(
+    tmp_path, monkeypatch, after_fstat, bound, size, grown
+):
+    """The file grows after its size was checked: the bound holds for what is read, not only for the size fstat saw.
+    To the bound exactly it is read whole; past it, refused — and at most the bound + 1 bytes are asked for, so
+    however far it grew no more than one buffer of the reader beyond that is taken from the file (4 MiB past a bound
+    of 10 bytes). 1 MiB when checked, 2 MiB when read, a bound of 1.5 MiB: cut at the bound for a read of more than
+    one buffer too."""
+    register, offset = after_fstat
+    monkeypatch.setattr(entry_files, "MAX_ENTRY_BYTES", bound)
+    data = os.urandom(grown)
+    path = private_file(tmp_path / "entry.json", data[:size])
+
+    def grow():
+        with open(path, "ab") as f:
+            f.write(data[size:])
+
+    register(grow)
+    if grown <= bound:
+        assert entry_files.read_bytes(path) == data
+    else:
+        with pytest.raises(Unusable) as caught:
+            entry_files.read_bytes(path)
+        assert str(caught.value) == f"the entry is longer than {bound} bytes"
+    buffer = max(io.DEFAULT_BUFFER_SIZE, os.stat(path).st_blksize)
+    assert offset() <= bound + 1 + buffer
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/mem"), reason="needs Linux's /proc/self/mem")
+def test_a_read_error_is_named_and_the_descriptor_closed():
+    """A real read error, no stand-in: /proc/self/mem is a regular file of our own (mode 0600, size 0), and reading
+    it at offset 0 — an address never mapped — fails with EIO."""
+    path = Path("/proc/self/mem")
     before = open_fds()
     with pytest.raises(Unusable) as caught:
         entry_files.read_bytes(path)
@@ -550,22 +669,6 @@ def test_the_folder_is_private_from_the_moment_it_is_made(tmp_path, monkeypatch)
     finally:
         os.umask(old)
     assert seen == [0o700] and stat.S_IMODE(os.stat(folder).st_mode) == 0o700
-
-
-def test_an_entry_that_grows_past_the_bound_over_several_reads_is_refused(tmp_path, monkeypatch, swap_after_lstat):
-    """The bound counts every byte read, not the last read's: 1 MiB at lstat, 2 MiB by the time it is read (two
-    reads of 1 MiB, each below a bound of 1.5 MiB, together above it)."""
-    monkeypatch.setattr(entry_files, "MAX_ENTRY_BYTES", 3 << 19)
-    path = private_file(tmp_path / "entry.json", bytes(1 << 20))
-
-    def grow():
-        with open(path, "ab") as f:
-            f.write(bytes(1 << 20))
-
-    swap_after_lstat(grow)
-    with pytest.raises(Unusable) as caught:
-        entry_files.read_bytes(path)
-    assert str(caught.value) == f"the entry is longer than {3 << 19} bytes"
 
 
 def test_a_folder_removed_right_after_it_was_made_is_named(tmp_path, monkeypatch):
