@@ -7,8 +7,49 @@ reading a stack trace.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
+from numbers import Integral, Real
 from typing import Any
+
+#: Longest text :func:`number` prints for a value that is not a number (its repr, cut with "..."): one line stays
+#: readable whatever a file or a caller passes (a 10 MB string, a nested list).
+MAX_VALUE_TEXT = 60
+#: Integers of up to this many digits print exactly; longer ones in exponent form with the 17 significant digits
+#: that tell any two floats apart (a 2**1024 never prints its 309 digits).
+MAX_EXACT_DIGITS = 17
+
+
+def number(value: object) -> str:
+    """The one formatter of the numbers in naodyn's messages: a value and its bounds print through it, so that two
+    numbers print alike only if they are equal.
+
+    A real prints as Python's repr of the float, the shortest text that reads back as the same float (``0.012``,
+    ``150.0``, ``0.012000000000000002``, ``1e-05``, ``1e+16``: 17 significant digits at most, exponent form below
+    1e-4 and from 1e16 on, ``nan``, ``inf``); an integer exactly up to :data:`MAX_EXACT_DIGITS` digits, beyond in
+    exponent form (``1e+309``); NumPy scalars and 0-d arrays as the Python number they hold (never
+    ``np.float64(...)``); anything else as its repr, at most :data:`MAX_VALUE_TEXT` characters.
+    """
+    if getattr(value, "ndim", None) == 0 and callable(getattr(value, "item", None)):
+        value = value.item()  # type: ignore[attr-defined]  # a NumPy scalar or 0-d array: the Python value it holds
+    if isinstance(value, bool) or not isinstance(value, Real):
+        text = repr(value)
+        return text if len(text) <= MAX_VALUE_TEXT else text[: MAX_VALUE_TEXT - 3] + "..."
+    if isinstance(value, Integral):
+        n = abs(int(value))
+        if n < 10**MAX_EXACT_DIGITS:
+            return str(int(value))
+        # the leading digits by arithmetic: str() of an int of more than 4300 digits raises (CPython's limit)
+        exponent = int(math.log10(n))
+        while n // 10**exponent >= 10:  # log10 rounded down a power of ten
+            exponent += 1
+        while n < 10**exponent:  # or up
+            exponent -= 1
+        digits = str(n // 10 ** (exponent - MAX_EXACT_DIGITS + 1))
+        fraction = digits[1:].rstrip("0")
+        sign = "-" if int(value) < 0 else ""
+        return f"{sign}{digits[0]}{'.' if fraction else ''}{fraction}e+{exponent}"
+    return repr(float(value))  # Python's shortest text that reads back as the same float; inf, nan as such
 
 
 class NaodynError(Exception):
@@ -22,8 +63,8 @@ class InvalidChoice(NaodynError, ValueError):
         self.what = what
         self.value = value
         self.choices = tuple(choices)
-        listed = ", ".join(repr(c) for c in self.choices)
-        super().__init__(f"unknown {what} {value!r}; valid choices: {listed}")
+        listed = ", ".join(number(c) for c in self.choices)
+        super().__init__(f"unknown {what} {number(value)}; valid choices: {listed}")
 
 
 class InvalidShape(NaodynError, ValueError):
@@ -43,7 +84,7 @@ class NonFiniteValue(NaodynError, ValueError):
         self.what = what
         self.index = index
         self.value = value
-        super().__init__(f"{what}[{index}] = {value!r} is not finite; every entry must be a finite real number")
+        super().__init__(f"{what}[{index}] = {number(value)} is not finite; every entry must be a finite real number")
 
 
 class OutOfRange(NaodynError, ValueError):
@@ -53,7 +94,7 @@ class OutOfRange(NaodynError, ValueError):
         self.what = what
         self.value = value
         self.valid = valid
-        super().__init__(f"{what} = {value!r} is out of range; valid: {valid}")
+        super().__init__(f"{what} = {number(value)} is out of range; valid: {valid}")
 
 
 def _count_text(count: float) -> str:
@@ -262,8 +303,8 @@ class SimulationDiverged(NaodynError, RuntimeError):
         )
         super().__init__(
             f"simulation diverged at t = {time:.4f} s: speed ||{quantity}|| = {norm:.6g} over all joints "
-            f"(limit {limit:g}), the fastest joint {joint} at {value!r}; use a stable integrator (implicit-pd), a "
-            "smaller dt or softer gains"
+            f"(limit {number(limit)}), the fastest joint {joint} at {number(value)}; use a stable integrator "
+            "(implicit-pd), a smaller dt or softer gains"
         )
 
 
@@ -279,14 +320,16 @@ def diverged(time: float, quantity: str, v: Any, limit: float) -> SimulationDive
 
 
 class PhysicsCheckDiverged(NaodynError, RuntimeError):
-    """A MuJoCo run of ``naodyn verify`` that issued a warning (a non-finite or huge acceleration, a full contact or
-    constraint buffer) or whose state became non-finite, at time ``time`` (s) with servo stiffness ``stiffness``."""
+    """An unstable MuJoCo run of ``naodyn verify``: it issued a warning (a non-finite or huge acceleration, a full
+    contact or constraint buffer), its state became non-finite, or a servo's torque chattered between its limits (the
+    step's instability), at time ``time`` (s) with servo stiffness ``stiffness``; a failure of the simulation, not
+    a finding about the walk (not a fall)."""
 
     def __init__(self, time: float, stiffness: float, problem: str):
         self.time, self.stiffness, self.problem = time, stiffness, problem
         super().__init__(
-            f"the MuJoCo run diverged at t = {time:.4f} s (servo stiffness {stiffness:g} N m/rad): {problem}; "
-            "try a lower --stiffness"
+            f"the MuJoCo run diverged (an unstable simulation, not a fall) at t = {time:.4f} s (servo stiffness "
+            f"{number(stiffness)} N m/rad): {problem}; try a lower --stiffness"
         )
 
 
@@ -367,7 +410,9 @@ class NotBatched(NaodynError, ValueError):
 
     def __init__(self, what: str, value: object, reason: str):
         self.what, self.value, self.reason = what, value, reason
-        super().__init__(f"{what} {value!r} is not batched: {reason}; run it walk by walk with naodyn.sim.simulate")
+        super().__init__(
+            f"{what} {number(value)} is not batched: {reason}; run it walk by walk with naodyn.sim.simulate"
+        )
 
 
 class InvalidSweepSpec(NaodynError, ValueError):

@@ -12,7 +12,7 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue, OutOfRange, TooLarge
+from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue, OutOfRange, TooLarge, number
 
 #: The two support sides of the thesis chain: the foot that stands on the ground and carries frame 0.
 SUPPORTS = ("right", "left")
@@ -59,14 +59,15 @@ def vector(what: str, x: object, n: int) -> NDArray[np.float64]:
 
 
 def _interval(low: float | None, high: float | None, low_open: bool, high_open: bool, unit: str) -> str:
-    """The valid range in words, as the errors print it: ``[0, 1] s``, ``> 0 m``, ``<= 10``."""
+    """The valid range in words, as the errors print it: ``[0, 1] s``, ``> 0 m``, ``<= 10``; the bounds through
+    :func:`naodyn.errors.number`, as the value is, so a value outside prints unlike its bound."""
     suffix = f" {unit}" if unit else ""
     if low is not None and high is not None:
-        return f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}{suffix}"
+        return f"{'(' if low_open else '['}{number(low)}, {number(high)}{')' if high_open else ']'}{suffix}"
     if low is not None:
-        return f"{'>' if low_open else '>='} {low:g}{suffix}"
+        return f"{'>' if low_open else '>='} {number(low)}{suffix}"
     if high is not None:
-        return f"{'<' if high_open else '<='} {high:g}{suffix}"
+        return f"{'<' if high_open else '<='} {number(high)}{suffix}"
     return f"a finite real number{suffix}"
 
 
@@ -109,7 +110,7 @@ def integer(what: str, value: object, *, low: int | None = None, high: int | Non
     Python and NumPy integers are accepted, and so is a float with an integral value (``64.0``, as TOML and JSON
     give it); a bool, a fractional or non-finite number or a value out of range is refused with the range in words.
     """
-    bounds = [f"{op} {b}" for op, b in ((">=", low), ("<=", high)) if b is not None]
+    bounds = [f"{op} {number(b)}" for op, b in ((">=", low), ("<=", high)) if b is not None]
     valid = " ".join(["an integer", " and ".join(bounds)]).strip()
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value[()]

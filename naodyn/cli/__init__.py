@@ -6,6 +6,8 @@ output that cannot be written) prints one line, ``naodyn: error: ...``, and exit
 traceback. Ctrl-C prints ``naodyn: interrupted`` and exits with status 130, leaving earlier outputs as they were
 (:mod:`naodyn.fileio.outputs`). Any other exception is a bug: it prints one line, ``naodyn: internal error: TYPE:
 MESSAGE; rerun with --debug for the traceback``, and exits with status 1; ``--debug`` prints the traceback instead.
+A warning (e.g. the symbolic cache's :class:`~naodyn.errors.UnusableCacheWarning`) prints as one line too,
+``naodyn: warning: ...``, not in Python's two-line format (file, line, and the source line of the call).
 """
 
 from __future__ import annotations
@@ -13,10 +15,11 @@ from __future__ import annotations
 import argparse
 import sys
 import traceback
+import warnings
 from collections.abc import Sequence
-from typing import NoReturn
+from typing import NoReturn, TextIO
 
-from naodyn.errors import NaodynError, UsageError
+from naodyn.errors import NaodynError, UnusableCacheWarning, UsageError
 
 #: Exit status of an unexpected exception (a bug), of bad input, and of Ctrl-C (128 + SIGINT).
 EXIT_INTERNAL, EXIT_ERROR, EXIT_INTERRUPTED = 1, 2, 130
@@ -28,6 +31,26 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         raise UsageError(f"{message} (see {self.prog} -h)")
+
+
+#: The warnings naodyn issues on purpose: printed without their category's name.
+_OWN_WARNINGS = (UnusableCacheWarning,)
+
+
+def show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
+    """:func:`warnings.showwarning` of the ``naodyn`` command: ``naodyn: warning: MESSAGE`` on one line (another
+    library's warning names its category: ``naodyn: warning: DeprecationWarning: ...``); where it was issued is
+    left out, as in the error lines."""
+    text = " ".join(str(message).split())
+    kind = "" if issubclass(category, _OWN_WARNINGS) else f"{category.__name__}: "
+    print(f"naodyn: warning: {kind}{text}", file=sys.stderr if file is None else file, flush=True)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -57,6 +80,13 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``naodyn`` with ``argv`` (default: the command line); returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    with warnings.catch_warnings():  # the filters stay the user's (-W, PYTHONWARNINGS); only the printing is ours
+        warnings.showwarning = show_warning
+        return _run(argv)
+
+
+def _run(argv: list[str]) -> int:
+    """Parse ``argv`` and run its command; every outcome as its exit status (the module docstring)."""
     args = None
     try:
         args = build_parser().parse_args(argv)
