@@ -9,7 +9,7 @@ from typing import Any
 
 from naodyn.cli import options
 from naodyn.fileio import outputs
-from naodyn.models.mjcfgen import DEFAULT_STIFFNESS
+from naodyn.models.mjcfgen import DEFAULT_STIFFNESS, MAX_STIFFNESS
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -23,8 +23,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("naodyn-verify"), help="output folder (default ./naodyn-verify/)")
     p.add_argument(
         "--stiffness",
-        help=f"servo stiffness k_p in N m/rad, > 0, or several separated by commas (one run each; default "
-        f"{DEFAULT_STIFFNESS:g})",
+        help=f"servo stiffness k_p in N m/rad, in (0, {MAX_STIFFNESS:g}) (above, MuJoCo's 0.5 ms step is unstable), or "
+        f"several separated by commas (one run each; default {DEFAULT_STIFFNESS:g})",
     )
     p.add_argument(
         "--settle", help="time in s the first posture is held before the walk plays, in [0, 10] (default 0.5)"
@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     from naodyn.verification.physics import SETTLE
 
     texts = [DEFAULT_STIFFNESS] if args.stiffness is None else str(args.stiffness).split(",")
-    stiffnesses = [options.real("--stiffness", text, low=0, low_open=True, unit="N m/rad") for text in texts]
+    stiffnesses = [options.real("--stiffness", text, **verification.STIFFNESS_RANGE) for text in texts]
     settle = options.real("--settle", args.settle, default=SETTLE, low=0, high=verification.MAX_SETTLE, unit="s")
     found = verification.check(args.file, stiffnesses, settle)
     written = verification.write(found, args.out)

@@ -40,6 +40,14 @@ error. It is a modelling choice, not a measured NAO figure (Aldebaran publishes 
 link, AnkleRoll of a swinging foot, ≈ 2.8e-4 kg·m², has ω = √(k_p/I) ≈ 730 rad/s at k_p = 150, ω·dt ≈ 0.37),
 ``implicitfast`` integrator (the actuators' k_v damping integrated implicitly), gravity −:data:`~naodyn.GRAVITY` along
 z, angles in radians.
+
+**Stable stiffness** k_p < :data:`MAX_STIFFNESS`. ``implicitfast`` takes the servo's damping k_v q̇ implicitly but
+its spring k_p (q_target − q) explicitly: on a joint of reflected inertia m_j the step is semi-implicit Euler of
+m_j q̈ = −k_p q, whose step map has eigenvalues of modulus 1 for ω·dt < 2, ω = √(k_p / m_j), and a real one below
+−1 beyond (the implicit damping only widens the region: ω·dt < 2 holds for any damping ratio), so k_p < 4 m_j / dt².
+The smallest m_j is AnkleRoll's, 1.813e-4 kg·m² (the reflected inertia 1/(M⁻¹)_jj at the zero posture, the figure
+MuJoCo's ``dampratio`` uses; ``tests/test_verify_bounds.py`` reads it back from the model): k_p < 4 × 1.813e-4 /
+(5e-4)² = 2900 N·m/rad.
 """
 
 from __future__ import annotations
@@ -64,6 +72,10 @@ DAMPING_RATIO = 1.0
 
 #: MuJoCo timestep (s).
 TIMESTEP = 5e-4
+
+#: The stiffest servo (N·m/rad) the TIMESTEP integrates stably: 4 m_j / TIMESTEP² for the smallest reflected inertia
+#: m_j = 1.813e-4 kg·m² (module docstring), rounded down; ``naodyn verify --stiffness`` stays below it.
+MAX_STIFFNESS = 2900.0
 
 #: ``solref`` (time constant s, damping ratio) and ``solimp`` of the hip yaw-pitch equality: a stiff coupling (4
 #: timesteps; MuJoCo's default 0.02 s lets the two joints part by 0.06 rad under the walk's loads, this by < 1e-3).

@@ -34,13 +34,23 @@ MARKER = "verify.json"
 
 #: Largest settling time (s) and number of stiffnesses of one call.
 MAX_SETTLE, MAX_STIFFNESSES = 10.0, 16
+#: The range of a servo stiffness (:func:`naodyn.validation.real`'s bounds): (0, MAX_STIFFNESS) N·m/rad, below the
+#: stiffest servo the 0.5 ms step integrates stably (:data:`naodyn.models.mjcfgen.MAX_STIFFNESS`).
+STIFFNESS_RANGE: dict[str, Any] = {
+    "low": 0,
+    "low_open": True,
+    "high": mjcfgen.MAX_STIFFNESS,
+    "high_open": True,
+    "unit": "N m/rad (above, MuJoCo's 0.5 ms step is unstable)",
+}
 
 
 def check_stiffnesses(values: Sequence[object]) -> tuple[float, ...]:
-    """Servo stiffnesses (N·m/rad): 1 to MAX_STIFFNESSES finite values > 0."""
+    """Servo stiffnesses (N·m/rad): 1 to MAX_STIFFNESSES finite values in (0, MAX_STIFFNESS), the stiffnesses the
+    0.5 ms MuJoCo step integrates stably (:data:`naodyn.models.mjcfgen.MAX_STIFFNESS`)."""
     if not 1 <= len(values) <= MAX_STIFFNESSES:
         raise OutOfRange("number of stiffnesses", len(values), f"1 to {MAX_STIFFNESSES}")
-    return tuple(validation.real("servo stiffness", v, low=0, low_open=True, unit="N m/rad") for v in values)
+    return tuple(validation.real("servo stiffness", v, **STIFFNESS_RANGE) for v in values)
 
 
 def figure(runs: Sequence[Run], kinematic: KinematicWalk, path: Path) -> None:
@@ -169,4 +179,4 @@ def write(report: Report, out: str | Path) -> dict[str, Path]:
     return {"report": out / MARKER, "figure": out / "verify.png"}
 
 
-__all__ = ["MARKER", "Report", "check", "check_stiffnesses", "targets_of", "write"]
+__all__ = ["MARKER", "STIFFNESS_RANGE", "Report", "check", "check_stiffnesses", "targets_of", "write"]

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from naodyn import validation
 from naodyn.dynamics.floating_base import WholeBody
-from naodyn.errors import InvalidExportFile
+from naodyn.errors import InvalidExportFile, number
 from naodyn.io.motion import Motion, commanded
 from naodyn.io.naoqi import read_naoqi
 from naodyn.io.webots import read_webots
@@ -68,16 +68,29 @@ class Targets:
     kind: str
 
 
-def _grid(start: float, stop: float) -> NDArray[np.float64]:
-    """Times start, start + CONTROL_PERIOD, … up to stop (within 1e-9 s)."""
-    n = int(np.floor((stop - start) / CONTROL_PERIOD + 1e-9)) + 1
+#: Memory per control tick of the targets and their kinematic walk (bytes), for the sample budget: the time (8), the
+#: interpolated angles, their commanded copy and the columns they are stacked from (3 × 12 × 8), the kinematic
+#: walk's configuration (19 × 8) and support side (20).
+BYTES_PER_TARGET = 8 + 3 * 12 * 8 + 19 * 8 + 20
+
+
+def _grid(start: float, stop: float, source: str) -> NDArray[np.float64]:
+    """Times start, start + CONTROL_PERIOD, … up to stop (within 1e-9 s, :func:`naodyn.validation.sample_count`), the
+    grid of ``source``; its size is checked against the sample cap (:func:`naodyn.validation.sample_budget`) from
+    start and stop alone, before anything is allocated or interpolated: a motion whose last key is at 10⁵ s is
+    refused at once, not after gigabytes."""
+    n = validation.sample_budget(
+        f"the 1 ms control grid of {source} ({number(stop - start)} s)",
+        validation.sample_count(stop - start, CONTROL_PERIOD),
+        BYTES_PER_TARGET,
+    )
     return start + CONTROL_PERIOD * np.arange(n, dtype=np.float64)
 
 
 def from_motion(motion: Motion, source: str, kind: str = KINDS[".npz"]) -> Targets:
     """The targets of a :class:`~naodyn.io.motion.Motion`: linear between its samples, each grid time with the
     support of the last sample at or before it."""
-    t = _grid(float(motion.t[0]), float(motion.t[-1]))
+    t = _grid(float(motion.t[0]), float(motion.t[-1]), source)
     angles = np.column_stack([np.interp(t, motion.t, motion.angles[:, j]) for j in range(len(LEG_JOINTS))])
     rows = np.searchsorted(motion.t, t + 1e-9, side="right") - 1
     return Targets(t - t[0], commanded(angles), motion.support[rows], source, kind)
@@ -93,7 +106,7 @@ def read(path: str | Path) -> Targets:
     if kind == ".json":
         keys = read_naoqi(path)
         _every_motor(path, keys.names)
-        t = _grid(0.0, float(max(times[-1] for times in keys.times)))
+        t = _grid(0.0, float(max(times[-1] for times in keys.times)), str(path))
         sent = keys.sample(t)
         angles = np.zeros((len(t), len(LEG_JOINTS)))
         for k, name in enumerate(keys.names):
@@ -101,7 +114,7 @@ def read(path: str | Path) -> Targets:
     else:
         webots = read_webots(path)
         _every_motor(path, webots.names)
-        t = _grid(float(webots.times[0]), float(webots.times[-1]))
+        t = _grid(float(webots.times[0]), float(webots.times[-1]), str(path))
         sent = webots.sample(t)
         angles = np.zeros((len(t), len(LEG_JOINTS)))
         for k, name in enumerate(webots.names):

@@ -6,7 +6,15 @@ kinematic walk (:func:`naodyn.verification.inputs.kinematic_walk`: the support s
 too when the motion starts in double support), at rest. The servos hold the first posture for :data:`SETTLE` s (the
 soft contacts take the weight and the servos deflect under gravity), then play the targets:
 the control updates every 1 ms (two MuJoCo steps per control period). A MuJoCo warning (a non-finite or huge
-acceleration, a full contact or constraint buffer) stops the run with :class:`~naodyn.errors.PhysicsCheckDiverged`.
+acceleration, a full contact or constraint buffer), a non-finite state, or a servo whose torque jumps from one limit
+to the other at every step (:data:`CHATTER_STEPS`: the signature of a step too long for the servo, below) stops the
+run with :class:`~naodyn.errors.PhysicsCheckDiverged`: an unstable simulation, which says nothing of the walk, and is
+never reported as a fall.
+
+**Stable stiffness.** The servos are integrated stably below
+:data:`naodyn.models.mjcfgen.MAX_STIFFNESS` = 2900 N·m/rad (derived there from the 0.5 ms step and the smallest
+reflected inertia), the bound of ``--stiffness``; measured on a 3 s walk: upright at 50–2900 N·m/rad, the torque
+chattering between its limits and the robot thrown over from 5000 on.
 
 **Measures** (:func:`measure`), over the whole run (settling included):
 
@@ -31,7 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from naodyn import models, validation
-from naodyn.errors import PhysicsCheckDiverged
+from naodyn.errors import PhysicsCheckDiverged, number
 from naodyn.models import nao_h25
 from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.models.params import GRAVITY
@@ -45,6 +53,12 @@ UPRIGHT_TILT_DEG, UPRIGHT_HEIGHT_FRACTION = 30.0, 0.6
 LOAD_FRACTION = 0.25
 #: Memory of the recorded run per control tick (bytes), for :func:`naodyn.validation.sample_budget`.
 BYTES_PER_TICK = 400
+#: MuJoCo steps in a row at which a servo's torque jumps from one limit to the other before the run is called
+#: unstable: the period-2 mode of a step too long for the servo (its eigenvalue below −1) grows until the torque
+#: limit holds it, then reverses the full torque every 0.5 ms for as long as it runs (29–41 steps measured at 5000
+#: and 10^4 N·m/rad, the longest run), which no motion of the robot asks for; a stable run's bursts last at most 4
+#: steps (the 3 s walk at MAX_STIFFNESS), 0 at 50–150 N·m/rad.
+CHATTER_STEPS = 10
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +90,33 @@ def _warnings(d: mujoco.MjData) -> list[str]:
     ]
 
 
+class _Chatter:
+    """Counts, per servo, the MuJoCo steps in a row at which its torque jumped from one limit to the other (MuJoCo
+    clamps the torque to the limit exactly); :meth:`step` raises once a servo reaches :data:`CHATTER_STEPS`."""
+
+    def __init__(self, m: mujoco.MjModel):
+        self.limit = m.actuator_forcerange[:, 1].copy()  # the actuators are nao_h25.MOTORS, in order
+        self.timestep = float(m.opt.timestep)
+        self.previous = np.zeros(m.nu)
+        self.steps = np.zeros(m.nu, dtype=np.int64)
+
+    def step(self, d: mujoco.MjData, stiffness: float) -> None:
+        """Count the step just taken; raise :class:`~naodyn.errors.PhysicsCheckDiverged` on a chattering servo."""
+        force = d.actuator_force
+        jumped = (np.abs(force) >= self.limit) & (force == -self.previous)
+        self.steps = np.where(jumped, self.steps + 1, 0)
+        self.previous = force.copy()
+        if self.steps.max() >= CHATTER_STEPS:
+            j = int(np.argmax(self.steps))
+            raise PhysicsCheckDiverged(
+                float(d.time),
+                stiffness,
+                f"the {nao_h25.MOTORS[j]} servo's torque jumped between its limits +-{number(float(self.limit[j]))} "
+                f"N m at each of the last {CHATTER_STEPS} steps of {number(self.timestep)} s (the step is too long "
+                "for a servo this stiff)",
+            )
+
+
 def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settle: float = SETTLE) -> Run:
     """Run MuJoCo on ``targets`` from the first posture of ``kinematic`` at servo stiffness ``stiffness``
     (N·m/rad) after ``settle`` s of holding it (module docstring)."""
@@ -104,9 +145,12 @@ def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settl
     tau = np.empty((ticks, m.nu))
     defect = np.empty(ticks)
     commands = targets.angles[:, columns]
+    chatter = _Chatter(m)
     for k in range(ticks):
         d.ctrl[:] = commands[max(k - n_settle, 0)]
-        mujoco.mj_step(m, d, substeps)
+        for _ in range(substeps):
+            mujoco.mj_step(m, d, 1)
+            chatter.step(d, stiffness)
         problems = _warnings(d)
         if problems or not np.isfinite(d.qpos).all():
             raise PhysicsCheckDiverged(float(d.time), stiffness, ", ".join(problems) or "non-finite state")

@@ -1,0 +1,96 @@
+"""naodyn verify within its bounds (issue 19 §3 and §5): a motion longer than the sample cap is refused from its
+last key before its 1 ms grid exists, a stiffness the 0.5 ms MuJoCo step cannot integrate is refused, and a run that
+turns unstable anyway is reported as an unstable simulation, never as a fall."""
+
+from __future__ import annotations
+
+import json
+import resource
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_verify import _lean, _targets
+
+from naodyn import cli, models, validation
+from naodyn.errors import PhysicsCheckDiverged, TooLarge
+from naodyn.io import Motion, export_naoqi
+from naodyn.models import mjcfgen
+from naodyn.models.nao_h25 import LEG_JOINTS, MOTORS
+from naodyn.verification import check_stiffnesses, inputs, physics
+
+
+def _naoqi_export(folder: Path, last: float) -> Path:
+    """A standing NAOqi export whose keys are at the 0.25 s lead-in and at ``last`` s."""
+    path = folder / "short.json"
+    export_naoqi(Motion(np.array([0.0, 1.0]), np.array(["right"] * 2), np.zeros((2, len(LEG_JOINTS))), "test"), path)
+    doc = json.loads(path.read_text())
+    doc["timeLists"] = [[0.25, last] for _ in doc["timeLists"]]
+    long = folder / "long.json"
+    long.write_text(json.dumps(doc))
+    return long
+
+
+def test_a_motion_past_the_cap_is_refused_before_its_grid(tmp_path, monkeypatch, capsys):
+    """Once the 1 ms grid, its interpolation and the kinematic walk were made first, and the cap checked only by
+    the MuJoCo run (a last key at 2000 s: refused after 25-44 s)."""
+
+    def never(*args):
+        raise AssertionError("the kinematic walk of a motion past the cap")
+
+    monkeypatch.setattr(inputs, "kinematic_walk", never)
+    path = _naoqi_export(tmp_path, 20.0)
+    assert cli.main(["verify", str(path), "--max-samples", "1000", "--out", str(tmp_path / "v")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"naodyn: error: the 1 ms control grid of {path} (20.0 s) would need 20,001 samples")
+    assert err.count("\n") == 1, err
+
+
+def test_a_motion_whose_last_key_is_at_1e5_s_is_refused_without_allocating(tmp_path, capsys):
+    """Once an internal MemoryError after 5.6 GB. (The process's peak resident memory, not tracemalloc's: the
+    bounded file reader asks for a buffer of its whole limit, which is never touched.)"""
+    path = _naoqi_export(tmp_path, 1e5)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB
+    status = cli.main(["verify", str(path), "--out", str(tmp_path / "v")])
+    grown = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+    err = capsys.readouterr().err
+    assert status == 2 and "would need 100,000,001 samples" in err and err.count("\n") == 1, err
+    assert grown < 200_000  # KiB: the command's imports at most; the grid's times alone would be 800 MB
+
+
+def test_targets_of_a_long_motion_in_memory_are_refused_before_their_grid():
+    motion = Motion(np.array([0.0, 20.0]), np.array(["right"] * 2), np.zeros((2, len(LEG_JOINTS))), "test")
+    with validation.sample_cap(1000), pytest.raises(TooLarge, match=r"^the 1 ms control grid of test \(20\.0 s\)"):
+        inputs.from_motion(motion, "test")
+
+
+def test_the_stiffness_bound_is_the_step_s_stability_limit():
+    """MAX_STIFFNESS = 4 m_min / dt², m_min the smallest reflected inertia, read back from MuJoCo's servo damping
+    k_v = 2 ζ √(k_p m_j) (``dampratio``)."""
+    m = models.mujoco_model(mjcfgen.DEFAULT_STIFFNESS)
+    kp, kv = m.actuator_gainprm[:, 0], -m.actuator_biasprm[:, 2]
+    inertia = (kv / (2 * mjcfgen.DAMPING_RATIO)) ** 2 / kp
+    assert MOTORS[int(np.argmin(inertia))].endswith("AnkleRoll")
+    limit = 4 * inertia.min() / m.opt.timestep**2
+    assert mjcfgen.MAX_STIFFNESS <= limit < 1.01 * mjcfgen.MAX_STIFFNESS, limit
+
+
+@pytest.mark.parametrize("stiffness", ["2900", "1e4", "1e300"])
+def test_a_stiffness_past_the_bound_is_refused(tmp_path, capsys, stiffness):
+    """Once accepted: from 10^4 N m/rad on, a walk upright at 150 was reported as a fall (torso at 134-180 deg)."""
+    argv = ["verify", str(tmp_path / "walk.npz"), "--stiffness", f"50,{stiffness}", "--out", str(tmp_path / "v")]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"--stiffness = {float(stiffness)!r} is out of range; valid: (0, 2900.0) N m/rad" in err, err
+    assert err.count("\n") == 1, err
+    with pytest.raises(ValueError, match="servo stiffness"):
+        check_stiffnesses([float(stiffness)])
+
+
+def test_an_unstable_run_is_an_unstable_simulation_not_a_fall():
+    """Past the bound (the run called directly), the servo torque chatters between its limits at every step and the
+    robot is thrown over: an error naming the instability, once a fall at 179 deg."""
+    targets = _targets(_lean(1.0, -0.15))
+    walk = inputs.kinematic_walk(targets)
+    with pytest.raises(PhysicsCheckDiverged, match=r"unstable simulation, not a fall.*servo's torque jumped between"):
+        physics.simulate(targets, walk, 1e4)
