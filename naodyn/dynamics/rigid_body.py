@@ -17,6 +17,12 @@ q₁ is tested too; M₁₁ of a free-flyer root is the constant mass, so there 
 input q·q, or the whole result, is tested instead (``tests/test_dynamics.py`` plants a NaN and an inf in every
 entry of every input).
 
+**A free-flyer's orientation is a unit quaternion.** On a model whose joint 1 is a free flyer (``nao-h25``),
+q[3:7] is the torso's quaternion, and Pinocchio builds its rotation without normalizing it: a quaternion of norm
+1 + δ gives R = I + (1 + δ)²(R̂ − I), off the rotation R̂ by up to 2|(1 + δ)² − 1| ≈ 4|δ| — a zero quaternion
+gives the identity, and finite, wrong, dynamics. Every wrapper therefore refuses |‖q[3:7]‖ − 1| >
+:data:`QUATERNION_TOL` (:func:`_unit_orientation`), one line through :func:`naodyn.validation.real`.
+
 Coupled models (mimic joints, see :mod:`naodyn.models.coupling`) are handled where Pinocchio 4.1 does not:
 
 * ``crba`` on a mimic model returns a wrong M from its second call on the same ``Data`` on (the error grows by a
@@ -47,6 +53,16 @@ _gravity = pin.computeGeneralizedGravity
 _coriolis = pin.computeCoriolisMatrix
 _nle = pin.nonLinearEffects
 
+
+#: Largest |‖q[3:7]‖ − 1| of a free-flyer configuration: 1e-9, what the result files hold the torso's quaternion
+#: to (:data:`naodyn.sim.result.UNIT_TOL`). A quaternion normalized in double precision (``pin.integrate``,
+#: ``pin.SE3ToXYZQUAT``, ``pin.normalize``) is unit to a few 1e-16, and one written with 10 significant digits to
+#: ~1e-10; what the tolerance lets through moves the rotation by at most 4e-9 (module docstring).
+QUATERNION_TOL = 1e-9
+
+#: The last model whose joint 1 was looked up (:func:`_unit_orientation`), and whether it is a free flyer.
+_looked_up: pin.Model | None = None
+_free_flyer = False
 
 #: The last model seen without mimic joints (nv == nvExtended): the fast path's identity test.
 _uncoupled: pin.Model | None = None
@@ -84,6 +100,34 @@ def _is_chain_root(model: pin.Model) -> bool:
     return True
 
 
+def _unit_orientation(model: pin.Model, q: ArrayLike) -> None:
+    """Refuse a configuration ``q`` of a free-flyer model whose quaternion q[3:7] is not unit within
+    :data:`QUATERNION_TOL`; a ``q`` of the wrong shape or with a non-finite entry is left to the wrapper's own checks,
+    which name it. The model's joint 1 is looked up once, for the last model seen."""
+    global _looked_up, _free_flyer
+    if model is not _looked_up:
+        _looked_up = model
+        _free_flyer = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
+    if not _free_flyer:
+        return
+    try:
+        x = np.asarray(q, dtype=float)
+    except (TypeError, ValueError):
+        return
+    if x.size != model.nq or x.shape not in ((model.nq,), (model.nq, 1)):
+        return
+    quaternion = x.reshape(-1)[3:7]
+    norm = float(np.sqrt(quaternion.dot(quaternion)))
+    if isfinite(norm):
+        validation.real(
+            "norm of the free-flyer quaternion q[3:7]",
+            norm,
+            low=1 - QUATERNION_TOL,
+            high=1 + QUATERNION_TOL,
+            unit="(a rotation: normalize it, e.g. with pinocchio.normalize)",
+        )
+
+
 def _checked(model: pin.Model, **arrays: ArrayLike) -> list[NDArray[np.float64]]:
     """Validate named arguments (``q`` has nq entries, every other one nv); raise the error of the first bad one."""
     return [validation.vector(name, x, model.nq if name == "q" else model.nv) for name, x in arrays.items()]
@@ -100,6 +144,7 @@ def mass_matrix(model: pin.Model, data: pin.Data, q: ArrayLike) -> NDArray[np.fl
 
     K = ½·θ̇ᵀ·M(θ)·θ̇ is the kinetic energy of eq. 3.42 (inertias rotated by eq. 3.43); M includes the armature.
     """
+    _unit_orientation(model, q)
     if model is not _uncoupled and _is_coupled(model):
         return _coupled_mass_matrix(model, q)
     try:  # an array has .item and .dot; anything else (a list, a scalar) raises AttributeError, validated below
@@ -121,6 +166,7 @@ def gravity(model: pin.Model, data: pin.Data, q: ArrayLike) -> NDArray[np.float6
     V = Σ_c m_c·g·h_c(q) is the potential energy of eq. 3.51 (heights h_c of eqs. 3.45–3.50, g = ``model.gravity``).
     Its finiteness is tested on G₁ alone where the model has a single root (module docstring).
     """
+    _unit_orientation(model, q)
     try:
         g = _gravity(model, data, q)
         if isfinite(g[0]) if model is _single_root or _is_single_root(model) else isfinite(g.dot(g)):
@@ -146,6 +192,7 @@ def inverse_dynamics(
 
     ``fext``: optional list of ``pin.Force`` (one per joint, in the joint's local frame).
     """
+    _unit_orientation(model, q)
     try:
         tau = _rnea(model, data, q, v, a) if fext is None else _rnea(model, data, q, v, a, fext)
         if isfinite(tau.item(0)) if model is _single_root or _is_single_root(model) else isfinite(tau.dot(tau)):
@@ -172,6 +219,7 @@ def forward_dynamics(
     For a coupled (mimic) model, which ABA does not support, a = solve(M(q), τ − n(q, v)) with n from
     ``pin.nonLinearEffects`` (external forces are not supported there).
     """
+    _unit_orientation(model, q)
     if model is not _uncoupled and _is_coupled(model):
         return _coupled_forward_dynamics(model, data, q, v, tau, fext)
     try:
@@ -204,6 +252,7 @@ def coriolis_matrix(model: pin.Model, data: pin.Data, q: ArrayLike, v: ArrayLike
 
     By ``pin.computeCoriolisMatrix`` (Christoffel-consistent factorisation); for coupled models Gᵀ·C_full·G.
     """
+    _unit_orientation(model, q)
     if model is not _uncoupled and _is_coupled(model):
         return _coupled_coriolis_matrix(model, q, v)
     try:  # as in mass_matrix: .dot on a non-array raises AttributeError
