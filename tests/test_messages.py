@@ -81,7 +81,6 @@ def test_the_command_prints_a_cache_warning_on_one_line(monkeypatch, capsys):
             UnusableCacheWarning("naodyn cache entry /x not used: damaged; the model was derived in memory"),
             stacklevel=1,
         )
-        warnings.warn("a library's own warning\nover two lines", DeprecationWarning, stacklevel=1)
         return shown(*args, **kwargs)
 
     monkeypatch.setattr(info, "model_info", warn_then_show)
@@ -90,6 +89,5 @@ def test_the_command_prints_a_cache_warning_on_one_line(monkeypatch, capsys):
         assert cli.main(["info"]) == 0
     err = capsys.readouterr().err
     assert set(err.splitlines()) == {
-        "naodyn: warning: naodyn cache entry /x not used: damaged; the model was derived in memory",
-        "naodyn: warning: DeprecationWarning: a library's own warning over two lines",
+        "naodyn: warning: naodyn cache entry /x not used: damaged; the model was derived in memory"
     }, err

@@ -178,3 +178,22 @@ def test_a_whole_body_file_whose_fields_disagree_is_refused(saved, tmp_path):
     refused(
         Result.load, resaved(saved, tmp_path / "w.npz", body_sole_wrench=wrench), "'body_sole_wrench'", "off the floor"
     )
+
+
+@pytest.mark.parametrize("jump", [100.0, 1e-3])
+def test_a_torso_that_jumps_between_samples_is_refused(saved, tmp_path, jump):
+    """Once accepted (issue 19 §5): a torso 100 m away for one sample, or 1 mm (four times what its velocity, at
+    most 0.26 mm per 1 ms sample in this walk, takes it)."""
+    q = read_arrays(saved, InvalidResultFile)["body_q"].copy()
+    q[50, 0] += jump
+    bad = resaved(saved, tmp_path / "jump.npz", body_q=q)
+    refused(Result.load, bad, "'body_q'", "rows 49 to 50", "the torso moves by", "body_v allows at most")
+
+
+def test_a_torso_that_turns_faster_than_its_angular_velocity_is_refused(saved, tmp_path):
+    q = read_arrays(saved, InvalidResultFile)["body_q"].copy()
+    x, y, z, w = q[50, 3:7]
+    c, s = np.cos(0.05), np.sin(0.05)  # a further 0.1 rad about the torso's z, still a unit quaternion
+    q[50, 3:7] = (c * x + s * y, c * y - s * x, c * z + s * w, c * w - s * z)
+    bad = resaved(saved, tmp_path / "turn.npz", body_q=q)
+    refused(Result.load, bad, "'body_q'", "rows 49 to 50", "the torso turns by 0.09999", "rad")

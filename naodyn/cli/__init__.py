@@ -6,7 +6,7 @@ output that cannot be written) prints one line, ``naodyn: error: ...``, and exit
 traceback. Ctrl-C prints ``naodyn: interrupted`` and exits with status 130, leaving earlier outputs as they were
 (:mod:`naodyn.fileio.outputs`). Any other exception is a bug: it prints one line, ``naodyn: internal error: TYPE:
 MESSAGE; rerun with --debug for the traceback``, and exits with status 1; ``--debug`` prints the traceback instead.
-A warning (e.g. the symbolic cache's :class:`~naodyn.errors.UnusableCacheWarning`) prints as one line too,
+naodyn's warnings (the symbolic cache's :class:`~naodyn.errors.UnusableCacheWarning`) print as one line too,
 ``naodyn: warning: ...``, not in Python's two-line format (file, line, and the source line of the call).
 """
 
@@ -16,7 +16,7 @@ import argparse
 import sys
 import traceback
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import NoReturn, TextIO
 
 from naodyn.errors import NaodynError, UnusableCacheWarning, UsageError
@@ -33,24 +33,30 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see {self.prog} -h)")
 
 
-#: The warnings naodyn issues on purpose: printed without their category's name.
+#: The warnings naodyn issues on purpose, which the command prints on one line; others (a library's deprecation)
+#: are left to Python's filters and printing.
 _OWN_WARNINGS = (UnusableCacheWarning,)
 
 
-def show_warning(
-    message: Warning | str,
-    category: type[Warning],
-    filename: str,
-    lineno: int,
-    file: TextIO | None = None,
-    line: str | None = None,
-) -> None:
-    """:func:`warnings.showwarning` of the ``naodyn`` command: ``naodyn: warning: MESSAGE`` on one line (another
-    library's warning names its category: ``naodyn: warning: DeprecationWarning: ...``); where it was issued is
-    left out, as in the error lines."""
-    text = " ".join(str(message).split())
-    kind = "" if issubclass(category, _OWN_WARNINGS) else f"{category.__name__}: "
-    print(f"naodyn: warning: {kind}{text}", file=sys.stderr if file is None else file, flush=True)
+def _one_line(show: Callable[..., None]) -> Callable[..., None]:
+    """:func:`warnings.showwarning` of the ``naodyn`` command: naodyn's own warnings as ``naodyn: warning: MESSAGE``
+    on one line (where it was issued left out, as in the error lines); any other through ``show``."""
+
+    def show_warning(
+        message: Warning | str,
+        category: type[Warning],
+        filename: str,
+        lineno: int,
+        file: TextIO | None = None,
+        line: str | None = None,
+    ) -> None:
+        if not issubclass(category, _OWN_WARNINGS):
+            show(message, category, filename, lineno, file, line)
+            return
+        text = " ".join(str(message).split())
+        print(f"naodyn: warning: {text}", file=sys.stderr if file is None else file, flush=True)
+
+    return show_warning
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -81,7 +87,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``naodyn`` with ``argv`` (default: the command line); returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
     with warnings.catch_warnings():  # the filters stay the user's (-W, PYTHONWARNINGS); only the printing is ours
-        warnings.showwarning = show_warning
+        warnings.showwarning = _one_line(warnings.showwarning)
         return _run(argv)
 
 

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from naodyn.dynamics import contact
-from naodyn.errors import NaodynError
+from naodyn.errors import NaodynError, number
 from naodyn.fileio.files import NpzFields, read_arrays
 from naodyn.fileio.outputs import atomic_file
 from naodyn.models import CHAIN_MODELS, MODELS, dh, from_naoqi_array, leg_indices, load, nao_h25
@@ -276,7 +276,7 @@ def check_fields(f: NpzFields) -> dict[str, Any]:
     if off.size:
         i = int(off[0])
         gap = float(t[i + 1] - t[i])
-        raise f.fail("dt", f"= {dt!r} s is not the sampling step of t: t[{i + 1}] - t[{i}] = {gap!r} s")
+        raise f.fail("dt", f"= {number(dt)} s is not the sampling step of t: t[{i + 1}] - t[{i}] = {number(gap)} s")
     out["t"] = t
     step = f.get("step")
     if step.dtype.kind not in "iu":
@@ -302,6 +302,7 @@ def check_fields(f: NpzFields) -> dict[str, Any]:
         return out
     out["body"] = body = _check_body(f, n)
     _check_consistent(f, out, body)
+    _check_base_motion(f, dt, body)
     return out
 
 
@@ -316,7 +317,9 @@ def _check_consistent(f: NpzFields, out: dict[str, Any], body: BodyState) -> Non
     gap = np.abs(from_naoqi_array(body.q[:, legs], out["support"]) - out["q"])
     if gap.max() > CONSISTENCY_TOL:
         i, j = (int(x) for x in np.unravel_index(np.argmax(gap), gap.shape))
-        raise f.fail("q", f"[{i}, {j}] differs from the leg angle of body_q by {gap[i, j]!r} rad (an altered file?)")
+        raise f.fail(
+            "q", f"[{i}, {j}] differs from the leg angle of body_q by {number(gap[i, j])} rad (an altered file?)"
+        )
     loose = np.abs(body.sole_wrench).max(axis=2) * ~body.contact
     if (loose > 0).any():
         i, k = (int(x) for x in np.unravel_index(np.argmax(loose), loose.shape))
@@ -324,6 +327,42 @@ def _check_consistent(f: NpzFields, out: dict[str, Any], body: BodyState) -> Non
         raise f.fail(
             "body_sole_wrench", f"[{i}, {k}] is non-zero on the {side} sole, which body_contact has off the floor"
         )
+
+
+#: Slack (m, rad) of the torso's motion between samples beyond what its velocity allows (:func:`_check_base_motion`):
+#: rounding of positions and angles of order 1 (a few 1e-16) with a wide margin; the runs meet the bound to 1e-17.
+MOTION_ATOL = 1e-12
+
+
+def _check_base_motion(f: NpzFields, dt: float, body: BodyState) -> None:
+    """The torso moves from one sample to the next as its saved velocity takes it. The whole-body runs step
+    q_{k+1} = q_k ⊕ dt·v_{k+1} (semi-implicit Euler, ``pin.integrate``: :mod:`naodyn.sim.integrators`): the torso turns
+    by exp(dt ω_{k+1}), through the angle dt |ω_{k+1}|, and moves by R_k V(dt ω_{k+1}) dt v_{k+1}, whose length is at
+    most dt |v_{k+1}| (the SE(3) left Jacobian V is normal with eigenvalues 1 and sinc(θ/2) e^{±iθ/2}: norm 1). So
+    |p_{k+1} − p_k| and the angle between q_k and q_{k+1} stay within dt (1 + DT_RTOL) times the speeds of row k+1
+    (v in the torso frame: its norm is the world one), plus :data:`MOTION_ATOL`."""
+    p, quat, v = body.q[:, :3], body.q[:, 3:7], body.v
+    step = dt * (1 + DT_RTOL)
+    moved = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    allowed = step * np.linalg.norm(v[1:, :3], axis=1) + MOTION_ATOL
+    # the rotation from row k to k+1: conj(q_k) ⊗ q_{k+1} (x, y, z, w), its angle 2 atan2(|vector|, |scalar|)
+    a, b = quat[:-1], quat[1:]
+    scalar = a[:, 3] * b[:, 3] + np.einsum("ij,ij->i", a[:, :3], b[:, :3])
+    vector = a[:, 3:4] * b[:, :3] - b[:, 3:4] * a[:, :3] - np.cross(a[:, :3], b[:, :3])
+    turned = 2 * np.arctan2(np.linalg.norm(vector, axis=1), np.abs(scalar))
+    turn_allowed = step * np.linalg.norm(v[1:, 3:6], axis=1) + MOTION_ATOL
+    for what, gone, bound, unit, speed in (
+        ("moves", moved, allowed, "m", "|v_linear|"),
+        ("turns", turned, turn_allowed, "rad", "|omega|"),
+    ):
+        if (gone > bound).any():
+            k = int(np.flatnonzero(gone > bound)[0])  # the first pair that breaks it
+            raise f.fail(
+                "body_q",
+                f"rows {k} to {k + 1}: the torso {what} by {number(float(gone[k]))} {unit} in dt = {number(dt)} s; "
+                f"its velocity body_v allows at most dt x {speed} = {number(float(bound[k] - MOTION_ATOL))} {unit} (an "
+                "altered file?)",
+            )
 
 
 #: Largest |‖quaternion‖ − 1| of a saved torso pose, and largest |RᵀR − I| of a saved sole placement.
@@ -337,7 +376,7 @@ def _check_body(f: NpzFields, n: int) -> BodyState:
     norm = np.abs(np.linalg.norm(q[:, 3:7], axis=1) - 1.0)
     if (norm > UNIT_TOL).any():
         i = int(np.argmax(norm))
-        raise f.fail("body_q", f"row {i} has a torso quaternion of norm {1 + norm[i]!r}; a rotation has norm 1")
+        raise f.fail("body_q", f"row {i} has a torso quaternion of norm {number(1 + norm[i])}; a rotation has norm 1")
     contact = f.get("body_contact")
     if contact.dtype.kind != "b" or contact.shape != (n, 2):
         raise f.fail("body_contact", f"must be booleans of shape {(n, 2)} (sole in contact, right and left)")
@@ -346,7 +385,7 @@ def _check_body(f: NpzFields, n: int) -> BodyState:
     rigid = np.maximum(rigid, np.abs(sole[..., 3, :] - [0.0, 0.0, 0.0, 1.0]).max(axis=-1))
     if (rigid > UNIT_TOL).any():
         i, k = (int(x) for x in np.unravel_index(np.argmax(rigid), rigid.shape))
-        off = f"|R^T R - I| or the last row off by {rigid[i, k]!r}"
+        off = f"|R^T R - I| or the last row off by {number(rigid[i, k])}"
         raise f.fail("body_sole", f"[{i}, {k}] is not a rigid placement ({off})")
     return BodyState(
         q=q,
