@@ -12,9 +12,9 @@ from collections.abc import Iterable
 from numbers import Integral, Real
 from typing import Any
 
-#: Longest text :func:`number` prints for a value that is not a number (its repr, cut with "..."): one line stays
-#: readable whatever a file or a caller passes (a 10 MB string, a nested list).
-MAX_VALUE_TEXT = 60
+#: Longest text :func:`number` prints for a value that is not a number (its repr, cut in the middle with "...", so
+#: that a path keeps its file name): one line stays readable whatever a file or a caller passes (a 10 MB string).
+MAX_VALUE_TEXT = 200
 #: Integers of up to this many digits print exactly; longer ones in exponent form with the 17 significant digits
 #: that tell any two floats apart (a 2**1024 never prints its 309 digits).
 MAX_EXACT_DIGITS = 17
@@ -34,7 +34,10 @@ def number(value: object) -> str:
         value = value.item()  # type: ignore[attr-defined]  # a NumPy scalar or 0-d array: the Python value it holds
     if isinstance(value, bool) or not isinstance(value, Real):
         text = repr(value)
-        return text if len(text) <= MAX_VALUE_TEXT else text[: MAX_VALUE_TEXT - 3] + "..."
+        if len(text) <= MAX_VALUE_TEXT:
+            return text
+        half = (MAX_VALUE_TEXT - 3) // 2
+        return text[:half] + "..." + text[-half:]
     if isinstance(value, Integral):
         n = abs(int(value))
         if n < 10**MAX_EXACT_DIGITS:

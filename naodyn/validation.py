@@ -58,16 +58,25 @@ def vector(what: str, x: object, n: int) -> NDArray[np.float64]:
     return arr
 
 
+def _bound(b: float) -> str:
+    """A bound as the ranges print it: a whole number below 10^16 as an integer (``100``, not ``100.0``: exact), any
+    other through :func:`naodyn.errors.number` as the value is (the shortest text that reads back as the same float),
+    so a value outside its range never prints like its bound."""
+    if isinstance(b, float) and b.is_integer() and abs(b) < 1e16:
+        return str(int(b))
+    return number(b)
+
+
 def _interval(low: float | None, high: float | None, low_open: bool, high_open: bool, unit: str) -> str:
-    """The valid range in words, as the errors print it: ``[0, 1] s``, ``> 0 m``, ``<= 10``; the bounds through
-    :func:`naodyn.errors.number`, as the value is, so a value outside prints unlike its bound."""
+    """The valid range in words, as the errors print it: ``[0, 1] s``, ``> 0 m``, ``<= 10`` (the bounds by
+    :func:`_bound`)."""
     suffix = f" {unit}" if unit else ""
     if low is not None and high is not None:
-        return f"{'(' if low_open else '['}{number(low)}, {number(high)}{')' if high_open else ']'}{suffix}"
+        return f"{'(' if low_open else '['}{_bound(low)}, {_bound(high)}{')' if high_open else ']'}{suffix}"
     if low is not None:
-        return f"{'>' if low_open else '>='} {number(low)}{suffix}"
+        return f"{'>' if low_open else '>='} {_bound(low)}{suffix}"
     if high is not None:
-        return f"{'<' if high_open else '<='} {number(high)}{suffix}"
+        return f"{'<' if high_open else '<='} {_bound(high)}{suffix}"
     return f"a finite real number{suffix}"
 
 

@@ -214,10 +214,10 @@ def test_naodyn_view_and_export_refuse_nan_times_on_one_line(files, tmp_path, ca
     ("text", "says"),
     [
         (b'base = "table-6.1"\nf_c = 0.045 # caf\xe9\n', "not a UTF-8 text file (byte b'\\xe9' at offset 36)"),
-        (b'base = "table-6.1"\nT1 = 1e200\n', "T1 = 1e+200 is out of range; valid: [0.001, 1000000.0] s"),
-        (b'base = "table-6.1"\nT1 = 1e-200\n', "T1 = 1e-200 is out of range; valid: [0.001, 1000000.0] s"),
+        (b'base = "table-6.1"\nT1 = 1e200\n', "T1 = 1e+200 is out of range; valid: [0.001, 1000000] s"),
+        (b'base = "table-6.1"\nT1 = 1e-200\n', "T1 = 1e-200 is out of range; valid: [0.001, 1000000] s"),
         (b'base = "table-6.1"\nT = 1e300\n', "T = 1e+300 is out of range"),
-        (b'base = "table-6.1"\nv_c = 1e-300\n', "v_c = 1e-300 is out of range; valid: [3e-08, 30.0] m/s for s = 0.06 m"),
+        (b'base = "table-6.1"\nv_c = 1e-300\n', "v_c = 1e-300 is out of range; valid: [3e-08, 30] m/s for s = 0.06 m"),
         (b'base = "table-6.1"\nv_c = 1e300\n', "v_c = 1e+300 is out of range"),
         (b'base = "table-6.1"\nv_c = 0.03\ns = "a"\n', "s = 'a' is out of range; valid: >= 0 m"),
         (b'base = "table-6.1"\nv_c = 0.03\ns = nan\n', "s = nan is out of range"),

@@ -65,7 +65,7 @@ def test_numpy_scalars_print_as_the_numbers_they_hold():
         (np.array(2.5), "2.5"),
         (10**17 - 1, "99999999999999999"),
         (10**17, "1e+17"),
-        ("x" * 1000, "'" + "x" * 56 + "..."),
+        ("x" * 1000 + "y", "'" + "x" * 97 + "..." + "x" * 96 + "y'"),
     ],
 )
 def test_the_formatter(value, text):

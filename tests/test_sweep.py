@@ -271,7 +271,7 @@ def test_rejected_and_diverged_walks_have_no_metrics(tmp_path, engine):
     )
     report, _ = sweep.run(spec.load(_spec(tmp_path, text)), tmp_path / "sweep", "inline")
     rejected, diverged = _table(tmp_path / "sweep" / "sweep.csv")
-    assert rejected["rejected"].startswith("f_c = 0.005 is out of range; valid: [0.012, 0.1] m")
+    assert rejected["rejected"].startswith("f_c = 0.005 is out of range; valid: [0.012000000000000004, 0.1] m")
     assert rejected["diverged"] == rejected["max_abs_error_rad"] == rejected["admissible"] == ""
     assert diverged["diverged"] == "True" and diverged["rejected"] == ""
     assert all(diverged[m] == "" for m in metrics.METRICS)

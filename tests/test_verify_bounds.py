@@ -81,7 +81,7 @@ def test_a_stiffness_past_the_bound_is_refused(tmp_path, capsys, stiffness):
     argv = ["verify", str(tmp_path / "walk.npz"), "--stiffness", f"50,{stiffness}", "--out", str(tmp_path / "v")]
     assert cli.main(argv) == 2
     err = capsys.readouterr().err
-    assert f"--stiffness = {float(stiffness)!r} is out of range; valid: (0, 2900.0) N m/rad" in err, err
+    assert f"--stiffness = {float(stiffness)!r} is out of range; valid: (0, 2900) N m/rad" in err, err
     assert err.count("\n") == 1, err
     with pytest.raises(ValueError, match="servo stiffness"):
         check_stiffnesses([float(stiffness)])

@@ -7,9 +7,9 @@ too when the motion starts in double support), at rest. The servos hold the firs
 soft contacts take the weight and the servos deflect under gravity), then play the targets:
 the control updates every 1 ms (two MuJoCo steps per control period). A MuJoCo warning (a non-finite or huge
 acceleration, a full contact or constraint buffer), a non-finite state, or a servo whose torque jumps from one limit
-to the other at every step (:data:`CHATTER_STEPS`: the signature of a step too long for the servo, below) stops the
-run with :class:`~naodyn.errors.PhysicsCheckDiverged`: an unstable simulation, which says nothing of the walk, and is
-never reported as a fall.
+to the other at every step (:data:`CHATTER_STEPS`: the signature of a step too long for the servo, below; searched
+at the end of the run) stops the run with :class:`~naodyn.errors.PhysicsCheckDiverged`: an unstable simulation,
+which says nothing of the walk, and is never reported as a fall.
 
 **Stable stiffness.** The servos are integrated stably below
 :data:`naodyn.models.mjcfgen.MAX_STIFFNESS` = 2900 N·m/rad (derived there from the 0.5 ms step and the smallest
@@ -51,8 +51,9 @@ SETTLE = 0.5
 UPRIGHT_TILT_DEG, UPRIGHT_HEIGHT_FRACTION = 30.0, 0.6
 #: A foot is loaded when its normal force is at least this fraction of the robot's weight.
 LOAD_FRACTION = 0.25
-#: Memory of the recorded run per control tick (bytes), for :func:`naodyn.validation.sample_budget`.
-BYTES_PER_TICK = 400
+#: Memory of the recorded run per control tick (bytes), for :func:`naodyn.validation.sample_budget`: 400, and the
+#: servo torques of the tick's other MuJoCo step (11 × 8) for the chattering test.
+BYTES_PER_TICK = 400 + 88
 #: MuJoCo steps in a row at which a servo's torque jumps from one limit to the other before the run is called
 #: unstable: the period-2 mode of a step too long for the servo (its eigenvalue below −1) grows until the torque
 #: limit holds it, then reverses the full torque every 0.5 ms for as long as it runs (29–41 steps measured at 5000
@@ -90,31 +91,25 @@ def _warnings(d: mujoco.MjData) -> list[str]:
     ]
 
 
-class _Chatter:
-    """Counts, per servo, the MuJoCo steps in a row at which its torque jumped from one limit to the other (MuJoCo
-    clamps the torque to the limit exactly); :meth:`step` raises once a servo reaches :data:`CHATTER_STEPS`."""
-
-    def __init__(self, m: mujoco.MjModel):
-        self.limit = m.actuator_forcerange[:, 1].copy()  # the actuators are nao_h25.MOTORS, in order
-        self.timestep = float(m.opt.timestep)
-        self.previous = np.zeros(m.nu)
-        self.steps = np.zeros(m.nu, dtype=np.int64)
-
-    def step(self, d: mujoco.MjData, stiffness: float) -> None:
-        """Count the step just taken; raise :class:`~naodyn.errors.PhysicsCheckDiverged` on a chattering servo."""
-        force = d.actuator_force
-        jumped = (np.abs(force) >= self.limit) & (force == -self.previous)
-        self.steps = np.where(jumped, self.steps + 1, 0)
-        self.previous = force.copy()
-        if self.steps.max() >= CHATTER_STEPS:
-            j = int(np.argmax(self.steps))
-            raise PhysicsCheckDiverged(
-                float(d.time),
-                stiffness,
-                f"the {nao_h25.MOTORS[j]} servo's torque jumped between its limits +-{number(float(self.limit[j]))} "
-                f"N m at each of the last {CHATTER_STEPS} steps of {number(self.timestep)} s (the step is too long "
-                "for a servo this stiff)",
-            )
+def _check_chatter(m: mujoco.MjModel, forces: NDArray[np.float64], stiffness: float) -> None:
+    """Raise :class:`~naodyn.errors.PhysicsCheckDiverged` if a servo's torque jumped from one limit to the other
+    (MuJoCo clamps it to the limit exactly) at :data:`CHATTER_STEPS` MuJoCo steps in a row; ``forces`` (S, nu): the
+    servo torques after each step of the run, from its start. Searched once, at the end of the run (a test per step
+    in Python would cost more than the step)."""
+    limit = m.actuator_forcerange[:, 1]  # the actuators are nao_h25.MOTORS, in order
+    jumped = (np.abs(forces[1:]) >= limit) & (forces[1:] == -forces[:-1])  # row r: the jump from step r to r + 1
+    if len(jumped) < CHATTER_STEPS:
+        return
+    runs = np.lib.stride_tricks.sliding_window_view(jumped, CHATTER_STEPS, axis=0).all(axis=2)
+    if runs.any():
+        r, j = (int(x) for x in np.argwhere(runs)[0])
+        raise PhysicsCheckDiverged(
+            (r + CHATTER_STEPS + 1) * float(m.opt.timestep),  # the end of the step of the run's last jump
+            stiffness,
+            f"the {nao_h25.MOTORS[j]} servo's torque jumped between its limits +-{number(float(limit[j]))} N m at "
+            f"each of {CHATTER_STEPS} steps of {number(float(m.opt.timestep))} s in a row (the step is too long for "
+            "a servo this stiff)",
+        )
 
 
 def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settle: float = SETTLE) -> Run:
@@ -142,15 +137,14 @@ def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settl
     sole_pos = np.empty((2, ticks, 3))
     sole_zz = np.empty((2, ticks))
     force = np.empty((2, ticks))
-    tau = np.empty((ticks, m.nu))
+    tau = np.empty((ticks, substeps, m.nu))  # after each MuJoCo step: the run's servo torques are the last ones
     defect = np.empty(ticks)
     commands = targets.angles[:, columns]
-    chatter = _Chatter(m)
     for k in range(ticks):
         d.ctrl[:] = commands[max(k - n_settle, 0)]
-        for _ in range(substeps):
+        for step in range(substeps):
             mujoco.mj_step(m, d, 1)
-            chatter.step(d, stiffness)
+            tau[k, step] = d.actuator_force
         problems = _warnings(d)
         if problems or not np.isfinite(d.qpos).all():
             raise PhysicsCheckDiverged(float(d.time), stiffness, ", ".join(problems) or "non-finite state")
@@ -159,11 +153,22 @@ def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settl
         sole_pos[:, k] = d.site_xpos[sites]
         sole_zz[:, k] = d.site_xmat[sites, 8]
         force[:, k] = d.sensordata[touch]
-        tau[k] = d.actuator_force
         defect[k] = d.qpos[hyp[0]] - d.qpos[hyp[1]]
+    _check_chatter(m, tau.reshape(-1, m.nu), stiffness)
     weight = float(m.body_mass.sum() * GRAVITY)
     # the settling actually held: whole control ticks
-    return Run(t, torso, sole_pos, sole_zz, force, tau, defect, n_settle * CONTROL_PERIOD, float(stiffness), weight)
+    return Run(
+        t,
+        torso,
+        sole_pos,
+        sole_zz,
+        force,
+        tau[:, -1].copy(),
+        defect,
+        n_settle * CONTROL_PERIOD,
+        float(stiffness),
+        weight,
+    )
 
 
 def torso_tilt(run: Run) -> NDArray[np.float64]:
