@@ -5,11 +5,12 @@ one ``naodyn: warning:`` line."""
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from naodyn import cli, errors, validation
+from naodyn import cli, errors, gait, validation
 from naodyn.cli import info
 from naodyn.errors import InvalidChoice, NonFiniteValue, OutOfRange, UnusableCacheWarning
 
@@ -91,3 +92,11 @@ def test_the_command_prints_a_cache_warning_on_one_line(monkeypatch, capsys):
     assert set(err.splitlines()) == {
         "naodyn: warning: naodyn cache entry /x not used: damaged; the model was derived in memory"
     }, err
+
+
+def test_a_gait_check_prints_numpy_parameters_as_numbers():
+    """A sweep samples its parameters as NumPy floats; the checks that name another parameter printed them by repr:
+    ``T = 0.1 is out of range; valid: >= T1 = np.float64(0.2) s``."""
+    with pytest.raises(OutOfRange) as err:
+        replace(gait.TABLE_6_1, T1=np.float64(0.2), T=np.float64(0.1))
+    assert "np." not in str(err.value) and ">= T1 = 0.2 s" in str(err.value), str(err.value)

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from naodyn import validation
-from naodyn.errors import InvalidChoice, InvalidGaitFile, MissingParameter, NaodynError, OutOfRange
+from naodyn.errors import InvalidChoice, InvalidGaitFile, MissingParameter, NaodynError, OutOfRange, number
 from naodyn.fileio.files import read_text
 from naodyn.gait.reach import validate_reach
 from naodyn.gait.walking_pattern import start_kind
@@ -117,7 +117,7 @@ def _validate(p: RawParameters) -> RawParameters:
     if p.T is not None:
         validation.real("T", p.T, low=0, low_open=True, unit="s")
         if p.T < p.T1:
-            raise OutOfRange("T", p.T, f">= T1 = {p.T1!r} s (T1 > T: the single support cannot outlast the step)")
+            raise OutOfRange("T", p.T, f">= T1 = {number(p.T1)} s (T1 > T: the single support cannot outlast the step)")
         validation.real("T", p.T, high=MAX_T1, unit=_TIMES)
     top = params.GEOMETRY.pelvis_height
     validation.real(
@@ -128,7 +128,7 @@ def _validate(p: RawParameters) -> RawParameters:
     validation.real("f_c", p.f_c, low=0, unit="m (the shift toward the support foot)")
     if not (abs(p.x_ci) <= 1e-12 or abs(p.x_ci + p.s / 4) <= 1e-12):
         raise OutOfRange(
-            "x_ci", p.x_ci, f"-s/4 = {-p.s / 4!r} m (free foot behind, ch. 6) or 0 m (feet together, ch. 7)"
+            "x_ci", p.x_ci, f"-s/4 = {number(-p.s / 4)} m (free foot behind, ch. 6) or 0 m (feet together, ch. 7)"
         )
     _validate_lateral(p)
     validate_reach(p)
@@ -142,7 +142,7 @@ def _validate_lateral(p: RawParameters) -> None:
     half = (inner + outer) / 2
     validation.real("y_ci", p.y_ci, low=-half, high=half, unit="m (both support soles must be reachable by f_c)")
     lo, hi = d7 - inner + abs(p.y_ci), d7 + outer - abs(p.y_ci)
-    where = f"m for y_ci = {p.y_ci!r} m: the pelvis must pass over the support sole at mid-step"
+    where = f"m for y_ci = {number(p.y_ci)} m: the pelvis must pass over the support sole at mid-step"
     validation.real("f_c", p.f_c, low=lo, high=hi, unit=where)
 
 
@@ -199,7 +199,9 @@ def _parameters_of(data: dict[str, Any]) -> GaitParameters:
         if s == 0:
             raise OutOfRange("v_c", v_c, "none for s = 0 m (T1 = s/(2 v_c) would be 0 s); give T1 instead")
         low, high = s / (2 * MAX_T1), s / (2 * MIN_T1)
-        validation.real("v_c", v_c, low=low, high=high, unit=f"m/s for s = {s!r} m (T1 = s/(2 v_c) in [1 ms, 10^6 s])")
+        validation.real(
+            "v_c", v_c, low=low, high=high, unit=f"m/s for s = {number(s)} m (T1 = s/(2 v_c) in [1 ms, 10^6 s])"
+        )
         data["T1"] = s / (2 * v_c)
     if base is not None:
         return replace(TABLES[base], **data)

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from naodyn import kinematics, validation
-from naodyn.errors import OutOfRange
+from naodyn.errors import OutOfRange, number
 from naodyn.gait.walking_pattern import evaluate, sample_grid, start_kind
 from naodyn.models import dh, nao_h25, params
 
@@ -83,15 +83,17 @@ def validate_reach(p: RawParameters) -> None:
         if z is None:
             raise OutOfRange("f_c", p.f_c, f"smaller: no pelvis height z_ci reaches this shift ({legs})")
         raise OutOfRange(
-            "z_ci", p.z_ci, f"[{z[0]:.6g}, {z[1]:.6g}] m for f_c = {p.f_c!r} m, h_c = {p.h_c!r} m ({legs})"
+            "z_ci",
+            p.z_ci,
+            f"[{number(z[0])}, {number(z[1])}] m for f_c = {number(p.f_c)} m, h_c = {number(p.h_c)} m ({legs})",
         )
     lifted = replace(standing, h_p=p.h_p)
     if reach_excess(lifted) > 0:
         h_hi = _bisect(lambda h: reach_excess(replace(lifted, h_p=h)) <= 0, 0.0, p.h_p)
-        raise OutOfRange("h_p", p.h_p, f"[0, {h_hi:.6g}] m at z_ci = {p.z_ci!r} m ({legs})")
+        raise OutOfRange("h_p", p.h_p, f"[0, {number(h_hi)}] m at z_ci = {number(p.z_ci)} m ({legs})")
     if reach_excess(p) > 0:
         x_of = (lambda s: -s / 4) if start_kind(p) == "behind" else (lambda s: 0.0)
         s_hi = _bisect(lambda s: reach_excess(replace(p, s=s, x_ci=x_of(s))) <= 0, 0.0, p.s)
         z = _z_range(p)
-        other = "" if z is None else f"; or keep s and take z_ci in [{z[0]:.6g}, {z[1]:.6g}] m"
-        raise OutOfRange("s", p.s, f"[0, {s_hi:.6g}] m at z_ci = {p.z_ci!r} m{other} ({legs})")
+        other = "" if z is None else f"; or keep s and take z_ci in [{number(z[0])}, {number(z[1])}] m"
+        raise OutOfRange("s", p.s, f"[0, {number(s_hi)}] m at z_ci = {number(p.z_ci)} m{other} ({legs})")

@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
-from naodyn.errors import OutOfRange, TooLarge
+from naodyn.errors import OutOfRange, TooLarge, number
 from naodyn.gait.laws import ADVANCE_LAWS, advance, bump, ramp
 from naodyn.models import params
 
@@ -183,7 +183,7 @@ def pattern(p: GaitParameters, t: ArrayLike) -> Pattern:
     t = np.atleast_1d(np.asarray(t, dtype=float))
     bad = np.flatnonzero(~np.isfinite(t) | (t < 0) | (t > p.duration * (1 + 1e-12)))
     if bad.size:
-        raise OutOfRange("t", float(t[bad[0]]), f"[0, {p.duration!r}] s (the walk's duration)")
+        raise OutOfRange("t", float(t[bad[0]]), f"[0, {number(p.duration)}] s (the walk's duration)")
     period = p.period
     k = np.minimum(np.floor(t / period + 1e-9).astype(int), p.steps)
     return evaluate(p, t, k, np.clip(t - k * period, 0.0, period))
@@ -195,6 +195,6 @@ def step_pattern(p: GaitParameters, step: int, tau: ArrayLike) -> Pattern:
     tau = np.atleast_1d(np.asarray(tau, dtype=float))
     bad = np.flatnonzero(~np.isfinite(tau) | (tau < 0) | (tau > p.period))
     if bad.size:
-        raise OutOfRange("tau", float(tau[bad[0]]), f"[0, {p.period!r}] s (one step)")
+        raise OutOfRange("tau", float(tau[bad[0]]), f"[0, {number(p.period)}] s (one step)")
     k = np.full(len(tau), step)
     return evaluate(p, step * p.period + tau, k, tau)

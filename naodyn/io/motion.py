@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
-from naodyn.errors import HipYawPitchConflict, InvalidShape, JointLimitViolation, OutOfRange
+from naodyn.errors import HipYawPitchConflict, InvalidShape, JointLimitViolation, OutOfRange, number
 from naodyn.models import nao_h25, to_naoqi_array
 from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.sim.result import Result
@@ -61,7 +61,7 @@ class Motion:
         if np.any(np.diff(t) <= 0):
             i = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
             before = float(t[i - 1])
-            raise OutOfRange(f"t[{i}]", float(t[i]), f"> t[{i - 1}] = {before!r} s (strictly increasing times)")
+            raise OutOfRange(f"t[{i}]", float(t[i]), f"> t[{i - 1}] = {number(before)} s (strictly increasing times)")
         angles = np.asarray(self.angles, dtype=float)
         if angles.shape != (len(t), len(LEG_JOINTS)):
             raise InvalidShape("angles", angles.shape, (len(t), len(LEG_JOINTS)))
