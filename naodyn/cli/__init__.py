@@ -6,6 +6,8 @@ output that cannot be written) prints one line, ``naodyn: error: ...``, and exit
 traceback. Ctrl-C prints ``naodyn: interrupted`` and exits with status 130, leaving earlier outputs as they were
 (:mod:`naodyn.fileio.outputs`). Any other exception is a bug: it prints one line, ``naodyn: internal error: TYPE:
 MESSAGE; rerun with --debug for the traceback``, and exits with status 1; ``--debug`` prints the traceback instead.
+naodyn's warnings (the symbolic cache's :class:`~naodyn.errors.UnusableCacheWarning`) print as one line too,
+``naodyn: warning: ...``, not in Python's two-line format (file, line, and the source line of the call).
 """
 
 from __future__ import annotations
@@ -13,10 +15,11 @@ from __future__ import annotations
 import argparse
 import sys
 import traceback
-from collections.abc import Sequence
-from typing import NoReturn
+import warnings
+from collections.abc import Callable, Sequence
+from typing import NoReturn, TextIO
 
-from naodyn.errors import NaodynError, UsageError
+from naodyn.errors import NaodynError, UnusableCacheWarning, UsageError
 
 #: Exit status of an unexpected exception (a bug), of bad input, and of Ctrl-C (128 + SIGINT).
 EXIT_INTERNAL, EXIT_ERROR, EXIT_INTERRUPTED = 1, 2, 130
@@ -28,6 +31,32 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         raise UsageError(f"{message} (see {self.prog} -h)")
+
+
+#: The warnings naodyn issues on purpose, which the command prints on one line; others (a library's deprecation)
+#: are left to Python's filters and printing.
+_OWN_WARNINGS = (UnusableCacheWarning,)
+
+
+def _one_line(show: Callable[..., None]) -> Callable[..., None]:
+    """:func:`warnings.showwarning` of the ``naodyn`` command: naodyn's own warnings as ``naodyn: warning: MESSAGE``
+    on one line (where it was issued left out, as in the error lines); any other through ``show``."""
+
+    def show_warning(
+        message: Warning | str,
+        category: type[Warning],
+        filename: str,
+        lineno: int,
+        file: TextIO | None = None,
+        line: str | None = None,
+    ) -> None:
+        if not issubclass(category, _OWN_WARNINGS):
+            show(message, category, filename, lineno, file, line)
+            return
+        text = " ".join(str(message).split())
+        print(f"naodyn: warning: {text}", file=sys.stderr if file is None else file, flush=True)
+
+    return show_warning
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -57,6 +86,13 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``naodyn`` with ``argv`` (default: the command line); returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    with warnings.catch_warnings():  # the filters stay the user's (-W, PYTHONWARNINGS); only the printing is ours
+        warnings.showwarning = _one_line(warnings.showwarning)
+        return _run(argv)
+
+
+def _run(argv: list[str]) -> int:
+    """Parse ``argv`` and run its command; every outcome as its exit status (the module docstring)."""
     args = None
     try:
         args = build_parser().parse_args(argv)

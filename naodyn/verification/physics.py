@@ -6,7 +6,15 @@ kinematic walk (:func:`naodyn.verification.inputs.kinematic_walk`: the support s
 too when the motion starts in double support), at rest. The servos hold the first posture for :data:`SETTLE` s (the
 soft contacts take the weight and the servos deflect under gravity), then play the targets:
 the control updates every 1 ms (two MuJoCo steps per control period). A MuJoCo warning (a non-finite or huge
-acceleration, a full contact or constraint buffer) stops the run with :class:`~naodyn.errors.PhysicsCheckDiverged`.
+acceleration, a full contact or constraint buffer), a non-finite state, or a servo whose torque jumps from one limit
+to the other at every step (:data:`CHATTER_STEPS`: the signature of a step too long for the servo, below; searched
+at the end of the run) stops the run with :class:`~naodyn.errors.PhysicsCheckDiverged`: an unstable simulation,
+which says nothing of the walk, and is never reported as a fall.
+
+**Stable stiffness.** The servos are integrated stably below
+:data:`naodyn.models.mjcfgen.MAX_STIFFNESS` = 2900 N·m/rad (derived there from the 0.5 ms step and the smallest
+reflected inertia), the bound of ``--stiffness``; measured on a 3 s walk: upright at 50–2900 N·m/rad, the torque
+chattering between its limits and the robot thrown over from 5000 on.
 
 **Measures** (:func:`measure`), over the whole run (settling included):
 
@@ -31,7 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from naodyn import models, validation
-from naodyn.errors import PhysicsCheckDiverged
+from naodyn.errors import PhysicsCheckDiverged, number
 from naodyn.models import nao_h25
 from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.models.params import GRAVITY
@@ -43,8 +51,15 @@ SETTLE = 0.5
 UPRIGHT_TILT_DEG, UPRIGHT_HEIGHT_FRACTION = 30.0, 0.6
 #: A foot is loaded when its normal force is at least this fraction of the robot's weight.
 LOAD_FRACTION = 0.25
-#: Memory of the recorded run per control tick (bytes), for :func:`naodyn.validation.sample_budget`.
-BYTES_PER_TICK = 400
+#: Memory of the recorded run per control tick (bytes), for :func:`naodyn.validation.sample_budget`: 400, and the
+#: servo torques of the tick's other MuJoCo step (11 × 8) for the chattering test.
+BYTES_PER_TICK = 400 + 88
+#: MuJoCo steps in a row at which a servo's torque jumps from one limit to the other before the run is called
+#: unstable: the period-2 mode of a step too long for the servo (its eigenvalue below −1) grows until the torque
+#: limit holds it, then reverses the full torque every 0.5 ms for as long as it runs (29–41 steps measured at 5000
+#: and 10^4 N·m/rad, the longest run), which no motion of the robot asks for; a stable run's bursts last at most 4
+#: steps (the 3 s walk at MAX_STIFFNESS), 0 at 50–150 N·m/rad.
+CHATTER_STEPS = 10
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +91,27 @@ def _warnings(d: mujoco.MjData) -> list[str]:
     ]
 
 
+def _check_chatter(m: mujoco.MjModel, forces: NDArray[np.float64], stiffness: float) -> None:
+    """Raise :class:`~naodyn.errors.PhysicsCheckDiverged` if a servo's torque jumped from one limit to the other
+    (MuJoCo clamps it to the limit exactly) at :data:`CHATTER_STEPS` MuJoCo steps in a row; ``forces`` (S, nu): the
+    servo torques after each step of the run, from its start. Searched once, at the end of the run (a test per step
+    in Python would cost more than the step)."""
+    limit = m.actuator_forcerange[:, 1]  # the actuators are nao_h25.MOTORS, in order
+    jumped = (np.abs(forces[1:]) >= limit) & (forces[1:] == -forces[:-1])  # row r: the jump from step r to r + 1
+    if len(jumped) < CHATTER_STEPS:
+        return
+    runs = np.lib.stride_tricks.sliding_window_view(jumped, CHATTER_STEPS, axis=0).all(axis=2)
+    if runs.any():
+        r, j = (int(x) for x in np.argwhere(runs)[0])
+        raise PhysicsCheckDiverged(
+            (r + CHATTER_STEPS + 1) * float(m.opt.timestep),  # the end of the step of the run's last jump
+            stiffness,
+            f"the {nao_h25.MOTORS[j]} servo's torque jumped between its limits +-{number(float(limit[j]))} N m at "
+            f"each of {CHATTER_STEPS} steps of {number(float(m.opt.timestep))} s in a row (the step is too long for "
+            "a servo this stiff)",
+        )
+
+
 def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settle: float = SETTLE) -> Run:
     """Run MuJoCo on ``targets`` from the first posture of ``kinematic`` at servo stiffness ``stiffness``
     (N·m/rad) after ``settle`` s of holding it (module docstring)."""
@@ -101,12 +137,14 @@ def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settl
     sole_pos = np.empty((2, ticks, 3))
     sole_zz = np.empty((2, ticks))
     force = np.empty((2, ticks))
-    tau = np.empty((ticks, m.nu))
+    tau = np.empty((ticks, substeps, m.nu))  # after each MuJoCo step: the run's servo torques are the last ones
     defect = np.empty(ticks)
     commands = targets.angles[:, columns]
     for k in range(ticks):
         d.ctrl[:] = commands[max(k - n_settle, 0)]
-        mujoco.mj_step(m, d, substeps)
+        for step in range(substeps):
+            mujoco.mj_step(m, d, 1)
+            tau[k, step] = d.actuator_force
         problems = _warnings(d)
         if problems or not np.isfinite(d.qpos).all():
             raise PhysicsCheckDiverged(float(d.time), stiffness, ", ".join(problems) or "non-finite state")
@@ -115,11 +153,22 @@ def simulate(targets: Targets, kinematic: KinematicWalk, stiffness: float, settl
         sole_pos[:, k] = d.site_xpos[sites]
         sole_zz[:, k] = d.site_xmat[sites, 8]
         force[:, k] = d.sensordata[touch]
-        tau[k] = d.actuator_force
         defect[k] = d.qpos[hyp[0]] - d.qpos[hyp[1]]
+    _check_chatter(m, tau.reshape(-1, m.nu), stiffness)
     weight = float(m.body_mass.sum() * GRAVITY)
     # the settling actually held: whole control ticks
-    return Run(t, torso, sole_pos, sole_zz, force, tau, defect, n_settle * CONTROL_PERIOD, float(stiffness), weight)
+    return Run(
+        t,
+        torso,
+        sole_pos,
+        sole_zz,
+        force,
+        tau[:, -1].copy(),
+        defect,
+        n_settle * CONTROL_PERIOD,
+        float(stiffness),
+        weight,
+    )
 
 
 def torso_tilt(run: Run) -> NDArray[np.float64]:
