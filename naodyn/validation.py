@@ -12,7 +12,8 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue, OutOfRange, TooLarge, number
+from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue, OutOfRange, TooLarge
+from naodyn.formatting import number
 
 #: The two support sides of the thesis chain: the foot that stands on the ground and carries frame 0.
 SUPPORTS = ("right", "left")
@@ -60,8 +61,8 @@ def vector(what: str, x: object, n: int) -> NDArray[np.float64]:
 
 def _bound(b: float) -> str:
     """A bound as the ranges print it: a whole number below 10^16 as an integer (``100``, not ``100.0``: exact), any
-    other through :func:`naodyn.errors.number` as the value is (the shortest text that reads back as the same float),
-    so a value outside its range never prints like its bound."""
+    other through :func:`naodyn.formatting.number` as the value is (the shortest text that reads back as the same
+    float), so a value outside its range never prints like its bound."""
     if isinstance(b, float) and b.is_integer() and abs(b) < 1e16:
         return str(int(b))
     return number(b)

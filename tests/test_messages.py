@@ -10,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from naodyn import cli, errors, gait, validation
+from naodyn import cli, formatting, gait, validation
 from naodyn.cli import info
 from naodyn.errors import InvalidChoice, NonFiniteValue, OutOfRange, UnusableCacheWarning
 
@@ -70,7 +70,7 @@ def test_numpy_scalars_print_as_the_numbers_they_hold():
     ],
 )
 def test_the_formatter(value, text):
-    assert errors.number(value) == text
+    assert formatting.number(value) == text
 
 
 def test_the_command_prints_a_cache_warning_on_one_line(monkeypatch, capsys):

@@ -15,8 +15,9 @@ from pathlib import Path
 from typing import Any
 
 from naodyn import validation
-from naodyn.errors import InvalidChoice, InvalidGaitFile, MissingParameter, NaodynError, OutOfRange, number
+from naodyn.errors import InvalidChoice, InvalidGaitFile, MissingParameter, NaodynError, OutOfRange
 from naodyn.fileio.files import read_text
+from naodyn.formatting import number
 from naodyn.gait.reach import validate_reach
 from naodyn.gait.walking_pattern import start_kind
 from naodyn.models import nao_h25, params

@@ -16,7 +16,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from naodyn import kinematics, validation
-from naodyn.errors import OutOfRange, number
+from naodyn.errors import OutOfRange
+from naodyn.formatting import number
 from naodyn.gait.walking_pattern import evaluate, sample_grid, start_kind
 from naodyn.models import dh, nao_h25, params
 

@@ -41,7 +41,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
-from naodyn.errors import OutOfRange, TooLarge, number
+from naodyn.errors import OutOfRange, TooLarge
+from naodyn.formatting import number
 from naodyn.gait.laws import ADVANCE_LAWS, advance, bump, ramp
 from naodyn.models import params
 

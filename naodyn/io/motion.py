@@ -24,7 +24,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
-from naodyn.errors import HipYawPitchConflict, InvalidShape, JointLimitViolation, OutOfRange, number
+from naodyn.errors import HipYawPitchConflict, InvalidShape, JointLimitViolation, OutOfRange
+from naodyn.formatting import number
 from naodyn.models import nao_h25, to_naoqi_array
 from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.sim.result import Result

@@ -19,9 +19,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from naodyn.dynamics import contact
-from naodyn.errors import NaodynError, number
+from naodyn.errors import NaodynError
 from naodyn.fileio.files import NpzFields, read_arrays
 from naodyn.fileio.outputs import atomic_file
+from naodyn.formatting import number
 from naodyn.models import CHAIN_MODELS, MODELS, dh, from_naoqi_array, leg_indices, load, nao_h25
 from naodyn.validation import SUPPORTS
 

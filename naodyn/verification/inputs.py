@@ -32,7 +32,8 @@ from numpy.typing import NDArray
 
 from naodyn import validation
 from naodyn.dynamics.floating_base import WholeBody
-from naodyn.errors import InvalidExportFile, number
+from naodyn.errors import InvalidExportFile
+from naodyn.formatting import number
 from naodyn.io.motion import Motion, commanded
 from naodyn.io.naoqi import read_naoqi
 from naodyn.io.webots import read_webots

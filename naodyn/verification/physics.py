@@ -39,7 +39,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from naodyn import models, validation
-from naodyn.errors import PhysicsCheckDiverged, number
+from naodyn.errors import PhysicsCheckDiverged
+from naodyn.formatting import number
 from naodyn.models import nao_h25
 from naodyn.models.nao_h25 import LEG_JOINTS
 from naodyn.models.params import GRAVITY
