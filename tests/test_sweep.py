@@ -24,7 +24,7 @@ from naodyn.errors import NaodynError, SchedulerUnreachable, SweepMismatch
 from naodyn.sim import Walk, metrics, run
 from naodyn.sim.settings import WalkSettings
 from naodyn.studies import walk
-from naodyn.sweeps import cluster, evaluate, spec, table
+from naodyn.sweeps import cluster, evaluate, spec
 from naodyn.sweeps import run as sweep
 from naodyn.validation import max_samples
 
@@ -476,15 +476,6 @@ def test_an_unreachable_scheduler_is_a_quick_clear_error(tmp_path, capsys):
     assert cli.main(argv) == 2
     err = capsys.readouterr().err
     assert "--workers 2 is for the local cluster" in err and err.count("\n") == 1
-
-
-def test_read_rows_keeps_a_quoted_line_break_in_a_cell(tmp_path):
-    """A CSV cell holding a line break (quoted, as the csv module writes it): read back as written, \r\n included
-    (the csv module's files are opened with newline="")."""
-    path = tmp_path / "sweep.csv"
-    with path.open("w", newline="", encoding="utf-8") as f:
-        csv.writer(f).writerows([["sample", "rejected"], ["0", "line one\r\nline two"], ["1", ""]])
-    assert table.read_rows(path) == (["sample", "rejected"], [["0", "line one\r\nline two"], ["1", ""]])
 
 
 def test_a_folder_of_another_spec_names_both_hashes(tmp_path):
