@@ -381,4 +381,20 @@ class SweepMismatch(NaodynError, ValueError):
 
 
 class SchedulerUnreachable(NaodynError, OSError):
-    """A Dask scheduler address (``naodyn sweep --scheduler``) that does not answer in time."""
+    """A Dask scheduler address (``naodyn sweep --scheduler``) that does not answer in time, or does not answer as a
+    Dask scheduler."""
+
+
+class InvalidSecurityFile(NaodynError, ValueError):
+    """A ``naodyn sweep --security FILE`` that cannot be read, is not valid TOML, or names a certificate or key file
+    that is not there; the message names the file and the key."""
+
+
+class WorkerFailed(NaodynError, RuntimeError):
+    """A sweep's chunk that did not come back from a Dask worker as rows: its task failed there (the worker's one
+    line), or the worker stopped; no exception or traceback of a worker is ever unpickled here."""
+
+
+class InvalidWorkerRows(NaodynError, ValueError):
+    """Rows that came back from a Dask worker and are not the rows of the chunk it was sent: another spec's hash,
+    other samples, a value of the wrong type or out of range. Nothing of them is used."""

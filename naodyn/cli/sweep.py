@@ -3,16 +3,31 @@
 from __future__ import annotations
 
 import argparse
+import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
 from naodyn.cli import options
-from naodyn.errors import UsageError
+from naodyn.errors import OutOfRange, UsageError
+from naodyn.sweeps.security import DASHBOARD_RISK, PLAIN_RISK, PlainScheduler
 
 #: What ``--scheduler`` says in the help.
 SCHEDULER_HELP = (
-    "where the chunks run: local (default: a Dask cluster of this machine's cores), inline (in this process, no "
-    "Dask) or the address of a running dask scheduler, e.g. tcp://HOST:8786"
+    "where the chunks run: local (default: a Dask cluster of this machine's cores, on 127.0.0.1 with TLS "
+    "certificates of its own, so no other worker can join it), inline (in this process, no Dask) or the address of "
+    "a running dask scheduler: tls://HOST:8786 (with --security FILE or Dask's TLS configuration) or tcp://HOST:8786 "
+    f"(warned about: {PLAIN_RISK})"
+)
+#: What ``--security`` says in the help.
+SECURITY_HELP = (
+    "the certificates for a tls:// scheduler: a TOML file of ca_file, cert and key (PEM files, paths relative to "
+    "it); default: Dask's configuration (distributed.comm.tls.ca-file, distributed.comm.tls.client.cert and .key)"
+)
+#: What ``--dashboard`` says in the help.
+DASHBOARD_HELP = (
+    "serve the local cluster's Dask dashboard on HOST:PORT (an IP address or localhost; port 0: a free one), e.g. "
+    f"127.0.0.1:8787; default: no dashboard. {DASHBOARD_RISK}; an address off this machine is warned about"
 )
 
 
@@ -28,7 +43,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="output folder (default ./naodyn-sweep/); rerun into it to resume an interrupted sweep",
     )
     p.add_argument("--scheduler", default="local", metavar="ADDRESS", help=SCHEDULER_HELP)
-    workers = "worker processes of the local cluster, an integer in [1, 1024] (default: cores)"
+    p.add_argument("--security", type=Path, metavar="FILE", help=SECURITY_HELP)
+    p.add_argument("--dashboard", metavar="ADDRESS", help=DASHBOARD_HELP)
+    workers = "worker processes of the local cluster, an integer from 1 to this machine's cores (default: cores)"
     p.add_argument("--workers", metavar="N", help=workers)
     chunk = "walks per task, an integer >= 1 (default: the walks shared evenly by the workers, at most 64)"
     p.add_argument("--chunk", metavar="N", help=chunk)
@@ -43,26 +60,37 @@ def run(args: argparse.Namespace) -> int:
 
     # Dask and the simulators load only for this command: the CLI starts fast
     from naodyn.fileio import outputs
-    from naodyn.sweeps import cluster, spec
+    from naodyn.sweeps import cluster, security, spec
     from naodyn.sweeps import run as sweep
 
     outputs.check_folder(args.out, "--out", marker=sweep.MARKER)  # refused at once, before the spec is read
-    workers = None if args.workers is None else options.integer("--workers", args.workers, low=1, high=1024)
+    scheduler = _scheduler(args.scheduler)
+    workers = None if args.workers is None else _workers(args.workers)
     chunk = None if args.chunk is None else options.integer("--chunk", args.chunk, low=1, high=spec.MAX_WALKS)
-    if workers is not None and args.scheduler not in cluster.LOCAL:
-        raise UsageError(f"--workers {workers} is for the local cluster; omit it with --scheduler {args.scheduler}")
+    if workers is not None and scheduler not in cluster.LOCAL:
+        raise UsageError(f"--workers {workers} is for the local cluster; omit it with --scheduler {scheduler}")
+    if args.security is not None and not scheduler.startswith("tls://"):
+        raise UsageError(f"--security is for a tls:// scheduler; omit it with --scheduler {scheduler}")
+    if args.dashboard is not None and scheduler != "local":
+        raise UsageError(f"--dashboard is for the local cluster; omit it with --scheduler {scheduler}")
+    dashboard = None if args.dashboard is None else _dashboard(args.dashboard)
+    certificates = None if args.security is None else security.load(args.security)
     s = spec.load(args.spec)
     w = s.walk
     print(
         f"naodyn sweep: {args.spec}: {s.count:,} walks ({s.samples.method}) of the {w.gait} gait ({w.pattern}), "
-        f"{w.model}, {w.controller}, dt = {w.dt:g} s; scheduler {args.scheduler}"
+        f"{w.model}, {w.controller}, dt = {w.dt:g} s; scheduler {scheduler}"
     )
     with tqdm(total=s.count, unit="walk", desc="sweeping", leave=False, disable=None) as bar:
 
         def progress(done: int, total: int) -> None:
             bar.update(done - bar.n)
 
-        report, written = sweep.run(s, args.out, args.scheduler, workers, chunk, progress)
+        with warnings.catch_warnings():  # said once, on one line, below
+            warnings.simplefilter("ignore", PlainScheduler)
+            if scheduler.startswith("tcp://"):
+                print(f"naodyn: warning: {scheduler}: {PLAIN_RISK}", file=sys.stderr, flush=True)
+            report, written = sweep.run(s, args.out, scheduler, workers, chunk, progress, certificates, dashboard)
     print(
         f"{report['walks']:,} walks: {report['walks_run']:,} run now, {report['walks_reused']:,} from earlier chunks; "
         f"{report['diverged']:,} diverged, {report['rejected']:,} rejected by the gait, "
@@ -81,3 +109,40 @@ def run(args: argparse.Namespace) -> int:
     for path in written.values():
         print(f"wrote {path}")
     return 0
+
+
+def _scheduler(text: str) -> str:
+    """``--scheduler``: inline, local, or a tls:// or tcp:// address (:func:`naodyn.sweeps.cluster.check_scheduler`)."""
+    from naodyn.sweeps import cluster
+
+    try:
+        return cluster.check_scheduler(text)
+    except OutOfRange as exc:
+        raise UsageError(f"--scheduler {text!r} is not a scheduler; valid: {exc.valid}") from None
+
+
+def _workers(text: str) -> int:
+    """``--workers``: an integer from 1 to this machine's cores (more processes would only share them, each with
+    the memory of a naodyn)."""
+    from naodyn.sweeps import cluster
+
+    n = options.integer("--workers", text, low=1)
+    high = cluster.max_workers()
+    if n > high:
+        raise OutOfRange("--workers", n, f"an integer in [1, {high}] (this machine's cores)")
+    return n
+
+
+def _dashboard(text: str) -> str:
+    """``--dashboard HOST:PORT``: the host checked as the viewer's ``--host`` is
+    (:func:`naodyn.viz.server.check_host`), the port in [0, 65535]; an address off this machine is warned about."""
+    from naodyn.viz import server
+
+    host, colon, port = text.rpartition(":")
+    if not colon:
+        raise UsageError(f"--dashboard {text!r} is not HOST:PORT; valid: e.g. 127.0.0.1:8787 (port 0: a free one)")
+    host = server.check_host(host.strip().removeprefix("[").removesuffix("]"))
+    number = options.integer("--dashboard port", port, low=0, high=65535)
+    if not server.is_loopback(host):
+        print(f"naodyn: warning: the Dask dashboard listens on {host}; {DASHBOARD_RISK}", file=sys.stderr, flush=True)
+    return f"[{host}]:{number}" if ":" in host else f"{host}:{number}"

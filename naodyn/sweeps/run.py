@@ -35,7 +35,7 @@ from naodyn import validation
 from naodyn.errors import SweepMismatch
 from naodyn.fileio.outputs import check_folder, write_text
 from naodyn.gait import patterns
-from naodyn.sweeps import cluster, evaluate, figure, table
+from naodyn.sweeps import cluster, evaluate, figure, received, table
 from naodyn.sweeps.evaluate import Row
 from naodyn.sweeps.spec import FORMAT, MAX_WALKS, Case, Spec, load, parse
 
@@ -104,11 +104,12 @@ def _chunk_size(chunk: int | None, todo: int, scheduler: str, workers: int | Non
 
 def _evaluated(spec: Spec, chunks: list[list[Case]], chunk: int, client: Any) -> Iterator[list[Row]]:
     """The rows of each of ``chunks`` as it completes, on ``client`` (None: in this process, its batches on the
-    cores as OpenMP threads) — the one evaluation of :func:`rows` and :func:`run`."""
+    cores as OpenMP threads) — the one evaluation of :func:`rows` and :func:`run`, each chunk's rows checked
+    before they are used (:func:`naodyn.sweeps.received.check`)."""
     cap = validation.max_samples()  # the workers' cap: a context variable does not travel
     threads = cluster.workers_for(None, chunk) if client is None else 1  # inline: the cores, as OpenMP threads
-    for _, chunk_rows in cluster.map_chunks(evaluate.evaluate_chunk, (spec, cap, threads), chunks, client):
-        yield chunk_rows
+    for i, outcome in cluster.map_chunks(received.task, (spec, cap, threads), chunks, client):
+        yield received.check(spec, chunks[i], outcome)
 
 
 def _spec(spec: Spec | dict[str, Any] | str | Path) -> Spec:
@@ -127,17 +128,20 @@ def rows(
     workers: int | None = None,
     chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    security: Any = None,
+    dashboard: str | None = None,
 ) -> list[dict[str, Any]]:
     """``naodyn.sweep``: every walk of ``spec`` (a Spec, its table as a dict, or the path of a SPEC.toml), in
-    memory, no files; one dict per walk in sample order (module docstring). ``scheduler``, ``workers`` and
-    ``chunk`` as for :func:`run`, but in this process by default; ``progress(done, total)`` after each chunk."""
+    memory, no files; one dict per walk in sample order (module docstring). ``scheduler``, ``workers``, ``chunk``,
+    ``security`` and ``dashboard`` as for :func:`run`, but in this process by default; ``progress(done, total)``
+    after each chunk."""
     spec = _spec(spec)
     cases = spec.cases()
     check_budget(spec, cases)
     chunk = _chunk_size(chunk, len(cases), scheduler, workers)
     chunks = plan(cases, set(), chunk)
     found: list[Row] = []
-    with cluster.connect(scheduler, workers, len(chunks)) as client:
+    with cluster.connect(scheduler, workers, len(chunks), security, dashboard) as client:
         for chunk_rows in _evaluated(spec, chunks, chunk, client):
             found.extend(chunk_rows)
             if progress is not None:
@@ -153,6 +157,8 @@ def run(
     workers: int | None = None,
     chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    security: Any = None,
+    dashboard: str | None = None,
 ) -> tuple[dict[str, Any], dict[str, Path]]:
     """Run the sweep into ``out`` (module docstring); return (``sweep.json``'s contents, name → path written).
 
@@ -160,8 +166,11 @@ def run(
     ``"local"`` (``workers`` processes, default the cores, one thread each) or a Dask scheduler address;
     ``chunk``: walks per task (None: :func:`default_chunk` of the walks to run and the local workers, one worker for
     ``inline`` or an address); ``progress(done, total)`` is called with the walks done (reused included)
-    after each chunk."""
+    after each chunk; ``security`` the :class:`distributed.Security` of a ``tls://`` address
+    (:func:`naodyn.sweeps.security.load`; None: Dask's configuration); ``dashboard`` the ``HOST:PORT`` of the local
+    cluster's dashboard (None: none) — :mod:`naodyn.sweeps.cluster`."""
     out = check_folder(out, "--out", marker=MARKER)
+    cluster.check_scheduler(scheduler)
     cluster.check_workers(scheduler, workers)  # also when nothing is left to run (then no cluster starts)
     cases = spec.cases()
     check_budget(spec, cases)
@@ -174,7 +183,8 @@ def run(
     total = len(cases)
     finished = len(done)
     # the scheduler first (an unreachable one leaves the folder as it was), then the marker, then the chunks
-    with cluster.connect(scheduler if chunks else "inline", workers if chunks else None, len(chunks)) as client:
+    opened = (scheduler, workers, len(chunks), security, dashboard) if chunks else ("inline",)
+    with cluster.connect(*opened) as client:
         write_text(
             out / MARKER, _json({"format": FORMAT, "status": "incomplete", "hash": spec.hash, "spec": spec.as_dict()})
         )
