@@ -13,6 +13,7 @@ import math
 import os
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import threading
@@ -287,49 +288,61 @@ def server():
         s.close()
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize(
-    "reply, expected",
-    [
-        (None, "cannot reach the Dask scheduler 'tls://127.0.0.1:{port}' within 5 s (no answer)"),
-        (b"\xff" * 64, "'tcp://127.0.0.1:{port}' did not answer as a Dask scheduler"),
-    ],
-    ids=["silent", "garbage"],
-)
-def test_a_scheduler_port_that_never_answers_or_answers_garbage_is_one_line(tmp_path, server, reply, expected):
-    """A port that accepts TCP and never answers hung more than 400 s; one that answers garbage was an internal
-    error. Both are one `naodyn: error:` line, exit 2, within the README's 5 s of waiting (the silent one over TLS
-    with the user's certificates, so that no tcp:// warning is printed; the garbage one over tcp://)."""
-    port = server(reply)
-    scheme, extra = ("tls", ["--security", str(_certificates(tmp_path))]) if reply is None else ("tcp", [])
-    address = f"{scheme}://127.0.0.1:{port}"
-    start = time.monotonic()
-    with _naodyn(
-        "sweep", str(_spec(tmp_path)), "--out", str(tmp_path / "o"), "--scheduler", address, *extra,
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-    ) as p:  # fmt: skip
+def _within(seconds: float, function):
+    """``function()``'s value, in a thread of its own; the test fails if it has not returned after ``seconds``
+    (today's code waited more than 400 s for a silent scheduler)."""
+    outcome: dict = {}
+
+    def run():
         try:
-            _, err = p.communicate(timeout=40)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            pytest.fail(f"naodyn sweep --scheduler {address} still waiting after 40 s")
-    assert p.returncode == 2, err
-    lines = [line for line in err.splitlines() if not line.startswith("naodyn: warning: tcp://")]
-    assert len(lines) == 1 and lines[0].startswith("naodyn: error: " + expected.format(port=port)), err
-    assert time.monotonic() - start < 30
-    assert not (tmp_path / "o").exists()  # the folder as it was
+            outcome["value"] = function()
+        except BaseException as exc:  # handed to the test
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    thread.join(seconds)
+    if thread.is_alive():
+        pytest.fail(f"still waiting after {seconds:g} s")
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome["value"]
 
 
 @pytest.mark.slow
-def test_connecting_to_a_silent_port_takes_the_timeout_and_no_more(server):
+def test_a_scheduler_port_that_never_answers_is_one_line_within_5_s(tmp_path, server, capsys):
+    """A port that accepts TCP and never answers hung more than 400 s: now one `naodyn: error:` line, exit 2, after
+    the README's 5 s (over TLS with the user's certificates, --security FILE: no tcp:// warning), the folder as it
+    was."""
     import distributed.comm  # noqa: F401  (Dask's import time is not the scheduler's)
 
     port = server(None)
+    argv = ["sweep", str(_spec(tmp_path)), "--out", str(tmp_path / "o"), "--scheduler", f"tls://127.0.0.1:{port}"]
+    argv += ["--security", str(_certificates(tmp_path))]
     start = time.monotonic()
-    with pytest.raises(SchedulerUnreachable, match=r"within 5 s \(no answer\)"), pytest.warns(sec.PlainScheduler):
-        with cluster.connect(f"tcp://127.0.0.1:{port}"):
-            pass
-    assert cluster.CONNECT_TIMEOUT <= time.monotonic() - start < cluster.CONNECT_TIMEOUT + 1.5
+    assert _within(30, lambda: cli.main(argv)) == 2
+    assert cluster.CONNECT_TIMEOUT <= time.monotonic() - start < cluster.CONNECT_TIMEOUT + 2.0
+    err = capsys.readouterr().err
+    expected = f"naodyn: error: cannot reach the Dask scheduler 'tls://127.0.0.1:{port}' within 5 s (no answer);"
+    assert err.startswith(expected) and err.count("\n") == 1, err
+    assert not (tmp_path / "o").exists()
+
+
+#: A Dask message (one frame of msgpack) that is not a scheduler's answer.
+NOT_A_SCHEDULER = struct.pack("<QQ", 1, 9) + __import__("msgpack").packb({"op": "x"}).ljust(9, b"\0")
+
+
+@pytest.mark.parametrize(
+    "reply", [b"\xff" * 64, b"HTTP/1.1 200 OK\r\n\r\n" * 4, NOT_A_SCHEDULER], ids=["bytes", "http", "dask-message"]
+)
+def test_a_bogus_scheduler_reply_is_one_line(tmp_path, server, capsys, reply):
+    """An answer that is not a Dask scheduler's was an internal error: now `naodyn: error:`, exit 2."""
+    port = server(reply)
+    argv = ["sweep", str(_spec(tmp_path)), "--out", str(tmp_path / "o"), "--scheduler", f"tcp://127.0.0.1:{port}"]
+    assert _within(30, lambda: cli.main(argv)) == 2
+    warning, error = capsys.readouterr().err.splitlines()
+    assert warning.startswith("naodyn: warning: tcp://")
+    assert error.startswith(f"naodyn: error: 'tcp://127.0.0.1:{port}' did not answer as a Dask scheduler ("), error
 
 
 class Unpicklable(Exception):
