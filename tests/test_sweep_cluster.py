@@ -247,7 +247,7 @@ def test_a_sweep_given_falsified_rows_writes_none_of_them(tmp_path, monkeypatch,
         rows = real(cases, *args)
         return [replace(rows[0], index=rows[0].index + 1), *rows[1:]]
 
-    monkeypatch.setattr(received, "evaluate_chunk", falsifying)
+    monkeypatch.setattr(evaluate, "evaluate_chunk", falsifying)
     path = _spec(tmp_path)
     assert cli.main(["sweep", str(path), "--out", str(tmp_path / "o"), "--scheduler", "inline"]) == 2
     err = capsys.readouterr().err

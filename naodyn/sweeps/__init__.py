@@ -1,3 +1,4 @@
 """Parameter sweeps of the chain walk (``naodyn sweep SPEC.toml --out DIR``): the spec and its sampling (``spec``),
 one chunk of walks → rows (``evaluate``), their CSV (``table``), where chunks run — inline, a local Dask cluster or
-an existing one (``cluster``), the resumable run (``run``) and its figure (``figure``)."""
+an existing one (``cluster``) — and who may join it (``security``), the rows that come back, checked
+(``received``), the resumable run (``run``) and its figure (``figure``)."""

@@ -21,7 +21,8 @@ from typing import Any
 
 from naodyn.errors import InvalidWorkerRows
 from naodyn.sim.metrics import METRICS
-from naodyn.sweeps.evaluate import Row, evaluate_chunk
+from naodyn.sweeps import evaluate
+from naodyn.sweeps.evaluate import Row
 from naodyn.sweeps.spec import Case, Spec
 
 #: The metrics that cannot be negative (the ZMP margin is negative outside the support polygon).
@@ -32,7 +33,7 @@ MAX_REJECTED = 2000
 
 def task(cases: Sequence[Case], spec: Spec, max_samples: int | None = None, threads: int = 1) -> tuple[str, list[Row]]:
     """On a worker: (the spec's hash, :func:`~naodyn.sweeps.evaluate.evaluate_chunk` of the cases)."""
-    return spec.hash, evaluate_chunk(cases, spec, max_samples, threads)
+    return spec.hash, evaluate.evaluate_chunk(cases, spec, max_samples, threads)
 
 
 def _exact(value: object, kind: type) -> bool:
