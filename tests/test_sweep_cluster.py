@@ -130,16 +130,20 @@ def test_the_dashboard_option_says_its_risk_and_is_checked(tmp_path, capsys):
     assert "--dashboard is for the local cluster" in capsys.readouterr().err
 
 
-def test_a_plain_tcp_scheduler_is_warned_about_on_one_line(tmp_path, capsys):
+def test_a_plain_tcp_scheduler_is_warned_about_on_one_line(tmp_path, server, capsys):
+    """A tcp:// scheduler is allowed, with one warning line that says what it means (here a port that answers
+    garbage, so that the sweep stops at once)."""
     path = _spec(tmp_path)
-    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "o"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    port = server(b"\xff" * 64)
+    address = f"tcp://127.0.0.1:{port}"
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "o"), "--scheduler", address]) == 2
     warning, error = capsys.readouterr().err.splitlines()
-    assert warning.startswith("naodyn: warning: tcp://127.0.0.1:9: tcp:// is neither encrypted nor authenticated")
+    assert warning.startswith(f"naodyn: warning: {address}: tcp:// is neither encrypted nor authenticated")
     assert "run code in this process" in warning and "tls://" in warning
-    assert error.startswith("naodyn: error: cannot reach the Dask scheduler 'tcp://127.0.0.1:9' within 5 s")
+    assert error.startswith(f"naodyn: error: '{address}' did not answer as a Dask scheduler")
     with pytest.warns(sec.PlainScheduler, match="neither encrypted nor authenticated"):
         with pytest.raises(SchedulerUnreachable):
-            sweep.run(spec.load(path), tmp_path / "lib", "tcp://127.0.0.1:9")
+            sweep.run(spec.load(path), tmp_path / "lib", address)
 
 
 def test_a_tls_scheduler_needs_certificates_and_other_schedulers_are_refused(tmp_path, capsys, monkeypatch):
@@ -249,9 +253,10 @@ def test_a_sweep_given_falsified_rows_writes_none_of_them(tmp_path, monkeypatch,
 
     monkeypatch.setattr(evaluate, "evaluate_chunk", falsifying)
     path = _spec(tmp_path)
-    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "o"), "--scheduler", "inline"]) == 2
+    argv = ["sweep", str(path), "--out", str(tmp_path / "o"), "--scheduler", "inline", "--chunk", "2"]
+    assert cli.main(argv) == 2  # chunks of 2: one OpenMP thread less to wait for on a busy machine
     err = capsys.readouterr().err
-    assert err.startswith("naodyn: error: the rows of samples 0 to 3") and err.count("\n") == 1
+    assert err.startswith("naodyn: error: the rows of samples 0 to 1") and err.count("\n") == 1
     assert not (tmp_path / "o" / "sweep.csv").exists() and not list((tmp_path / "o").glob("chunks/*.csv"))
 
 
