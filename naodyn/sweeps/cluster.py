@@ -82,7 +82,8 @@ def check_workers(scheduler: str, workers: int | None) -> None:
 @contextlib.contextmanager
 def _sigint_ignored() -> Iterator[None]:
     """SIGINT ignored while the block runs (in the main thread): the worker processes started in it inherit that,
-    so a Ctrl-C reaches this process alone, which then stops them."""
+    so a Ctrl-C reaches this process alone, which then stops them. A Ctrl-C while the cluster starts (about a
+    second) is lost with it: press it again."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
