@@ -146,11 +146,28 @@ def test_a_plain_tcp_scheduler_is_warned_about_on_one_line(tmp_path, server, cap
             sweep.run(spec.load(path), tmp_path / "lib", address)
 
 
-def test_a_tls_scheduler_needs_certificates_and_other_schedulers_are_refused(tmp_path, capsys, monkeypatch):
+#: Dask's configuration of a client's TLS certificates (``--security`` is read instead when given).
+TLS_CONFIG = ("distributed.comm.tls.ca-file", "distributed.comm.tls.client.cert", "distributed.comm.tls.client.key")
+
+
+def test_a_tls_scheduler_takes_the_certificates_of_dask_s_configuration():
+    import dask
+
+    made = sec.local()
+    with dask.config.set(dict(zip(TLS_CONFIG, (made.tls_ca_file, made.tls_client_cert, made.tls_client_key)))):
+        found = sec.for_address("tls://127.0.0.1:9")
+    assert (found.tls_ca_file, found.tls_client_cert) == (made.tls_ca_file, made.tls_client_cert)
+
+
+def test_a_tls_scheduler_needs_certificates_and_other_schedulers_are_refused(tmp_path, capsys):
+    import dask
+
     path = _spec(tmp_path)
-    monkeypatch.setenv("DASK_DISTRIBUTED__COMM__TLS__CA_FILE", "")
+    with dask.config.set(dict.fromkeys(TLS_CONFIG)):  # whatever this machine's Dask configuration says
+        assert cli.main(["sweep", str(path), "--out", str(tmp_path / "o"), "--scheduler", "tls://127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err
+    assert "certificates for tls://127.0.0.1:9: --security FILE" in err and err.count("\n") == 1, err
     for argv, expected in [
-        (["--scheduler", "tls://127.0.0.1:9"], "certificates for tls://127.0.0.1:9: --security FILE"),
         (["--scheduler", "ws://127.0.0.1:9"], "--scheduler 'ws://127.0.0.1:9' is not a scheduler; valid: inline"),
         (["--scheduler", "local", "--security", str(path)], "--security is for a tls:// scheduler"),
     ]:
