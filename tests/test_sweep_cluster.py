@@ -389,6 +389,17 @@ def test_a_task_that_fails_unpicklably_on_a_worker_is_one_line(local_client):
     assert time.monotonic() - start < 30
 
 
+def returns_a_lock(chunk: int) -> threading.Lock:
+    """A task whose result cannot be sent back."""
+    return threading.Lock()
+
+
+@pytest.mark.slow
+def test_a_result_that_a_worker_cannot_send_is_one_line(local_client):
+    with pytest.raises(WorkerFailed, match=r"^chunk 1 of 1 did not come back: TypeError: Could not serialize"):
+        list(cluster.map_chunks(returns_a_lock, (), [0], local_client))
+
+
 # ----------------------------------------------------------------------------------------------------------------
 # §3: --workers is bounded by the cores; §5: Ctrl-C prints one line
 # ----------------------------------------------------------------------------------------------------------------

@@ -113,7 +113,7 @@ def _local(workers: int, dashboard: str | None) -> Iterator[Any]:
             security=security,
             dashboard_address="127.0.0.1:0" if dashboard is None else dashboard,
             scheduler_kwargs={"dashboard": dashboard is not None},
-            silence_logs=logging.CRITICAL,  # one line on Ctrl-C: a stopping worker's complaints are not for the user
+            silence_logs=logging.CRITICAL + 1,  # none: what goes wrong is told in one line (Ctrl-C, a failed task)
         )
     with cluster, Client(cluster, security=security) as client:
         try:
@@ -134,7 +134,8 @@ def _unreachable(scheduler: str, error: BaseException | None) -> SchedulerUnreac
         return SchedulerUnreachable(
             f"cannot reach the Dask scheduler {scheduler!r} within {CONNECT_TIMEOUT:g} s ({why}); {valid}"
         )
-    why = f"{type(error).__name__}: {_one_line(error)}" if str(error) else "it is not one"
+    text = _one_line(error)
+    why = f"{type(error).__name__}: {text}" if text else type(error).__name__
     return SchedulerUnreachable(f"{scheduler!r} did not answer as a Dask scheduler ({why}); {valid}")
 
 
@@ -223,6 +224,15 @@ def _one_line(exc: BaseException) -> str:
     return text
 
 
+def _first_line(exc: BaseException) -> str:
+    """The first line of an exception's message (Dask puts a traceback's text after it)."""
+    try:
+        lines = str(exc).strip().splitlines()
+    except Exception:
+        lines = []
+    return _one_line(Exception(lines[0])) if lines else ""
+
+
 def _guarded(function: Callable[..., _R], chunk: _C, *args: Any) -> tuple[str, Any]:
     """On a worker: ``("done", function(chunk, *args))``, or ``("failed", "TYPE: MESSAGE")`` if it raised — so that
     no exception or traceback, picklable or not, is sent back."""
@@ -254,8 +264,14 @@ def map_chunks(
             i = futures[future]
             which = f"chunk {i + 1} of {len(chunks)}"
             if future.status != "finished":  # its exception is not fetched: it would be unpickled here
-                raise WorkerFailed(f"{which} did not run: its task is {future.status} (a worker stopped?)")
-            outcome = future.result()
+                raise WorkerFailed(
+                    f"{which} did not come back: its task is {future.status!r} on the cluster (its worker stopped, "
+                    "or could not send its result)"
+                )
+            try:
+                outcome = future.result()
+            except Exception as exc:  # a result its worker could not send (Dask's error, as text)
+                raise WorkerFailed(f"{which} did not come back: {type(exc).__name__}: {_first_line(exc)}") from None
             if not (type(outcome) is tuple and len(outcome) == 2 and outcome[0] in ("done", "failed")):
                 raise WorkerFailed(f"{which}: a worker sent a {type(outcome).__name__}, not naodyn's outcome")
             if outcome[0] == "failed":
