@@ -27,7 +27,7 @@ SECURITY_HELP = (
 #: What ``--dashboard`` says in the help.
 DASHBOARD_HELP = (
     "serve the local cluster's Dask dashboard on HOST:PORT (an IP address or localhost; port 0: a free one), e.g. "
-    f"127.0.0.1:8787; default: no dashboard. {DASHBOARD_RISK}; an address off this machine is warned about"
+    f"127.0.0.1:8787; default: no dashboard ({DASHBOARD_RISK}; an address off this machine is warned about)"
 )
 
 
