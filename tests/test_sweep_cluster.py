@@ -25,6 +25,7 @@ import pytest
 
 import naodyn
 from naodyn import cli
+from naodyn.cli import sweep as sweep_command
 from naodyn.errors import InvalidSecurityFile, InvalidWorkerRows, OutOfRange, SchedulerUnreachable, WorkerFailed
 from naodyn.sweeps import cluster, evaluate, received, spec
 from naodyn.sweeps import run as sweep
@@ -128,6 +129,10 @@ def test_the_dashboard_option_says_its_risk_and_is_checked(tmp_path, capsys):
     argv = ["sweep", str(path), "--out", str(tmp_path / "o"), "--scheduler", "inline", "--dashboard", "127.0.0.1:0"]
     assert cli.main(argv) == 2
     assert "--dashboard is for the local cluster" in capsys.readouterr().err
+    assert sweep_command._dashboard("localhost:8787") == "127.0.0.1:8787" and capsys.readouterr().err == ""
+    assert sweep_command._dashboard("0.0.0.0:0") == "0.0.0.0:0"
+    (warning,) = capsys.readouterr().err.splitlines()
+    assert warning.startswith("naodyn: warning: the Dask dashboard listens on 0.0.0.0; the Dask dashboard has no auth")
 
 
 def test_a_plain_tcp_scheduler_is_warned_about_on_one_line(tmp_path, server, capsys):

@@ -10,14 +10,14 @@ from typing import Any
 
 from naodyn.cli import options
 from naodyn.errors import OutOfRange, UsageError
-from naodyn.sweeps.security import DASHBOARD_RISK, PLAIN_RISK, PlainScheduler
+from naodyn.sweeps import security
 
 #: What ``--scheduler`` says in the help.
 SCHEDULER_HELP = (
     "where the chunks run: local (default: a Dask cluster of this machine's cores, on 127.0.0.1 with TLS "
     "certificates of its own, so no other worker can join it), inline (in this process, no Dask) or the address of "
     "a running dask scheduler: tls://HOST:8786 (with --security FILE or Dask's TLS configuration) or tcp://HOST:8786 "
-    f"(warned about: {PLAIN_RISK})"
+    f"(warned about: {security.PLAIN_RISK})"
 )
 #: What ``--security`` says in the help.
 SECURITY_HELP = (
@@ -27,7 +27,7 @@ SECURITY_HELP = (
 #: What ``--dashboard`` says in the help.
 DASHBOARD_HELP = (
     "serve the local cluster's Dask dashboard on HOST:PORT (an IP address or localhost; port 0: a free one), e.g. "
-    f"127.0.0.1:8787; default: no dashboard ({DASHBOARD_RISK}; an address off this machine is warned about)"
+    f"127.0.0.1:8787; default: no dashboard ({security.DASHBOARD_RISK}; an address off this machine is warned about)"
 )
 
 
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
 
     # Dask and the simulators load only for this command: the CLI starts fast
     from naodyn.fileio import outputs
-    from naodyn.sweeps import cluster, security, spec
+    from naodyn.sweeps import cluster, spec
     from naodyn.sweeps import run as sweep
 
     outputs.check_folder(args.out, "--out", marker=sweep.MARKER)  # refused at once, before the spec is read
@@ -87,9 +87,9 @@ def run(args: argparse.Namespace) -> int:
             bar.update(done - bar.n)
 
         with warnings.catch_warnings():  # said once, on one line, below
-            warnings.simplefilter("ignore", PlainScheduler)
+            warnings.simplefilter("ignore", security.PlainScheduler)
             if scheduler.startswith("tcp://"):
-                print(f"naodyn: warning: {scheduler}: {PLAIN_RISK}", file=sys.stderr, flush=True)
+                print(f"naodyn: warning: {scheduler}: {security.PLAIN_RISK}", file=sys.stderr, flush=True)
             report, written = sweep.run(s, args.out, scheduler, workers, chunk, progress, certificates, dashboard)
     print(
         f"{report['walks']:,} walks: {report['walks_run']:,} run now, {report['walks_reused']:,} from earlier chunks; "
@@ -144,5 +144,6 @@ def _dashboard(text: str) -> str:
     host = server.check_host(host.strip().removeprefix("[").removesuffix("]"))
     number = options.integer("--dashboard port", port, low=0, high=65535)
     if not server.is_loopback(host):
-        print(f"naodyn: warning: the Dask dashboard listens on {host}; {DASHBOARD_RISK}", file=sys.stderr, flush=True)
+        warning = f"naodyn: warning: the Dask dashboard listens on {host}; {security.DASHBOARD_RISK}"
+        print(warning, file=sys.stderr, flush=True)
     return f"[{host}]:{number}" if ":" in host else f"{host}:{number}"
