@@ -478,13 +478,15 @@ def test_an_unreachable_scheduler_is_a_quick_clear_error(tmp_path, capsys):
     assert "--workers 2 is for the local cluster" in err and err.count("\n") == 1
 
 
-def test_read_rows_keeps_a_quoted_line_break_in_a_cell(tmp_path):
-    """A CSV cell holding a line break (quoted, as the csv module writes it): read back as written, \r\n included
-    (the csv module's files are opened with newline="")."""
-    path = tmp_path / "sweep.csv"
-    with path.open("w", newline="", encoding="utf-8") as f:
-        csv.writer(f).writerows([["sample", "rejected"], ["0", "line one\r\nline two"], ["1", ""]])
-    assert table.read_rows(path) == (["sample", "rejected"], [["0", "line one\r\nline two"], ["1", ""]])
+def test_a_chunk_keeps_a_quoted_line_break_in_a_cell(tmp_path):
+    """A CSV cell holding a line break (a gait's refusal, quoted as the csv module writes it): read back from the
+    chunk file as written, \r\n included (its CSV is read with newline=""), and it passes the row check."""
+    s = spec.load(_spec(tmp_path, SHORT + "samples = { count = 1 }\n"))
+    (case,) = s.cases()
+    refusal = "line one\r\nline two"
+    path = table.write_chunk(tmp_path, s, [evaluate.Row(case.index, case.values, case.seed, None, None, refusal)])
+    (row,) = table.read_chunk(path, s, s.cases())
+    assert row[-2:] == ["", refusal]
 
 
 def test_a_folder_of_another_spec_names_both_hashes(tmp_path):
@@ -509,7 +511,7 @@ def test_run_evaluates_its_chunks_on_the_client_it_connected(tmp_path, monkeypat
     real_map = cluster.map_chunks
 
     @contextmanager
-    def connect(scheduler, workers=None, chunks=1):
+    def connect(scheduler, workers=None, chunks=1, security=None, dashboard=None):
         yield client
 
     def map_chunks(function, args, chunks, on=None):

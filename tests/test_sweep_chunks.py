@@ -29,8 +29,8 @@ from hypothesis import strategies as st
 
 import naodyn
 from naodyn import cli
-from naodyn.errors import NaodynError
-from naodyn.sweeps import evaluate, figure, lock, spec, table
+from naodyn.errors import InvalidWorkerRows, NaodynError, SweepMismatch
+from naodyn.sweeps import evaluate, figure, lock, received, spec, table
 from naodyn.sweeps import run as sweep
 
 WORKTREE = Path(naodyn.__file__).resolve().parent.parent
@@ -290,6 +290,57 @@ def test_rows_evaluated_are_checked_before_they_are_written(base, tmp_path, monk
     assert "\n" not in str(refused.value)
     assert {name: (out / name).read_bytes() for name in before} == before
     assert sorted(p.name for p in (out / "chunks").iterdir()) == [table.chunk_name(0, 1)]
+
+
+#: A row of a run walk falsified, and what the one row check says of it, whether the row comes back from where its
+#: chunk ran or is read from a chunk file (stamped anew, so only the row check stands in its way).
+FALSE_ROWS: dict[str, tuple[Callable[[evaluate.Row], evaluate.Row], str]] = {
+    "a NaN error": (lambda r: dataclasses.replace(r, metrics={**r.metrics, "rms_error_rad": math.nan}), "finite"),
+    "a negative ratio": (
+        lambda r: dataclasses.replace(r, metrics={**r.metrics, "peak_tau_to_limit": -0.5}),
+        "peak_tau_to_limit = -0.5 is negative",
+    ),
+    "admissible as 1": (
+        lambda r: dataclasses.replace(r, metrics={**r.metrics, "admissible": 1}),
+        "is not True or False",
+    ),
+    "a NumPy real": (
+        lambda r: dataclasses.replace(r, metrics={**r.metrics, "max_abs_error_rad": __import__("numpy").float64(0.1)}),
+        "max_abs_error_rad = ",
+    ),
+    "metrics of a divergence": (lambda r: dataclasses.replace(r, diverged=True), "metrics for a walk that diverged"),
+    "a refusal too long": (
+        lambda r: dataclasses.replace(r, metrics=None, diverged=None, rejected="x" * (table.MAX_REJECTED + 1)),
+        f"not a text of 1 to {table.MAX_REJECTED} characters",
+    ),
+    "another seed": (lambda r: dataclasses.replace(r, seed=r.seed + 1), "of this spec has"),
+}
+
+
+@pytest.mark.parametrize("how", list(FALSE_ROWS))
+def test_one_row_check_for_rows_that_come_back_and_rows_of_chunk_files(base, tmp_path, how):
+    """The same falsified row is refused by the same check (:func:`naodyn.sweeps.table.check_row`), with the same
+    reason, when it comes back from a worker (:func:`naodyn.sweeps.received.check`) and when a chunk file holds it
+    under a valid stamp (:func:`naodyn.sweeps.table.read_chunk`)."""
+    s, _ = base
+    cases = s.cases()[:2]
+    rows = _remembered(cases, s)
+    k = next(i for i, r in enumerate(rows) if r.metrics is not None)
+    falsify, reason = FALSE_ROWS[how]
+    bad = [falsify(r) if i == k else r for i, r in enumerate(rows)]
+    assert received.check(s, cases, (s.hash, rows)) == rows
+    with pytest.raises(InvalidWorkerRows, match=f"the row of sample {k}: ") as caught:
+        received.check(s, cases, (s.hash, bad))
+    assert reason in str(caught.value) and "\n" not in str(caught.value)
+    text = io.StringIO()
+    csv.writer(text, lineterminator="\n").writerows([table.header(s), *(table.cells(s, r) for r in bad)])
+    path = tmp_path / table.chunk_name(0, 1)
+    path.write_text(table.stamp(s, 0, 1, text.getvalue()) + text.getvalue(), encoding="utf-8")
+    with pytest.raises(SweepMismatch, match=f"row {k + 1} \\(sample {k}\\): ") as damaged:
+        table.read_chunk(path, s, s.cases())
+    assert reason in str(damaged.value)
+    table.write_chunk(tmp_path, s, rows)  # the true rows, stamped: read back as written
+    assert table.read_chunk(path, s, s.cases()) == [table.cells(s, r) for r in rows]
 
 
 # ----------------------------------------------------------------------------------------------------------------
