@@ -23,8 +23,9 @@ sweep is refused (:class:`~naodyn.errors.SweepMismatch`), and so is a non-empty 
 (:func:`naodyn.fileio.outputs.check_folder`); a new folder gets ``"status": "incomplete"`` before its first chunk,
 and an earlier ``sweep.json`` is left as it is until the new result replaces it. Every chunk file is checked before
 it is used (:func:`naodyn.sweeps.table.read_chunk`: its stamp, digest, header, rows); a damaged one is removed and its
-walks run again (``sweep.json`` lists it, with the reason); every row evaluated, here or by a worker, is checked the
-same way before it is written (:func:`naodyn.sweeps.table.checked_cells`: a bad one is refused). ``sweep.csv``,
+walks run again (``sweep.json`` lists it, with the reason); every row evaluated, here or by a worker, comes back
+with the spec's hash and is checked by the same row check before it is written (:func:`naodyn.sweeps.received.check`,
+:func:`naodyn.sweeps.table.check_row`: a bad one is refused, :class:`~naodyn.errors.InvalidWorkerRows`). ``sweep.csv``,
 ``sweep.png`` and ``sweep.json`` are written only from a complete set of checked rows, each file whole
 (:mod:`naodyn.fileio.outputs`): a rerun that fails or is interrupted (Ctrl-C) leaves them as they were.
 
@@ -49,7 +50,7 @@ from naodyn.fileio.files import read_text
 from naodyn.fileio.outputs import check_folder, write_text
 from naodyn.gait import patterns
 from naodyn.sim import chain as sim_chain
-from naodyn.sweeps import cluster, evaluate, figure, lock, table
+from naodyn.sweeps import cluster, evaluate, figure, lock, received, table
 from naodyn.sweeps.evaluate import Row
 from naodyn.sweeps.spec import FORMAT, MAX_WALKS, Case, Spec, load, parse
 
@@ -160,12 +161,14 @@ def _evaluated(
     spec: Spec, chunks: list[list[Case]], chunk: int, client: Any
 ) -> Iterator[tuple[list[Row], dict[int, list[str]]]]:
     """The rows of each of ``chunks`` as it completes, on ``client`` (None: in this process, its batches on the
-    cores as OpenMP threads), with their cells by sample, checked (:func:`naodyn.sweeps.table.checked_cells`) —
-    the one evaluation of :func:`rows` and :func:`run`."""
+    cores as OpenMP threads), with their cells by sample — the one evaluation of :func:`rows` and :func:`run`.
+    Each chunk's rows are checked before they are used (:func:`naodyn.sweeps.received.check`: the spec's hash,
+    one row per case, each by :func:`naodyn.sweeps.table.check_row`, the row check of chunk files too)."""
     cap = validation.max_samples()  # the workers' cap: a context variable does not travel
     threads = cluster.workers_for(None, chunk) if client is None else 1  # inline: the cores, as OpenMP threads
-    for i, chunk_rows in cluster.map_chunks(evaluate.evaluate_chunk, (spec, cap, threads), chunks, client):
-        yield chunk_rows, table.checked_cells(spec, chunks[i], chunk_rows)
+    for i, outcome in cluster.map_chunks(received.task, (spec, cap, threads), chunks, client):
+        chunk_rows = received.check(spec, chunks[i], outcome)
+        yield chunk_rows, {row.index: table.cells(spec, row) for row in chunk_rows}
 
 
 def _spec(spec: Spec | dict[str, Any] | str | Path) -> Spec:
@@ -184,10 +187,13 @@ def rows(
     workers: int | None = None,
     chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    security: Any = None,
+    dashboard: str | None = None,
 ) -> list[dict[str, Any]]:
     """``naodyn.sweep``: every walk of ``spec`` (a Spec, its table as a dict, or the path of a SPEC.toml), in
-    memory, no files; one dict per walk in sample order (module docstring). ``scheduler``, ``workers`` and
-    ``chunk`` as for :func:`run`, but in this process by default; ``progress(done, total)`` after each chunk."""
+    memory, no files; one dict per walk in sample order (module docstring). ``scheduler``, ``workers``, ``chunk``,
+    ``security`` and ``dashboard`` as for :func:`run`, but in this process by default; ``progress(done, total)``
+    after each chunk."""
     spec = _spec(spec)
     cases = spec.cases()
     samples = check_budget(spec, cases)
@@ -195,7 +201,7 @@ def rows(
     chunks = plan(cases, set(), chunk)
     check_batches(chunks, samples, chunk)
     found: list[Row] = []
-    with cluster.connect(scheduler, workers, len(chunks)) as client:
+    with cluster.connect(scheduler, workers, len(chunks), security, dashboard) as client:
         for chunk_rows, _ in _evaluated(spec, chunks, chunk, client):
             found.extend(chunk_rows)
             if progress is not None:
@@ -211,6 +217,8 @@ def run(
     workers: int | None = None,
     chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    security: Any = None,
+    dashboard: str | None = None,
 ) -> tuple[dict[str, Any], dict[str, Path]]:
     """Run the sweep into ``out`` (module docstring); return (``sweep.json``'s contents, name → path written).
 
@@ -218,8 +226,11 @@ def run(
     ``"local"`` (``workers`` processes, default the cores, one thread each) or a Dask scheduler address;
     ``chunk``: walks per task (None: :func:`default_chunk` of the walks to run and the local workers, one worker for
     ``inline`` or an address); ``progress(done, total)`` is called with the walks done (reused included)
-    after each chunk."""
+    after each chunk; ``security`` the :class:`distributed.Security` of a ``tls://`` address
+    (:func:`naodyn.sweeps.security.load`; None: Dask's configuration); ``dashboard`` the ``HOST:PORT`` of the local
+    cluster's dashboard (None: none) — :mod:`naodyn.sweeps.cluster`."""
     out = check_folder(out, "--out", marker=MARKER, ignore=(lock.LOCK,))
+    cluster.check_scheduler(scheduler)
     cluster.check_workers(scheduler, workers)  # also when nothing is left to run (then no cluster starts)
     cases = spec.cases()
     samples = check_budget(spec, cases)
@@ -235,7 +246,8 @@ def run(
         check_batches(chunks, samples, chunk)
         total = len(cases)
         # the scheduler first (an unreachable one leaves the folder as it was), then the marker, then the chunks
-        with cluster.connect(scheduler if chunks else "inline", workers if chunks else None, len(chunks)) as client:
+        opened = (scheduler, workers, len(chunks), security, dashboard) if chunks else ("inline",)
+        with cluster.connect(*opened) as client:
             for path in damaged:
                 try:
                     path.unlink()  # a link, a FIFO, a damaged file: never followed, never read again

@@ -11,13 +11,23 @@ A chunk file, ``chunk-FIRST-LAST.csv``, holds the rows of a run of consecutive s
 hash, the sample range and the SHA-256 of the rest of the file, :func:`stamp`), then the header and the rows.
 ``sweep.csv`` is the header and every row, in sample order: the same bytes however the rows were chunked.
 
+**The one row check.** :func:`check_row` decides whether a :class:`~naodyn.sweeps.evaluate.Row` is one the sweep
+could have produced for its case: the exact types (a ``Row``; an ``int`` sample index and seed; a tuple of varied
+values of the case's types; ``float`` metrics and a ``bool`` ``admissible`` and ``diverged``; a refusal of 1 to
+:data:`MAX_REJECTED` characters), the case's own sample index, varied values and seed, an outcome that is one of the
+three a walk has (rejected: the gait's message, no divergence, no metrics; diverged: no metrics; run: exactly the
+metrics of :data:`naodyn.sim.metrics.METRICS`), each metric finite and the errors and the torque ratio not
+negative. It checks the rows evaluated, here or by a worker (:func:`naodyn.sweeps.received.check`, which checks the
+envelope around them: the spec's hash, one row per case, in order), and the rows read back from a chunk file
+(:func:`read_chunk`: each row's cells as a ``Row``, :func:`row_of_cells`, whose cells must then be exactly the ones
+:func:`cells` writes for it).
+
 **A chunk is trusted by its contents, not its name.** :func:`read_chunk` reads it only if it is a regular file (no
 link, FIFO or device: :func:`naodyn.fileio.files.read_text`) of a bounded size, and uses it only if its stamp names
 this spec and the samples of its name, its digest matches, its header is the spec's, it holds exactly one row per
-sample of its range, in order, and every row is one the sweep could have written (:func:`check_row`: the sample's
-own varied values and seed, each metric a real in its range written as :func:`repr` writes it, the outcome
-consistent). Anything else is damaged (:class:`~naodyn.errors.SweepMismatch`, the reason), and the sweep runs its
-walks again (:mod:`naodyn.sweeps.run`).
+sample of its range, in order, and every row passes :func:`check_row` and is written as naodyn writes it (each
+real as :func:`repr` writes it). Anything else is damaged (:class:`~naodyn.errors.SweepMismatch`, the reason), and
+the sweep runs its walks again (:mod:`naodyn.sweeps.run`).
 """
 
 from __future__ import annotations
@@ -25,12 +35,13 @@ from __future__ import annotations
 import csv
 import hashlib
 import io
+import math
 import re
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-from naodyn import validation
-from naodyn.errors import NaodynError, SweepMismatch
+from naodyn.errors import SweepMismatch
 from naodyn.fileio.files import read_text
 from naodyn.fileio.outputs import write_text
 from naodyn.sim.metrics import METRICS
@@ -43,8 +54,13 @@ CHUNK_NAME = re.compile(r"chunk-(\d{6,})-(\d{6,})\.csv")
 STAMP = re.compile(r"# naodyn sweep chunk: spec ([0-9a-f]{64}), samples (\d+)-(\d+), sha256 ([0-9a-f]{64})\n")
 #: The most bytes a chunk file may take per row (a row is a few hundred bytes; a gait's refusal is one line).
 MAX_ROW_BYTES = 16_384
-#: The metrics that are non-negative reals; ``zmp_min_margin_mm`` is any finite real, ``admissible`` a boolean.
-_NON_NEGATIVE = ("max_abs_error_rad", "rms_error_rad", "peak_tau_to_limit")
+#: The metrics that cannot be negative; ``zmp_min_margin_mm`` is any finite real (negative outside the support
+#: polygon), ``admissible`` a boolean.
+NOT_NEGATIVE = ("max_abs_error_rad", "rms_error_rad", "peak_tau_to_limit")
+#: The longest refusal text of the gait a row may carry.
+MAX_REJECTED = 2000
+#: The most characters of a wrong value a message shows.
+_SHOWN = 40
 
 
 def chunk_name(first: int, last: int) -> str:
@@ -109,64 +125,116 @@ def chunk_files(folder: Path) -> dict[Path, range]:
     return found
 
 
-def _real(cell: str, name: str, low: float | None) -> None:
-    """Refuse a metric's cell that is not a finite real (at least ``low``) as :func:`repr` writes it."""
+def _shown(value: object) -> str:
+    """A wrong value in a message: its repr, at most :data:`_SHOWN` characters."""
     try:
-        x = float(cell)
+        text = repr(value)
+    except Exception:  # a value that cannot even say what it is
+        text = f"a {type(value).__name__}"
+    return text if len(text) <= _SHOWN else text[: _SHOWN - 1] + "…"
+
+
+def _exact(value: object, kind: type) -> bool:
+    return type(value) is kind
+
+
+def _metrics_problem(found: object) -> str | None:
+    """What is wrong with a run walk's metrics, or None."""
+    if not isinstance(found, dict) or not _exact(found, dict) or set(found) != set(METRICS):
+        return f"metrics {_shown(found)} without exactly the keys {', '.join(METRICS)}"
+    for name in METRICS:
+        value = found[name]
+        if name == "admissible":
+            if not _exact(value, bool):
+                return f"admissible = {_shown(value)} is not True or False"
+        elif not _exact(value, float) or not math.isfinite(value):
+            return f"{name} = {_shown(value)} is not a finite real"
+        elif name in NOT_NEGATIVE and value < 0:
+            return f"{name} = {_shown(value)} is negative"
+    return None
+
+
+def _row_problem(case: Case, row: object) -> str | None:
+    """What is wrong with ``row`` as the row of ``case`` (module docstring), or None."""
+    if not _exact(row, Row):
+        return f"a {type(row).__name__}, not a sweep row"
+    assert isinstance(row, Row)
+    if not _exact(row.index, int) or row.index != case.index:
+        return f"sample {_shown(row.index)}, not sample {case.index}"
+    if not (_exact(row.values, tuple) and [type(v) for v in row.values] == [type(v) for v in case.values]):
+        return f"varied values {_shown(row.values)} of other types than the spec's {_shown(case.values)}"
+    if row.values != case.values:
+        return f"varied values {_shown(row.values)}; sample {case.index} of this spec has {_shown(case.values)}"
+    if not _exact(row.seed, int) or row.seed != case.seed:
+        return f"seed {_shown(row.seed)}; sample {case.index} of this spec has {case.seed}"
+    if row.rejected is not None:
+        if not _exact(row.rejected, str) or not 0 < len(row.rejected) <= MAX_REJECTED:
+            return f"a refusal {_shown(row.rejected)} that is not a text of 1 to {MAX_REJECTED} characters"
+        if row.metrics is not None or row.diverged is not None:
+            return "metrics or a divergence for a walk the gait refused"
+        return None
+    if not _exact(row.diverged, bool):
+        return f"diverged = {_shown(row.diverged)} is not True or False (nor a refusal of the gait)"
+    if row.diverged:
+        return None if row.metrics is None else "metrics for a walk that diverged"
+    return _metrics_problem(row.metrics)
+
+
+def check_row(case: Case, row: object) -> Row:
+    """``row`` if it is one the sweep could have produced for ``case`` (module docstring: the one row check, of
+    evaluated rows and of chunk files' rows alike), else :class:`~naodyn.errors.SweepMismatch` naming the first
+    thing wrong."""
+    problem = _row_problem(case, row)
+    if problem is not None:
+        raise SweepMismatch(problem)
+    assert isinstance(row, Row)
+    return row
+
+
+def _parsed(name: str, cell: str) -> Any:
+    """A chunk file's cell of a walk's outcome as the value it spells (:func:`check_row` judges it): None if empty,
+    a bool for ``True`` / ``False`` in the boolean columns, a float for a real, else the text itself."""
+    if not cell:
+        return None
+    if name in ("admissible", "diverged"):
+        return {"True": True, "False": False}.get(cell, cell)
+    try:
+        return float(cell)
     except ValueError:
-        raise SweepMismatch(f"{name} = {cell[:40]!r} is not a real number") from None
-    validation.real(name, x, low=low)  # finite, in range
-    if repr(x) != cell:
-        raise SweepMismatch(f"{name} = {cell[:40]!r} is not written as naodyn writes reals ({x!r})")
+        return cell
 
 
-def check_row(spec: Spec, case: Case, row: Sequence[str]) -> None:
-    """Refuse ``row`` (CSV cells) unless it is one the sweep could have written for ``case`` (module docstring)."""
+def row_of_cells(spec: Spec, case: Case, row: Sequence[str]) -> Row:
+    """The :class:`~naodyn.sweeps.evaluate.Row` a chunk file's ``row`` (CSV cells) spells for ``case``: the case's
+    sample, varied values and seed (:func:`read_chunk` then requires the row's own cells to be those), the outcome
+    parsed from its cells, unchecked (:func:`check_row`)."""
     head = header(spec)
     if len(row) != len(head):
         raise SweepMismatch(f"{len(row)} cells; the header has {len(head)}")
-    own = cells(spec, Row(case.index, case.values, case.seed, None, None, None))
-    given = len(head) - len(METRICS) - 2  # the sample, its varied values and seed
-    for name, cell, expected in zip(head[:given], row[:given], own[:given]):
+    found = dict(zip(head, row))
+    metrics = {name: _parsed(name, found[name]) for name in METRICS if found[name]}
+    return Row(
+        case.index,
+        case.values,
+        case.seed,
+        metrics or None,
+        _parsed("diverged", found["diverged"]),
+        found["rejected"] or None,
+    )
+
+
+def _checked_cells(spec: Spec, case: Case, row: Sequence[str]) -> list[str]:
+    """A chunk file's ``row`` if it passes :func:`check_row` and is written as :func:`cells` writes it."""
+    written = cells(spec, check_row(case, row_of_cells(spec, case, row)))
+    given = len(header(spec)) - len(METRICS) - 2  # the sample, its varied values and seed
+    for k, (name, cell, expected) in enumerate(zip(header(spec), row, written)):
         if cell != expected:
-            raise SweepMismatch(f"{name} = {cell[:40]!r}; sample {case.index} of this spec has {expected!r}")
-    found = dict(zip(head[given:], row[given:]))
-    diverged, rejected = found["diverged"], found["rejected"]
-    ran = diverged == "False" and not rejected
-    if diverged not in ("True", "False", "") or (diverged == "") != bool(rejected):
-        raise SweepMismatch(
-            f"diverged = {diverged!r} with rejected = {rejected[:40]!r}; valid: True or False, or "
-            "empty for a rejected walk"
-        )
-    for name in METRICS:
-        if not ran:
-            if found[name]:
-                raise SweepMismatch(f"{name} = {found[name][:40]!r} for a walk that did not run to its end")
-        elif name == "admissible":
-            validation.choice(name, found[name], ("True", "False"))
-        else:
-            _real(found[name], name, 0.0 if name in _NON_NEGATIVE else None)
-
-
-def checked_cells(spec: Spec, chunk: Sequence[Case], rows: object) -> dict[int, list[str]]:
-    """The cells of the rows evaluated for the cases ``chunk`` (in this process or by a worker), by sample: one
-    :class:`~naodyn.sweeps.evaluate.Row` per case, in order, each checked as a chunk file's row
-    (:func:`check_row`); else :class:`~naodyn.errors.SweepMismatch` naming the samples and what is wrong."""
-    where = f"the rows of samples {chunk[0].index}-{chunk[-1].index}"
-    if not isinstance(rows, list) or not all(type(r) is Row for r in rows):
-        raise SweepMismatch(f"{where} came back as {type(rows).__name__}; valid: a list of naodyn sweep rows")
-    if [r.index for r in rows] != [c.index for c in chunk]:
-        raise SweepMismatch(f"{where}: {len(rows)} rows came back, not one per sample in order; valid: {len(chunk)}")
-    found = {}
-    for case, row in zip(chunk, rows):
-        try:
-            found[case.index] = cells(spec, row)
-            check_row(spec, case, found[case.index])
-        except NaodynError as exc:
-            raise SweepMismatch(f"the row of sample {case.index}: {exc}") from exc
-        except (TypeError, KeyError, AttributeError, ValueError) as exc:  # a row of the wrong shape or types
-            raise SweepMismatch(f"the row of sample {case.index} is not a sweep row ({type(exc).__name__})") from exc
-    return found
+            raise SweepMismatch(
+                f"{name} = {_shown(cell)}; sample {case.index} of this spec has {expected!r}"
+                if k < given
+                else f"{name} = {_shown(cell)} is not written as naodyn writes it ({_shown(expected)})"
+            )
+    return written
 
 
 def read_chunk(path: Path, spec: Spec, cases: Sequence[Case]) -> list[list[str]]:
@@ -200,12 +268,13 @@ def read_chunk(path: Path, spec: Spec, cases: Sequence[Case]) -> list[list[str]]
     rows = table[1:]
     if len(rows) != count:
         raise SweepMismatch(f"{path}: {len(rows)} rows for the {count} samples {first}-{last}")
+    checked = []
     for k, row in enumerate(rows):
         try:
-            check_row(spec, cases[first + k], row)
-        except NaodynError as exc:
+            checked.append(_checked_cells(spec, cases[first + k], row))
+        except SweepMismatch as exc:
             raise SweepMismatch(f"{path}: row {k + 1} (sample {first + k}): {exc}") from exc
-    return rows
+    return checked
 
 
 def write_sweep(path: Path, spec: Spec, rows: dict[int, list[str]]) -> list[list[str]]:
