@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any
 
-from naodyn.formatting import bytes_text, count_text, number
+from naodyn.formatting import bound, bytes_text, count_text, number
 
 
 class NaodynError(Exception):
@@ -240,7 +240,7 @@ class SimulationDiverged(NaodynError, RuntimeError):
         )
         super().__init__(
             f"simulation diverged at t = {time:.4f} s: speed ||{quantity}|| = {norm:.6g} over all joints "
-            f"(limit {number(limit)}), the fastest joint {joint} at {number(value)}; use a stable integrator "
+            f"(limit {bound(limit)}), the fastest joint {joint} at {number(value)}; use a stable integrator "
             "(implicit-pd), a smaller dt or softer gains"
         )
 

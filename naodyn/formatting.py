@@ -1,6 +1,7 @@
-"""How naodyn's messages print numbers: the one formatter of a value and its bounds (:func:`number`), of a sample
-count (:func:`count_text`) and of a memory estimate (:func:`bytes_text`). Every error of :mod:`naodyn.errors` and every
-range of :mod:`naodyn.validation` prints through them, so that two numbers print alike only if they are equal."""
+"""How naodyn's messages print numbers: the one formatter of a value (:func:`number`), of a bound (:func:`bound`), of
+a sample count (:func:`count_text`) and of a memory estimate (:func:`bytes_text`). Every error of :mod:`naodyn.errors`
+and every range of :mod:`naodyn.validation` prints through them, so that two numbers print alike only if they are
+equal."""
 
 from __future__ import annotations
 
@@ -72,3 +73,12 @@ def bytes_text(nbytes: float) -> str:
         if nbytes >= size:
             return f"about {nbytes / size:.3g} {unit}"
     return f"about {nbytes:.0f} bytes"
+
+
+def bound(b: float) -> str:
+    """A bound as the ranges print it: a whole number below 10^16 as an integer (``100``, not ``100.0``: exact), any
+    other through :func:`number` as the value is (the shortest text that reads back as the same
+    float), so a value outside its range never prints like its bound."""
+    if isinstance(b, float) and b.is_integer() and abs(b) < 1e16:
+        return str(int(b))
+    return number(b)

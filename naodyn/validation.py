@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from naodyn.errors import InvalidChoice, InvalidShape, NonFiniteValue, OutOfRange, TooLarge
-from naodyn.formatting import number
+from naodyn.formatting import bound, number
 
 #: The two support sides of the thesis chain: the foot that stands on the ground and carries frame 0.
 SUPPORTS = ("right", "left")
@@ -59,25 +59,16 @@ def vector(what: str, x: object, n: int) -> NDArray[np.float64]:
     return arr
 
 
-def _bound(b: float) -> str:
-    """A bound as the ranges print it: a whole number below 10^16 as an integer (``100``, not ``100.0``: exact), any
-    other through :func:`naodyn.formatting.number` as the value is (the shortest text that reads back as the same
-    float), so a value outside its range never prints like its bound."""
-    if isinstance(b, float) and b.is_integer() and abs(b) < 1e16:
-        return str(int(b))
-    return number(b)
-
-
 def _interval(low: float | None, high: float | None, low_open: bool, high_open: bool, unit: str) -> str:
     """The valid range in words, as the errors print it: ``[0, 1] s``, ``> 0 m``, ``<= 10`` (the bounds by
     :func:`_bound`)."""
     suffix = f" {unit}" if unit else ""
     if low is not None and high is not None:
-        return f"{'(' if low_open else '['}{_bound(low)}, {_bound(high)}{')' if high_open else ']'}{suffix}"
+        return f"{'(' if low_open else '['}{bound(low)}, {bound(high)}{')' if high_open else ']'}{suffix}"
     if low is not None:
-        return f"{'>' if low_open else '>='} {_bound(low)}{suffix}"
+        return f"{'>' if low_open else '>='} {bound(low)}{suffix}"
     if high is not None:
-        return f"{'<' if high_open else '<='} {_bound(high)}{suffix}"
+        return f"{'<' if high_open else '<='} {bound(high)}{suffix}"
     return f"a finite real number{suffix}"
 
 

@@ -100,7 +100,7 @@ def test_implicit_pd_agrees_with_small_step_rk4_where_both_are_stable():
 
 def test_explicit_euler_with_the_thesis_gains_stops_with_a_clear_error():
     for integrator in ("explicit-euler", "semi-implicit"):
-        match = r"diverged at t = 0\.00\d+ s: speed \|\|velocity \(rad/s\)\|\| = \S+ over all joints \(limit 1000\.0\)"
+        match = r"diverged at t = 0\.00\d+ s: speed \|\|velocity \(rad/s\)\|\| = \S+ over all joints \(limit 1000\)"
         with pytest.raises(SimulationDiverged, match=match) as info:
             simulate(first_step(1e-3), "pid", integrator=integrator)
         e = info.value

@@ -24,7 +24,7 @@ from naodyn.errors import NaodynError, SchedulerUnreachable, SweepMismatch
 from naodyn.sim import Walk, metrics, run
 from naodyn.sim.settings import WalkSettings
 from naodyn.studies import walk
-from naodyn.sweeps import cluster, evaluate, spec
+from naodyn.sweeps import cluster, evaluate, spec, table
 from naodyn.sweeps import run as sweep
 from naodyn.validation import max_samples
 
