@@ -289,7 +289,10 @@ def test_an_entry_s_file_is_its_chain_s_name_made_safe_and_its_key(folder, name,
 def one_cache_warning(caught) -> str:
     ours = [w for w in caught if issubclass(w.category, UnusableCacheWarning)]
     assert len(ours) == 1 and len(caught) == 1, [str(w.message) for w in caught]
-    assert ours[0].filename == __file__  # stacklevel: the warning points at the caller of load
+    # stacklevel: the warning points at the caller of load, outside naodyn (here this file; under mutmut's
+    # trampolines, mutmut's own file, which calls naodyn's functions), never at naodyn's cache module itself
+    package = Path(naodyn.__file__).resolve().parent
+    assert not Path(ours[0].filename).resolve().is_relative_to(package), ours[0].filename
     return str(ours[0].message)
 
 
