@@ -348,10 +348,13 @@ def _page_requests(netlog: Path) -> list[str]:
 
 @pytest.fixture(scope="module")
 def screenshots(recording: Path) -> list[tuple[np.ndarray, Path]]:
-    """The recording in headless Chromium, network blocked: (RGB image, net log) at each of MOMENTS_MS."""
-    runs = [_start_chromium(recording, ms, recording.with_name(f"walk_{ms}.png")) for ms in MOMENTS_MS]
-    for proc, out, _ in runs:
-        _finish_chromium(proc, out)
+    """The recording in headless Chromium, network blocked: (RGB image, net log) at each of MOMENTS_MS. One Chromium
+    at a time: with two at once beside the suite's other pytest worker (2 cores, load about 4), the legs' pixels of
+    the two moments once differed by 18 % instead of the > 30 % they differ by on an idle machine."""
+    runs = []
+    for ms in MOMENTS_MS:
+        runs.append(_start_chromium(recording, ms, recording.with_name(f"walk_{ms}.png")))
+        _finish_chromium(runs[-1][0], runs[-1][1])
     return [(np.asarray(Image.open(out).convert("RGB")).astype(int), netlog) for _, out, netlog in runs]
 
 
