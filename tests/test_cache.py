@@ -9,7 +9,6 @@ import hashlib
 import json
 import os
 import shutil
-import signal
 import stat
 import warnings
 from contextlib import contextmanager
@@ -19,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import robot
+from deadline import deadline
 
 from naodyn import dynamics
 from naodyn.dynamics.symbolic import cache as lagrange_cache
@@ -73,22 +73,6 @@ def one_warning(*fragments: str):
     assert not [w for w in caught if w not in ours], [str(w.message) for w in caught]
     for fragment in fragments:
         assert fragment in str(ours[0].message), (fragment, str(ours[0].message))
-
-
-@contextmanager
-def deadline(seconds: int):
-    """Fail instead of hanging (e.g. on a FIFO opened for reading)."""
-
-    def expire(signum, frame):
-        raise TimeoutError(f"still running after {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def same_model(model, reference) -> None:

@@ -11,38 +11,17 @@ import errno
 import io
 import os
 import re
-import signal
 import socket
 import stat
-from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
+from deadline import deadline
 
 from naodyn.dynamics.symbolic import entry_files
 from naodyn.dynamics.symbolic.entry_files import Unusable, UnusableFolder
 
 ROOT = os.geteuid() == 0
-
-
-class Hung(Exception):
-    """A read that waited; not an OSError (as TimeoutError is), which the reader would turn into a refusal."""
-
-
-@contextmanager
-def deadline(seconds: int):
-    """Fail instead of hanging (a FIFO opened for reading without O_NONBLOCK waits for a writer)."""
-
-    def expire(signum, frame):
-        raise Hung(f"still running after {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
 
 
 def private_file(path: Path, data: bytes) -> Path:
