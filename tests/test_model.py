@@ -251,13 +251,45 @@ def test_the_coupling_comes_from_any_mimic_model_and_stays_on_it(rng):
         np.testing.assert_array_equal(dynamics.coriolis_matrix(model, data, q, v), c_loaded)
 
 
-def test_a_mimic_joint_naodyn_cannot_twin_is_refused():
-    """A helical mimicking joint (translation and rotation): a naodyn error naming the joint, not wrong numbers."""
+NEITHER = "its motion subspace .* is neither a rotation nor a translation"
+
+
+@pytest.mark.parametrize(
+    "joint,reason",
+    [
+        # pin 4.1's mimic of a helical joint reports S without its translation, so the twin's revolute joint is
+        # refused by the kinematic check
+        (pin.JointModelHZ(0.1), "the uncoupled twin derived from it moves differently"),
+        # a zero axis: a twin joint that does not move would pass the kinematic check (neither moves)
+        (pin.JointModelRevoluteUnaligned(np.zeros(3)), NEITHER),
+        (pin.JointModelPrismaticUnaligned(np.zeros(3)), NEITHER),
+    ],
+    ids=["helical", "zero-axis-revolute", "zero-axis-prismatic"],
+)
+def test_a_mimic_joint_naodyn_cannot_twin_is_refused(joint, reason):
+    """A helical mimicking joint (translation and rotation) or one with a zero axis (it does not move): a naodyn error
+    naming the joint and why, not wrong numbers."""
     pin.seed(3)
     model = pin.Model()
     a = model.addJoint(0, pin.JointModelRY(), pin.SE3.Identity(), "a")
     model.appendBodyToJoint(a, pin.Inertia.Random(), pin.SE3.Identity())
-    b = model.addJoint(a, pin.JointModelHZ(0.1), pin.SE3.Random(), "b")
+    b = model.addJoint(a, joint, pin.SE3.Random(), "b")
+    model.appendBodyToJoint(b, pin.Inertia.Random(), pin.SE3.Identity())
+    mimic = pin.transformJointIntoMimic(model, a, b, 2.0, 0.1)
+    with pytest.raises(UnsupportedMimicJoint, match=f"mimic joint 'b': {reason}"):
+        dynamics.mass_matrix(mimic, mimic.createData(), np.zeros(1))
+
+
+def test_a_twin_off_by_nanometres_is_refused():
+    """The kinematic check's bound is 1e-9: a helical mimicking joint of pitch 4e-9 m/rad (pin 4.1 reports its mimic's
+    S without the translation, so the twin gets a plain revolute joint): its placement's largest entry is 2.2e-9 and
+    2.6e-9 m off the twin's at the check's two configurations (mimic angles 0.65 and -0.82 rad): refused, not accepted
+    as round-off (under 1e-8 it would pass)."""
+    pin.seed(3)
+    model = pin.Model()
+    a = model.addJoint(0, pin.JointModelRY(), pin.SE3.Identity(), "a")
+    model.appendBodyToJoint(a, pin.Inertia.Random(), pin.SE3.Identity())
+    b = model.addJoint(a, pin.JointModelHZ(4e-9), pin.SE3.Random(), "b")
     model.appendBodyToJoint(b, pin.Inertia.Random(), pin.SE3.Identity())
     mimic = pin.transformJointIntoMimic(model, a, b, 2.0, 0.1)
     with pytest.raises(UnsupportedMimicJoint, match="mimic joint 'b'"):
@@ -278,12 +310,14 @@ def test_a_mimic_joint_of_scaling_zero_is_refused_naming_it():
     assert info.value.joint == "b"
 
 
-def test_armature_of_a_coupled_model_enters_m_as_in_rnea(rng):
-    """tau = M a + C v + G (eq. 3.54) with joint armature on a coupled model: M carries it like pin.rnea does."""
-    r = naodyn.load("thesis-legs", coupled=True)
+@pytest.mark.parametrize("name", ["thesis-legs", "nao-h25"])
+def test_armature_of_a_coupled_model_enters_m_as_in_rnea(name, rng):
+    """tau = M a + C v + G (eq. 3.54) with joint armature on a coupled model: M carries it like pin.rnea does. On
+    nao-h25 the free flyer's six velocities carry armature too (the twin's velocity index of a multi-dof joint)."""
+    r = naodyn.load(name, coupled=True)
     m, d = r.model, r.data
-    m.armature = rng.uniform(0.0, 0.01, m.nv)
-    q, v, a = rng.uniform(-np.pi, np.pi, m.nq), rng.normal(size=m.nv), rng.normal(size=m.nv)
+    m.armature = rng.uniform(0.001, 0.01, m.nv)
+    q, v, a = random_configuration(m, rng), rng.normal(size=m.nv), rng.normal(size=m.nv)
     tau = dynamics.inverse_dynamics(m, d, q, v, a)
     mass = dynamics.mass_matrix(m, d, q)
     np.testing.assert_allclose(
