@@ -76,9 +76,6 @@ class TooLarge(NaodynError, ValueError):
             f"(raise the cap with {raise_with})"
         )
 
-    #: A count as the errors print it: ``1,000,001``, ``5.00e+13``, ``inf`` (an int of any size, or a float).
-    format_count = staticmethod(count_text)
-
 
 class GeneratedFileMismatch(NaodynError):
     """A committed generated file (e.g. a URDF under ``urdf/``) differs from what its generator writes now."""

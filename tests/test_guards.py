@@ -15,6 +15,7 @@ import pytest
 
 from naodyn import cli, gait, validation, viz
 from naodyn.errors import OutOfRange, TooLarge
+from naodyn.formatting import count_text
 from naodyn.sim.result import Result
 
 #: The default cap as the errors print it.
@@ -281,7 +282,7 @@ def test_sample_budget():
             validation.sample_budget("the thing", count, 8, cap=5)
         assert str(err.value).startswith("the thing would need ") and "valid: at most 5 samples" in str(err.value)
     assert "would need inf samples (unbounded memory)" in str(err.value)
-    assert TooLarge.format_count(10**400) == "more than 1e308" and TooLarge.format_count(10**15) == "1.00e+15"
+    assert count_text(10**400) == "more than 1e308" and count_text(10**15) == "1.00e+15"
     assert err.value.cap == 5 and err.value.count == math.inf
     assert validation.sample_count(5.0, 1e-3) == 5001 and validation.sample_count(1e300, 1e-300) == math.inf
     assert validation.product(10**400, 1.0) == math.inf and validation.product(2, 3.0) == 6.0

@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from naodyn import validation
-from naodyn.errors import TooLarge
+from naodyn.formatting import count_text
 from naodyn.gait import leg_references, preview
 from naodyn.gait.gait_parameters import GaitParameters, RawParameters, parameters
 from naodyn.gait.leg_references import References
@@ -39,7 +39,7 @@ def reference_budget(params: RawParameters, pattern: str, dt: float, steps: int 
     else:
         duration = validation.product(n + 1, params.period)
     return validation.sample_budget(
-        f"the {pattern} references of a {TooLarge.format_count(n)}-step walk ({duration:g} s every {dt:g} s)",
+        f"the {pattern} references of a {count_text(n)}-step walk ({duration:g} s every {dt:g} s)",
         validation.sample_count(duration, dt),
         leg_references.BYTES_PER_SAMPLE,
     )

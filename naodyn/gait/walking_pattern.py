@@ -41,8 +41,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from naodyn import validation
-from naodyn.errors import OutOfRange, TooLarge
-from naodyn.formatting import number
+from naodyn.errors import OutOfRange
+from naodyn.formatting import count_text, number
 from naodyn.gait.laws import ADVANCE_LAWS, advance, bump, ramp
 from naodyn.models import params
 
@@ -128,7 +128,7 @@ def sample_grid(p: RawParameters, per_step: int) -> tuple[NDArray[np.float64], N
 
     The (steps + 1) · per_step samples may not exceed the cap of :func:`naodyn.validation.sample_budget`."""
     validation.sample_budget(
-        f"the pattern of a {TooLarge.format_count(p.steps)}-step walk at {per_step} samples per step",
+        f"the pattern of a {count_text(p.steps)}-step walk at {per_step} samples per step",
         (p.steps + 1) * per_step,
         BYTES_PER_SAMPLE,
     )
